@@ -19,7 +19,11 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+# OpenBLAS's idle threads spin for a while after any BLAS call and would take a core from the
+# two-thread measurement; nothing here needs more than one BLAS thread.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -67,46 +71,60 @@ def quadgen_paths(backend: str):
 
 
 def casadi_paths(to_c: bool, workdir: Path):
+    """CasADi at its fastest from Python: `Function.map(N)` with the parameters (and dt) passed
+    once, not per state, evaluated through `Function.buffer()` straight on NumPy memory (CasADi's
+    DM call path costs ~150 ns more per state in copies). With `to_c` the map is code-generated,
+    compiled -O3 and loaded with `casadi.external`; otherwise CasADi's SX virtual machine runs it."""
     import casadi
 
-    functions = generated("casadi").functions()
-    p = P.array
+    made = generated("casadi").functions()
+    x, u, q = (casadi.SX.sym(n, made["f"].size1_in(i)) for i, n in enumerate(("x", "u", "p")))
+    # A and B as one Function, so that CasADi shares their common subexpressions as quadgen does:
+    # dense (every entry written, as quadgen's A and B) and as CasADi's own nonzeros.
+    A, B = made["A"](x, u, q), made["B"](x, u, q)
+    made["A+B"] = casadi.Function("AB", [x, u, q], [casadi.densify(A), casadi.densify(B)], {"cse": True})
+    made["A+B nonzeros"] = casadi.Function("ABnz", [x, u, q], [A, B], {"cse": True})
+    shared = {"f": [2], "A+B": [2], "A+B nonzeros": [2], "step": [2, 3]}  # the same for every state
     cache: dict = {}
 
-    def mapped(name: str, n: int):
-        key = (name, n)
+    def evaluator(work: str, n: int):
+        stem = f"cq_{work.replace('+', '').replace(' ', '_')}_{n}"
+        F = made[work].map(stem, "serial", n, shared[work], [])
+        if to_c:
+            cg = casadi.CodeGenerator(f"{stem}.c")
+            cg.add(F)
+            cg.generate(f"{workdir}/")
+            library = workdir / f"{stem}.so"
+            subprocess.run(["gcc", "-O3", "-fPIC", "-shared", str(workdir / f"{stem}.c"), "-o", str(library)],
+                           check=True)
+            F = casadi.external(stem, str(library))
+        return F
+
+    def bound(work: str, X, U):
+        """The buffer of `work` bound to X, U and result arrays (made once per array pair)."""
+        key = (work, id(X), id(U))
         if key not in cache:
-            stem = f"cq_{name}_{n}"
-            F = functions[name].map(stem, "serial", n, [], []) if (to_c or n > 1) else functions[name]
-            if to_c:
-                cg = casadi.CodeGenerator(f"{stem}.c")
-                cg.add(F)
-                cg.generate(f"{workdir}/")
-                library = workdir / f"{stem}.so"
-                subprocess.run(["gcc", "-O3", "-fPIC", "-shared", str(workdir / f"{stem}.c"), "-o", str(library)],
-                               check=True)
-                F = casadi.external(stem, str(library))
-            cache[key] = F
+            cache.clear()
+            F = evaluator(work, len(X))
+            buffer, evaluate = F.buffer()
+            inputs = [X, U, P.array] if work != "step" else [X, U, np.array([DT]), P.array]
+            for i, value in enumerate(inputs):
+                buffer.set_arg(i, memoryview(np.ascontiguousarray(value)))
+            # (N, k) row-major is CasADi's column-major (k, N): the map's layout, without a copy.
+            results = [np.empty((len(X), F.nnz_out(i) // len(X))) for i in range(F.n_out())]
+            for i, r in enumerate(results):
+                buffer.set_res(i, memoryview(r))
+            cache[key] = (buffer, evaluate, inputs, results)
         return cache[key]
 
-    # The inputs are converted to CasADi's DM once, outside the timing, and results stay DM: the
-    # time is CasADi's evaluation alone (a NumPy round trip would add several µs per state).
-    converted: dict = {}
-
-    def dm(X, U):
-        key = (id(X), id(U))
-        if key not in converted:
-            converted.clear()
-            converted[key] = (casadi.DM(X.T), casadi.DM(U.T), casadi.DM(p))
-        return converted[key]
-
-    def call(name, *extra):
+    def call(work: str):
         def run(X, U):
-            x, u, q = dm(X, U)
-            return mapped(name, len(X))(x, u, *extra, q)
+            _, evaluate, _, results = bound(work, X, U)
+            evaluate()
+            return results
         return run
 
-    return {"f": call("f"), "A+B": lambda X, U: (call("A")(X, U), call("B")(X, U)), "step": call("step", DT)}
+    return {work: call(work) for work in shared}
 
 
 def lambdify_paths():
@@ -135,7 +153,9 @@ def lambdify_paths():
 
 
 def numba_paths():
-    """An @njit loop over the same equations: the derivation's CSE'd expressions, printed once."""
+    """An @njit loop over the same equations: the derivation's CSE'd expressions, printed once.
+    `error_model="numpy"` lets divisions by zero give inf as in C (numba's default checks every
+    division and raises, which costs it half its speed here); no fastmath, as for quadgen."""
     import numba
     from sympy.printing.pycode import PythonCodePrinter
 
@@ -154,11 +174,11 @@ def numba_paths():
         source.append("\n".join(lines))
     namespace: dict = {}
     exec("\n\n".join(source), namespace)  # noqa: S102 - our own generated source
-    point = {name: numba.njit(fastmath=False)(namespace[f"{name}_point"]) for name in ("f", "A", "B")}
+    point = {name: numba.njit(error_model="numpy")(namespace[f"{name}_point"]) for name in ("f", "A", "B")}
     f_point = point["f"]
 
     def batch(kernel, size):
-        @numba.njit
+        @numba.njit(error_model="numpy")
         def run(X, U, p):
             out = np.empty((X.shape[0], size))
             for i in range(X.shape[0]):
@@ -166,7 +186,7 @@ def numba_paths():
             return out
         return run
 
-    @numba.njit
+    @numba.njit(error_model="numpy")
     def step(X, U, p, dt):
         out = np.empty_like(X)
         k1, k2, k3, k4, s = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
@@ -192,6 +212,23 @@ def numba_paths():
             "step": lambda X, U: step(X, U, p, DT)}
 
 
+def threads_side_by_side(call, threads, pairs: int) -> tuple[dict[int, float], float]:
+    """ns per call with 1 and with 2 threads, and the median ratio of the two over `pairs` calls
+    made alternately: the load of a shared machine drifts between two separate medians, but
+    hardly within one pair of calls."""
+    times: dict[int, list[float]] = {1: [], 2: []}
+    call()
+    for _ in range(pairs):
+        for count in (1, 2):
+            threads(count)
+            start = time.perf_counter()
+            call()
+            times[count].append((time.perf_counter() - start) * 1e9)
+    threads(0)
+    ratio = statistics.median(one / two for one, two in zip(times[1], times[2]))
+    return {count: statistics.median(values) for count, values in times.items()}, ratio
+
+
 def machine_limits(n: int, budget: float, repeats: int) -> dict[str, float]:
     """ns per state of the unavoidable part of f: 3 sin + 3 cos (NumPy's vectorized ones), and
     moving the state's bytes (x, u in; ẋ out) at this machine's copy bandwidth."""
@@ -214,6 +251,18 @@ def c_library(n: int, workdir: Path) -> dict[str, float]:
                     str(ROOT / "generated/c/quadrotor.c"), "-lm", "-o", str(binary)], check=True)
     done = subprocess.run([str(binary), str(n)], capture_output=True, text=True, check=True)
     return {line.split()[0]: float(line.split()[1]) for line in done.stdout.splitlines()}
+
+
+def agree(name: str, work: str, result, reference) -> None:
+    """Refuse to time a path whose numbers differ from quadgen's: a fast wrong answer is no
+    competitor. The entries of each state are compared sorted, as the layouts differ (CasADi's
+    matrices are column-major)."""
+    def entries(r):
+        parts = r if isinstance(r, (list, tuple)) else [r]
+        return np.sort(np.concatenate([np.asarray(a).reshape(len(np.asarray(a)), -1) for a in parts], axis=1))
+    got, want = entries(result), entries(reference)
+    if got.shape != want.shape or not np.allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max()):
+        raise SystemExit(f"{name} computes a different {work} from quadgen's: the benchmark would mislead")
 
 
 # --- the table ---------------------------------------------------------------------------------
@@ -263,6 +312,8 @@ def main() -> None:
                 if n > largest.get(name, 10**9) or (work == "A+B" and n > 100_000 and name != "quadgen"):
                     continue
                 print(f"{work} N={n} {name}", file=sys.stderr, flush=True)
+                if n <= 1000:
+                    agree(name, work, funcs[work](X, U), paths["quadgen"][work](X, U))
                 values[name] = median_ns(lambda: funcs[work](X, U), budget, repeats if n < 10**6 else 3) / n
             if n == sizes[-1] or n >= 100_000:
                 if work == "f":
@@ -276,20 +327,19 @@ def main() -> None:
     model = quadgen.load()
     ext = __import__("quadgen._ext", fromlist=["_ext"])
     X, U = points(sizes[-2] if args.tiny else 100_000)
-    rows.append(("A+B, nonzeros only", len(X), {"quadgen": median_ns(
-        lambda: (model.A_nonzeros(X, U, P.array), model.B_nonzeros(X, U, P.array)), budget, repeats) / len(X)}))
+    nonzeros = {"quadgen": lambda: (model.A_nonzeros(X, U, P.array), model.B_nonzeros(X, U, P.array)),
+                "CasADi map→C": lambda: paths["CasADi map→C"]["A+B nonzeros"](X, U)}
+    agree("CasADi map→C", "A+B nonzeros", nonzeros["CasADi map→C"](), nonzeros["quadgen"]())
+    rows.append(("A+B, nonzeros only", len(X),
+                 {name: median_ns(run, budget, repeats) / len(X) for name, run in nonzeros.items()}))
     x1, u1 = X[0].copy(), U[0].copy()
     out = np.empty(12)
     rows.append(("f, one point, result into out=", 1, {"quadgen": median_ns(
         lambda: model.f(x1, u1, P.array, out=out), budget, repeats)}))
     X, U = points(sizes[-1])
-    timings = {}
-    for threads in (1, 2):
-        ext.threads(threads)
-        timings[threads] = median_ns(lambda: model.step(X, U, DT, P.array), budget, repeats) / len(X)
-    ext.threads(0)
-    rows.append(("step, 1 thread", len(X), {"quadgen": timings[1]}))
-    rows.append(("step, 2 threads", len(X), {"quadgen": timings[2]}))
+    timings, speedup = threads_side_by_side(lambda: model.step(X, U, DT, P.array), ext.threads, 3 if args.tiny else 21)
+    rows.append(("step, 1 thread", len(X), {"quadgen": timings[1] / len(X)}))
+    rows.append(("step, 2 threads", len(X), {"quadgen": timings[2] / len(X)}))
 
     vehicles, steps = (3, 4) if args.tiny else (1000, 1000)
     X0, _ = points(vehicles)
@@ -308,7 +358,8 @@ def main() -> None:
     print(table(rows, columns))
     print(f"\nsin+cos: NumPy's vectorized sin and cos of the 3 angles of a state; memory: moving the bytes "
           f"of x and u in and ẋ out at this machine's copy bandwidth. Rollout: {rollout / single:.2f} × the "
-          f"time of single batched steps; 2 threads: {timings[1] / timings[2]:.2f} × the throughput of one.")
+          f"time of single batched steps; 2 threads: {speedup:.2f} × the throughput of one (median of "
+          f"the ratios of calls alternating between 1 and 2 threads).")
 
 
 if __name__ == "__main__":

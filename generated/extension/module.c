@@ -51,14 +51,16 @@ static void name_the_error(const char *name)
  * Only safe casts are taken (no complex, strings or objects), as numpy.can_cast(..., "safe"). */
 static int take(argument *a, PyObject *object, int leading)
 {
-    PyArrayObject *given = (PyArrayObject *)PyArray_FROM_O(object);
+    /* An ndarray is taken as it is (no conversion call: at one point those cost more than f). */
+    PyArrayObject *given = PyArray_Check(object) ? (Py_INCREF(object), (PyArrayObject *)object)
+                                                 : (PyArrayObject *)PyArray_FROM_O(object);
     if (given == NULL) {
         name_the_error(a->name);
         return 0;
     }
-    PyArray_Descr *float64 = PyArray_DescrFromType(NPY_DOUBLE);
-    const int safe = PyArray_CanCastTypeTo(PyArray_DESCR(given), float64, NPY_SAFE_CASTING);
-    Py_DECREF(float64);
+    PyArray_Descr *float64 = PyArray_TYPE(given) == NPY_DOUBLE ? NULL : PyArray_DescrFromType(NPY_DOUBLE);
+    const int safe = float64 == NULL || PyArray_CanCastTypeTo(PyArray_DESCR(given), float64, NPY_SAFE_CASTING);
+    Py_XDECREF(float64);
     if (!safe) {
         PyErr_Format(PyExc_TypeError, "%s: cannot be converted to float64 values: Cannot cast array data from "
                      "%R to dtype('float64') according to the rule 'safe'", a->name, (PyObject *)PyArray_DESCR(given));
@@ -81,6 +83,10 @@ static int take(argument *a, PyObject *object, int leading)
         return 0;
     }
     a->n = ndim == leading + 1 ? shape[0] : -1;
+    if (PyArray_TYPE(given) == NPY_DOUBLE && PyArray_ISNOTSWAPPED(given) && PyArray_ISCARRAY_RO(given)) {
+        a->array = given;  /* already what the kernels read */
+        return 1;
+    }
     a->array = (PyArrayObject *)PyArray_FROM_OTF((PyObject *)given, NPY_DOUBLE, NPY_ARRAY_IN_ARRAY);
     Py_DECREF(given);
     if (a->array == NULL) {
@@ -133,6 +139,10 @@ static int take_dt(PyObject *object, double *dt)
     }
     return 1;
 }
+
+/* A batch of fewer points than this runs holding the GIL: handing the GIL over and taking it
+ * back would cost more than the batch. */
+#define QG_KEEP_GIL_BELOW 64
 
 static void release(argument *in, int count)
 {
@@ -436,9 +446,9 @@ static PyObject *call_kernel(const char *name, const char *signature, qg_work wo
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], 4), stride(&in[2], 8), 0, 0.0,
                           min_regularity, (double *)PyArray_DATA(out), NULL, dense, SIZE_MAX, 0.0};
-        Py_BEGIN_ALLOW_THREADS
+        PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
         run_parallel(work, &batch, n < 0 ? 1 : (size_t)n, grain);
-        Py_END_ALLOW_THREADS
+        if (state != NULL) PyEval_RestoreThread(state);
         if (batch.singular != SIZE_MAX) {
             raise_singular(name, in[0].n < 0 ? -1 : (npy_intp)batch.singular, -1, batch.margin, min_regularity, 0, 0.0, NULL);
             Py_CLEAR(out);
@@ -517,12 +527,12 @@ static PyObject *py_inputs_from_rotor_speeds(PyObject *self, PyObject *const *ar
     if (!valid_parameters(&in[1])) goto done;
     out = new_output("inputs_from_rotor_speeds", n, 1, tail, 0);
     if (out == NULL) goto done;
-    Py_BEGIN_ALLOW_THREADS
+    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     quadrotor_inputs_from_rotor_speeds_batch(n < 0 ? 1 : (size_t)n,
         data(&in[0]), stride(&in[0], 4),
         data(&in[1]), stride(&in[1], 8),
         (double *)PyArray_DATA(out));
-    Py_END_ALLOW_THREADS
+    if (state != NULL) PyEval_RestoreThread(state);
 done:
     release(in, 2);
     return (PyObject *)out;
@@ -548,12 +558,12 @@ static PyObject *py_rotor_speed_squares_from_inputs(PyObject *self, PyObject *co
     if (!valid_parameters(&in[1])) goto done;
     out = new_output("rotor_speed_squares_from_inputs", n, 1, tail, 0);
     if (out == NULL) goto done;
-    Py_BEGIN_ALLOW_THREADS
+    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     quadrotor_rotor_speed_squares_from_inputs_batch(n < 0 ? 1 : (size_t)n,
         data(&in[0]), stride(&in[0], 4),
         data(&in[1]), stride(&in[1], 8),
         (double *)PyArray_DATA(out));
-    Py_END_ALLOW_THREADS
+    if (state != NULL) PyEval_RestoreThread(state);
 done:
     release(in, 2);
     return (PyObject *)out;
@@ -579,12 +589,12 @@ static PyObject *py_rotor_speeds_from_inputs(PyObject *self, PyObject *const *ar
     if (!valid_parameters(&in[1])) goto done;
     out = new_output("rotor_speeds_from_inputs", n, 1, tail, 0);
     if (out == NULL) goto done;
-    Py_BEGIN_ALLOW_THREADS
+    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     (void)quadrotor_rotor_speeds_from_inputs_batch(n < 0 ? 1 : (size_t)n,
         data(&in[0]), stride(&in[0], 4),
         data(&in[1]), stride(&in[1], 8),
         (double *)PyArray_DATA(out));
-    Py_END_ALLOW_THREADS
+    if (state != NULL) PyEval_RestoreThread(state);
 done:
     release(in, 2);
     return (PyObject *)out;
@@ -609,11 +619,11 @@ static PyObject *py_hover_input(PyObject *self, PyObject *const *args, Py_ssize_
     if (!valid_parameters(&in[0])) goto done;
     out = new_output("hover_input", n, 1, tail, 0);
     if (out == NULL) goto done;
-    Py_BEGIN_ALLOW_THREADS
+    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     quadrotor_hover_input_batch(n < 0 ? 1 : (size_t)n,
         data(&in[0]), stride(&in[0], 8),
         (double *)PyArray_DATA(out));
-    Py_END_ALLOW_THREADS
+    if (state != NULL) PyEval_RestoreThread(state);
 done:
     release(in, 1);
     return (PyObject *)out;
@@ -637,11 +647,11 @@ static PyObject *py_regularity(PyObject *self, PyObject *const *args, Py_ssize_t
     if (!batch_size(in, 1, &n)) goto done;
     out = new_output("regularity", n, 1, tail, 0);
     if (out == NULL) goto done;
-    Py_BEGIN_ALLOW_THREADS
+    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     quadrotor_regularity_batch(n < 0 ? 1 : (size_t)n,
         data(&in[0]), stride(&in[0], 12),
         (double *)PyArray_DATA(out));
-    Py_END_ALLOW_THREADS
+    if (state != NULL) PyEval_RestoreThread(state);
 done:
     release(in, 1);
     return (PyObject *)out;
@@ -671,9 +681,9 @@ static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], 4), stride(&in[2], 8), 0, dt,
                           min_regularity, (double *)PyArray_DATA(out), NULL, 0, SIZE_MAX, 0.0};
-        Py_BEGIN_ALLOW_THREADS
+        PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
         run_parallel(qg_step_work, &batch, n < 0 ? 1 : (size_t)n, 4096);
-        Py_END_ALLOW_THREADS
+        if (state != NULL) PyEval_RestoreThread(state);
         if (batch.singular != SIZE_MAX) {
             raise_singular("step", in[0].n < 0 ? -1 : (npy_intp)batch.singular, -1, batch.margin, min_regularity, 0, 0.0, NULL);
             Py_CLEAR(out);
@@ -717,9 +727,9 @@ static PyObject *py_rollout(PyObject *self, PyObject *const *args, Py_ssize_t na
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], (size_t)steps * 4), stride(&in[2], 8),
                           (size_t)steps, dt, min_regularity, (double *)PyArray_DATA(out), regular_states, 0, SIZE_MAX, 0.0};
-        Py_BEGIN_ALLOW_THREADS
+        PyThreadState *state = (size_t)vehicles * (size_t)steps >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
         run_parallel(qg_rollout_work, &batch, vehicles, steps > 0 ? 4096 / (size_t)steps + TILE : 4096);
-        Py_END_ALLOW_THREADS
+        if (state != NULL) PyEval_RestoreThread(state);
         for (size_t i = 0; i < vehicles; ++i) {
             const size_t k = regular_states[i];
             if (k > (size_t)steps) continue;
