@@ -65,7 +65,7 @@ def quadgen_paths(backend: str):
     p = P.array
     return {
         "f": lambda X, U: model.f(X, U, p),
-        "A+B": lambda X, U: (model.A(X, U, p), model.B(X, U, p)),
+        "A+B": lambda X, U: model.linearize(X, U, p),
         "step": lambda X, U: model.step(X, U, DT, p),
     }
 
@@ -327,7 +327,7 @@ def main() -> None:
     model = quadgen.load()
     ext = __import__("quadgen._ext", fromlist=["_ext"])
     X, U = points(sizes[-2] if args.tiny else 100_000)
-    nonzeros = {"quadgen": lambda: (model.A_nonzeros(X, U, P.array), model.B_nonzeros(X, U, P.array)),
+    nonzeros = {"quadgen": lambda: model.linearize(X, U, P.array, nonzeros=True),
                 "CasADi map→C": lambda: paths["CasADi map→C"]["A+B nonzeros"](X, U)}
     agree("CasADi map→C", "A+B nonzeros", nonzeros["CasADi map→C"](), nonzeros["quadgen"]())
     rows.append(("A+B, nonzeros only", len(X),

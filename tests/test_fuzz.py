@@ -21,6 +21,7 @@ P = quadgen.Params.preset("crazyflie").array
 WIDTHS = {"x": 12, "u": 4, "p": 8, "sigma": 4}
 SIGNATURES = {
     "f": ("x", "u", "p"), "A": ("x", "u", "p"), "B": ("x", "u", "p"),
+    "linearize": ("x", "u", "p"), "linearize_nonzeros": ("x", "u", "p"),
     "inputs_from_rotor_speeds": ("sigma", "p"), "rotor_speed_squares_from_inputs": ("u", "p"),
     "hover_input": ("p",), "regularity": ("x",),
 }
@@ -74,8 +75,11 @@ def same(a, b):
     if a[0] != "result":
         assert a[1] == b[1], (a, b)
     else:
-        assert a[1].shape == b[1].shape
-        np.testing.assert_allclose(a[1], b[1], rtol=1e-12, atol=1e-300, equal_nan=True)
+        results = zip(a[1], b[1]) if isinstance(a[1], tuple) else [(a[1], b[1])]
+        assert isinstance(a[1], tuple) == isinstance(b[1], tuple)
+        for got, want in results:
+            assert got.shape == want.shape
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-300, equal_nan=True)
 
 
 @st.composite

@@ -1,6 +1,7 @@
 """The runtime API (quadgen.load) as users call it: names, shapes, conversions and errors, the
 same in every backend."""
 
+import re
 import threading
 
 import numpy as np
@@ -202,6 +203,36 @@ def test_bad_out_is_refused_the_same_everywhere(everyone, out, error, message):
     for model in everyone:
         with pytest.raises(error, match=message):
             model.f(np.zeros(12), np.zeros(4), P, out=out)
+
+
+def test_linearize_is_A_and_B_from_one_call(everyone):
+    rng = np.random.default_rng(13)
+    X, U = rng.normal(size=(37, 12)), rng.normal(size=(37, 4))  # 37: whole tiles and a short one
+    for model in everyone:
+        A, B = model.A(X, U, P), model.B(X, U, P)
+        dense = model.linearize(X, U, P)
+        assert isinstance(dense, tuple) and len(dense) == 2
+        np.testing.assert_array_equal(dense[0], A)  # the same kernel: the same bits
+        np.testing.assert_array_equal(dense[1], B)
+        packed = model.linearize(X, U, P, nonzeros=True)
+        np.testing.assert_array_equal(packed[0], model.A_nonzeros(X, U, P))
+        np.testing.assert_array_equal(packed[1], model.B_nonzeros(X, U, P))
+        single = model.linearize(X[5], U[5], P)
+        np.testing.assert_array_equal(single[0], A[5])
+        np.testing.assert_array_equal(single[1], B[5])
+        # into the caller's arrays, dense ones overwritten wholly (zeros included)
+        out = (np.full((37, 12, 12), np.nan), np.full((37, 12, 4), np.nan))
+        written = model.linearize(X, U, P, out=out)
+        assert written[0] is out[0] and written[1] is out[1]
+        np.testing.assert_array_equal(out[0], A)
+        np.testing.assert_array_equal(out[1], B)
+        for bad, message in [(out[0], "out: expected a tuple of 2 float64 arrays, got numpy.ndarray"),
+                             ((out[0],), "out: expected a tuple of 2 float64 arrays, got a tuple of 1")]:
+            with pytest.raises(TypeError, match=re.escape(message)):
+                model.linearize(X, U, P, out=bad)
+        with pytest.raises(ValueError, match=re.escape("out: expected a writable C-contiguous float64 array of "
+                                                       "shape (37, 6), got dtype('float64') (37, 12, 4)")):
+            model.linearize(X, U, P, nonzeros=True, out=(np.empty((37, 29)), out[1]))
 
 
 def test_nonzeros_are_the_dense_matrices_entries(everyone):

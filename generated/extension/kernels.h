@@ -101,7 +101,7 @@ QG_INLINE int qg_large(double angle[TILE])
     return large;
 }
 
-/* f on a tile: out[j] holds the j-th of its 12 entries, then the 1 margins of the regularity from row 12. */
+/* f on a tile: rows 0 to 11 hold the entries of f, then the 1 margins of the regularity. */
 QG_INLINE void qg_f_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact)
 {
     for (int k = 0; k < TILE; ++k) {
@@ -206,11 +206,8 @@ QG_INLINE void qg_f_tile(double x[][TILE], double u[][TILE], double p[][TILE], d
     }
 }
 
-/* Flat indices (row-major) of f's nonzero entries. */
-static const size_t qg_f_nonzero[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
-
-/* A on a tile: out[j] holds the j-th of its 29 nonzero entries, then the 1 margins of the regularity from row 29. */
-QG_INLINE void qg_A_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact)
+/* A and B on a tile: rows 0 to 28 hold the nonzero entries of A, rows 29 to 34 hold the nonzero entries of B, then the 1 margins of the regularity. */
+QG_INLINE void qg_AB_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact)
 {
     for (int k = 0; k < TILE; ++k) {
         const double theta1 = x[6][k];
@@ -231,59 +228,69 @@ QG_INLINE void qg_A_tile(double x[][TILE], double u[][TILE], double p[][TILE], d
         double sin_theta3, cos_theta3;
         qg_sincos(theta3, &sin_theta3, &cos_theta3);
         const double t0 = 1.0/m;
-        const double t1 = t0*u4;
-        const double t2 = sin_theta3*t1;
-        const double t3 = cos_theta3*t1;
+        const double t1 = sin_theta3*t0;
+        const double t2 = cos_theta3*t0;
+        const double t3 = t2*u4;
         const double t4 = sin_theta1*t3;
-        const double t5 = cos_theta1*t3;
-        const double t6 = sin_theta1*t2;
-        const double t7 = sin_theta3*w2;
-        const double t8 = 1.0/(cos_theta2*cos_theta2);
-        const double t9 = sin_theta2*t8;
-        const double t10 = cos_theta3*w3;
-        const double t11 = 1.0/cos_theta2;
-        const double t12 = cos_theta3*t11;
-        const double t13 = t12*w2;
-        const double t14 = sin_theta3*t11;
-        const double t15 = t14*w3;
-        const double t16 = t10 + t7;
-        const double t17 = sin_theta2*sin_theta2*t8;
-        const double t18 = 1.0/J1;
-        const double t19 = -J3*w3;
-        const double t20 = J2*w2;
-        const double t21 = 1.0/J2;
-        const double t22 = J1*w1;
-        const double t23 = 1.0/J3;
+        const double t5 = cos_theta2*t2;
+        const double t6 = t5*u4;
+        const double t7 = sin_theta1*t1;
+        const double t8 = t7*u4;
+        const double t9 = cos_theta1*t3;
+        const double t10 = sin_theta3*w2;
+        const double t11 = 1.0/(cos_theta2*cos_theta2);
+        const double t12 = sin_theta2*t11;
+        const double t13 = cos_theta3*w3;
+        const double t14 = 1.0/cos_theta2;
+        const double t15 = cos_theta3*t14;
+        const double t16 = t15*w2;
+        const double t17 = sin_theta3*t14;
+        const double t18 = t17*w3;
+        const double t19 = t10 + t13;
+        const double t20 = sin_theta2*sin_theta2*t11;
+        const double t21 = 1.0/J1;
+        const double t22 = -J3*w3;
+        const double t23 = J2*w2;
+        const double t24 = 1.0/J2;
+        const double t25 = J1*w1;
+        const double t26 = 1.0/J3;
+        const double t27 = sin_theta2*t2;
         out[0][k] = 1;
         out[1][k] = 1;
         out[2][k] = 1;
-        out[3][k] = -cos_theta1*t2 + sin_theta2*t4;
-        out[4][k] = -cos_theta2*t5;
+        out[3][k] = -cos_theta1*t1*u4 + sin_theta2*t4;
+        out[4][k] = -cos_theta1*t6;
         out[5][k] = cos_theta1*sin_theta2*sin_theta3*t0*u4 - t4;
-        out[6][k] = -sin_theta2*t5 - t6;
-        out[7][k] = -cos_theta2*t4;
-        out[8][k] = sin_theta2*t6 + t5;
+        out[6][k] = -sin_theta2*t9 - t8;
+        out[7][k] = -sin_theta1*t6;
+        out[8][k] = sin_theta2*t8 + t9;
         out[9][k] = sin_theta2*t3;
-        out[10][k] = cos_theta2*t2;
-        out[11][k] = t10*t9 + t7*t9;
-        out[12][k] = t13 - t15;
-        out[13][k] = t14;
-        out[14][k] = t12;
-        out[15][k] = -t16;
+        out[10][k] = cos_theta2*t1*u4;
+        out[11][k] = t10*t12 + t12*t13;
+        out[12][k] = t16 - t18;
+        out[13][k] = t17;
+        out[14][k] = t15;
+        out[15][k] = -t19;
         out[16][k] = cos_theta3;
         out[17][k] = -sin_theta3;
-        out[18][k] = t10*t17 + t16 + t17*t7;
-        out[19][k] = sin_theta2*t13 - sin_theta2*t15;
+        out[18][k] = t10*t20 + t13*t20 + t19;
+        out[19][k] = sin_theta2*t16 - sin_theta2*t18;
         out[20][k] = 1;
-        out[21][k] = sin_theta2*t14;
-        out[22][k] = sin_theta2*t12;
-        out[23][k] = t18*(J2*w3 + t19);
-        out[24][k] = t18*(-J3*w2 + t20);
-        out[25][k] = t21*(-J1*w3 - t19);
-        out[26][k] = t21*(J3*w1 - t22);
-        out[27][k] = t23*(J1*w2 - t20);
-        out[28][k] = t23*(-J2*w1 + t22);
-        out[29][k] = cos_theta2;
+        out[21][k] = sin_theta2*t17;
+        out[22][k] = sin_theta2*t15;
+        out[23][k] = t21*(J2*w3 + t22);
+        out[24][k] = t21*(-J3*w2 + t23);
+        out[25][k] = t24*(-J1*w3 - t22);
+        out[26][k] = t24*(J3*w1 - t25);
+        out[27][k] = t26*(J1*w2 - t23);
+        out[28][k] = t26*(-J2*w1 + t25);
+        out[29][k] = -cos_theta1*t27 - t7;
+        out[30][k] = cos_theta1*sin_theta3*t0 - sin_theta1*t27;
+        out[31][k] = -t5;
+        out[32][k] = t21;
+        out[33][k] = t24;
+        out[34][k] = t26;
+        out[35][k] = cos_theta2;
     }
     if (exact) { /* a lane with a huge angle: recompute the tile with libm's sin and cos */
         for (int k = 0; k < TILE; ++k) {
@@ -305,123 +312,75 @@ QG_INLINE void qg_A_tile(double x[][TILE], double u[][TILE], double p[][TILE], d
             const double cos_theta3 = cos(theta3);
             const double sin_theta3 = sin(theta3);
             const double t0 = 1.0/m;
-            const double t1 = t0*u4;
-            const double t2 = sin_theta3*t1;
-            const double t3 = cos_theta3*t1;
+            const double t1 = sin_theta3*t0;
+            const double t2 = cos_theta3*t0;
+            const double t3 = t2*u4;
             const double t4 = sin_theta1*t3;
-            const double t5 = cos_theta1*t3;
-            const double t6 = sin_theta1*t2;
-            const double t7 = sin_theta3*w2;
-            const double t8 = 1.0/(cos_theta2*cos_theta2);
-            const double t9 = sin_theta2*t8;
-            const double t10 = cos_theta3*w3;
-            const double t11 = 1.0/cos_theta2;
-            const double t12 = cos_theta3*t11;
-            const double t13 = t12*w2;
-            const double t14 = sin_theta3*t11;
-            const double t15 = t14*w3;
-            const double t16 = t10 + t7;
-            const double t17 = sin_theta2*sin_theta2*t8;
-            const double t18 = 1.0/J1;
-            const double t19 = -J3*w3;
-            const double t20 = J2*w2;
-            const double t21 = 1.0/J2;
-            const double t22 = J1*w1;
-            const double t23 = 1.0/J3;
+            const double t5 = cos_theta2*t2;
+            const double t6 = t5*u4;
+            const double t7 = sin_theta1*t1;
+            const double t8 = t7*u4;
+            const double t9 = cos_theta1*t3;
+            const double t10 = sin_theta3*w2;
+            const double t11 = 1.0/(cos_theta2*cos_theta2);
+            const double t12 = sin_theta2*t11;
+            const double t13 = cos_theta3*w3;
+            const double t14 = 1.0/cos_theta2;
+            const double t15 = cos_theta3*t14;
+            const double t16 = t15*w2;
+            const double t17 = sin_theta3*t14;
+            const double t18 = t17*w3;
+            const double t19 = t10 + t13;
+            const double t20 = sin_theta2*sin_theta2*t11;
+            const double t21 = 1.0/J1;
+            const double t22 = -J3*w3;
+            const double t23 = J2*w2;
+            const double t24 = 1.0/J2;
+            const double t25 = J1*w1;
+            const double t26 = 1.0/J3;
+            const double t27 = sin_theta2*t2;
             out[0][k] = 1;
             out[1][k] = 1;
             out[2][k] = 1;
-            out[3][k] = -cos_theta1*t2 + sin_theta2*t4;
-            out[4][k] = -cos_theta2*t5;
+            out[3][k] = -cos_theta1*t1*u4 + sin_theta2*t4;
+            out[4][k] = -cos_theta1*t6;
             out[5][k] = cos_theta1*sin_theta2*sin_theta3*t0*u4 - t4;
-            out[6][k] = -sin_theta2*t5 - t6;
-            out[7][k] = -cos_theta2*t4;
-            out[8][k] = sin_theta2*t6 + t5;
+            out[6][k] = -sin_theta2*t9 - t8;
+            out[7][k] = -sin_theta1*t6;
+            out[8][k] = sin_theta2*t8 + t9;
             out[9][k] = sin_theta2*t3;
-            out[10][k] = cos_theta2*t2;
-            out[11][k] = t10*t9 + t7*t9;
-            out[12][k] = t13 - t15;
-            out[13][k] = t14;
-            out[14][k] = t12;
-            out[15][k] = -t16;
+            out[10][k] = cos_theta2*t1*u4;
+            out[11][k] = t10*t12 + t12*t13;
+            out[12][k] = t16 - t18;
+            out[13][k] = t17;
+            out[14][k] = t15;
+            out[15][k] = -t19;
             out[16][k] = cos_theta3;
             out[17][k] = -sin_theta3;
-            out[18][k] = t10*t17 + t16 + t17*t7;
-            out[19][k] = sin_theta2*t13 - sin_theta2*t15;
+            out[18][k] = t10*t20 + t13*t20 + t19;
+            out[19][k] = sin_theta2*t16 - sin_theta2*t18;
             out[20][k] = 1;
-            out[21][k] = sin_theta2*t14;
-            out[22][k] = sin_theta2*t12;
-            out[23][k] = t18*(J2*w3 + t19);
-            out[24][k] = t18*(-J3*w2 + t20);
-            out[25][k] = t21*(-J1*w3 - t19);
-            out[26][k] = t21*(J3*w1 - t22);
-            out[27][k] = t23*(J1*w2 - t20);
-            out[28][k] = t23*(-J2*w1 + t22);
-            out[29][k] = cos_theta2;
+            out[21][k] = sin_theta2*t17;
+            out[22][k] = sin_theta2*t15;
+            out[23][k] = t21*(J2*w3 + t22);
+            out[24][k] = t21*(-J3*w2 + t23);
+            out[25][k] = t24*(-J1*w3 - t22);
+            out[26][k] = t24*(J3*w1 - t25);
+            out[27][k] = t26*(J1*w2 - t23);
+            out[28][k] = t26*(-J2*w1 + t25);
+            out[29][k] = -cos_theta1*t27 - t7;
+            out[30][k] = cos_theta1*sin_theta3*t0 - sin_theta1*t27;
+            out[31][k] = -t5;
+            out[32][k] = t21;
+            out[33][k] = t24;
+            out[34][k] = t26;
+            out[35][k] = cos_theta2;
         }
     }
 }
 
 /* Flat indices (row-major) of A's nonzero entries. */
 static const size_t qg_A_nonzero[] = {3, 16, 29, 42, 43, 44, 54, 55, 56, 67, 68, 79, 80, 82, 83, 92, 94, 95, 103, 104, 105, 106, 107, 118, 119, 129, 131, 141, 142};
-
-/* B on a tile: out[j] holds the j-th of its 6 nonzero entries, then the 1 margins of the regularity from row 6. */
-QG_INLINE void qg_B_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact)
-{
-    (void)u;
-    for (int k = 0; k < TILE; ++k) {
-        const double theta1 = x[6][k];
-        const double theta2 = x[7][k];
-        const double theta3 = x[8][k];
-        const double m = p[0][k];
-        const double J1 = p[5][k];
-        const double J2 = p[6][k];
-        const double J3 = p[7][k];
-        double sin_theta1, cos_theta1;
-        qg_sincos(theta1, &sin_theta1, &cos_theta1);
-        double sin_theta2, cos_theta2;
-        qg_sincos(theta2, &sin_theta2, &cos_theta2);
-        double sin_theta3, cos_theta3;
-        qg_sincos(theta3, &sin_theta3, &cos_theta3);
-        const double t0 = 1.0/m;
-        const double t1 = t0*cos_theta3;
-        const double t2 = t1*sin_theta2;
-        out[0][k] = -cos_theta1*t2 - sin_theta1*sin_theta3*t0;
-        out[1][k] = cos_theta1*sin_theta3*t0 - sin_theta1*t2;
-        out[2][k] = -cos_theta2*t1;
-        out[3][k] = 1.0/J1;
-        out[4][k] = 1.0/J2;
-        out[5][k] = 1.0/J3;
-        out[6][k] = cos_theta2;
-    }
-    if (exact) { /* a lane with a huge angle: recompute the tile with libm's sin and cos */
-        for (int k = 0; k < TILE; ++k) {
-            const double theta1 = x[6][k];
-            const double theta2 = x[7][k];
-            const double theta3 = x[8][k];
-            const double m = p[0][k];
-            const double J1 = p[5][k];
-            const double J2 = p[6][k];
-            const double J3 = p[7][k];
-            const double cos_theta1 = cos(theta1);
-            const double sin_theta1 = sin(theta1);
-            const double cos_theta2 = cos(theta2);
-            const double sin_theta2 = sin(theta2);
-            const double cos_theta3 = cos(theta3);
-            const double sin_theta3 = sin(theta3);
-            const double t0 = 1.0/m;
-            const double t1 = t0*cos_theta3;
-            const double t2 = t1*sin_theta2;
-            out[0][k] = -cos_theta1*t2 - sin_theta1*sin_theta3*t0;
-            out[1][k] = cos_theta1*sin_theta3*t0 - sin_theta1*t2;
-            out[2][k] = -cos_theta2*t1;
-            out[3][k] = 1.0/J1;
-            out[4][k] = 1.0/J2;
-            out[5][k] = 1.0/J3;
-            out[6][k] = cos_theta2;
-        }
-    }
-}
 
 /* Flat indices (row-major) of B's nonzero entries. */
 static const size_t qg_B_nonzero[] = {15, 19, 23, 36, 41, 46};
@@ -444,16 +403,14 @@ QG_INLINE void qg_regularity_tile(double x[][TILE], double out[][TILE], int exac
     }
 }
 
-/* Flat indices (row-major) of regularity's nonzero entries. */
-
 /* One batch, split between threads by points (vehicles for a rollout). */
 typedef struct {
     const double *x, *u, *p;
     size_t x_stride, u_stride, p_stride, steps;
     double dt, min_regularity;
-    double *out;
+    double *out[2];        /* the results; a kernel of two functions skips one left NULL */
     size_t *regular_states;
-    int dense;             /* A, B: scatter into a zeroed dense matrix, or write the nonzeros alone */
+    int dense;             /* A, B: scatter into zeroed dense matrices, or write the nonzeros alone */
     size_t singular;       /* out: the first point too near the singularity, or SIZE_MAX */
     double margin;         /* out: its regularity */
 } qg_batch;
@@ -481,6 +438,20 @@ QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first
 /* How many points of the tile from i are real, not repeats of the last. */
 #define QG_COUNT(i, end) ((end) - (i) < TILE ? (end) - (i) : TILE)
 
+/* Rows of a tile into a batch's results: packed (the nonzeros alone, `count_rows` per point), or
+ * at their flat indices into zeroed dense matrices of `size` entries. */
+QG_INLINE void qg_put(double rows[][TILE], size_t count_rows, const size_t *index, size_t size, int dense,
+                      size_t count, double *first)
+{
+    if (!dense) {
+        qg_scatter(count_rows, rows, count, first, count_rows);
+        return;
+    }
+    for (size_t k = 0; k < count; ++k) {
+        for (size_t j = 0; j < count_rows; ++j) first[k * size + index[j]] = rows[j][k];
+    }
+}
+
 QG_CLONES static void qg_f_work(qg_batch *b, size_t begin, size_t end)
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], out[13][TILE];
@@ -494,14 +465,13 @@ QG_CLONES static void qg_f_work(qg_batch *b, size_t begin, size_t end)
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
         qg_f_tile(x, u, p, out, qg_large_angles(x));
         if (b->min_regularity > 0.0) qg_check_margins(b, out + 12, i, count);
-        qg_scatter(12, out, count, b->out + i * 12, 12);
+        qg_scatter(12, out, count, b->out[0] + i * 12, 12);
     }
 }
 
-QG_CLONES static void qg_A_work(qg_batch *b, size_t begin, size_t end)
+QG_CLONES static void qg_AB_work(qg_batch *b, size_t begin, size_t end)
 {
-    double x[12][TILE], u[4][TILE], p[8][TILE], out[30][TILE];
-    const size_t nonzeros = 29;
+    double x[12][TILE], u[4][TILE], p[8][TILE], out[36][TILE];
     /* A point shared by the whole batch is put in its tile once. */
     if (!b->u_stride) qg_gather(4, b->u, 0, 1, u);
     if (!b->p_stride) qg_gather(8, b->p, 0, 1, p);
@@ -510,38 +480,15 @@ QG_CLONES static void qg_A_work(qg_batch *b, size_t begin, size_t end)
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u);
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
-        qg_A_tile(x, u, p, out, qg_large_angles(x));
-        if (b->min_regularity > 0.0) qg_check_margins(b, out + 29, i, count);
-        if (b->dense) { /* the rest of the matrix is already zero */
-            for (size_t k = 0; k < count; ++k) {
-                for (size_t j = 0; j < nonzeros; ++j) b->out[(i + k) * 144 + qg_A_nonzero[j]] = out[j][k];
-            }
-        } else {
-            qg_scatter(nonzeros, out, count, b->out + i * nonzeros, nonzeros);
+        qg_AB_tile(x, u, p, out, qg_large_angles(x));
+        if (b->min_regularity > 0.0) qg_check_margins(b, out + 35, i, count);
+        if (b->out[0] != NULL) { /* a dense result is zeroed already */
+            qg_put(out + 0, 29, qg_A_nonzero, 144, b->dense, count,
+                   b->out[0] + i * (b->dense ? 144 : 29));
         }
-    }
-}
-
-QG_CLONES static void qg_B_work(qg_batch *b, size_t begin, size_t end)
-{
-    double x[12][TILE], u[4][TILE], p[8][TILE], out[7][TILE];
-    const size_t nonzeros = 6;
-    /* A point shared by the whole batch is put in its tile once. */
-    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u);
-    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p);
-    for (size_t i = begin; i < end; i += TILE) {
-        const size_t count = QG_COUNT(i, end);
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
-        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u);
-        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
-        qg_B_tile(x, u, p, out, qg_large_angles(x));
-        if (b->min_regularity > 0.0) qg_check_margins(b, out + 6, i, count);
-        if (b->dense) { /* the rest of the matrix is already zero */
-            for (size_t k = 0; k < count; ++k) {
-                for (size_t j = 0; j < nonzeros; ++j) b->out[(i + k) * 48 + qg_B_nonzero[j]] = out[j][k];
-            }
-        } else {
-            qg_scatter(nonzeros, out, count, b->out + i * nonzeros, nonzeros);
+        if (b->out[1] != NULL) { /* a dense result is zeroed already */
+            qg_put(out + 29, 6, qg_B_nonzero, 48, b->dense, count,
+                   b->out[1] + i * (b->dense ? 48 : 6));
         }
     }
 }
@@ -578,7 +525,7 @@ QG_CLONES static void qg_step_work(qg_batch *b, size_t begin, size_t end)
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
         qg_step_tile(x, u, p, b->dt, next, k1);
         if (b->min_regularity > 0.0) qg_check_margins(b, k1 + 12, i, count);
-        qg_scatter(12, next, count, b->out + i * 12, 12);
+        qg_scatter(12, next, count, b->out[0] + i * 12, 12);
     }
 }
 
@@ -597,7 +544,7 @@ QG_CLONES static void qg_rollout_work(qg_batch *b, size_t begin, size_t end)
         for (int k = 0; k < TILE; ++k) regular[k] = steps + 1;
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
         qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
-        qg_scatter(12, x, count, b->out + i * per_vehicle, per_vehicle);
+        qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
         for (size_t t = 0;; ++t) {
             if (b->min_regularity > 0.0) {
                 qg_regularity_tile(x, margin, qg_large_angles(x));
@@ -613,11 +560,11 @@ QG_CLONES static void qg_rollout_work(qg_batch *b, size_t begin, size_t end)
             qg_gather(4, b->u + i * b->u_stride + t * 4, b->u_stride, count, u);
             qg_step_tile(x, u, p, b->dt, next, k1);
             for (int j = 0; j < 12; ++j) for (int k = 0; k < TILE; ++k) x[j][k] = next[j][k];
-            qg_scatter(12, x, count, b->out + i * per_vehicle + (t + 1) * 12, per_vehicle);
+            qg_scatter(12, x, count, b->out[0] + i * per_vehicle + (t + 1) * 12, per_vehicle);
         }
         for (size_t k = 0; k < count; ++k) {
             b->regular_states[i + k] = regular[k];
-            for (size_t e = (regular[k] + 1) * 12; e < per_vehicle; ++e) b->out[(i + k) * per_vehicle + e] = NAN;
+            for (size_t e = (regular[k] + 1) * 12; e < per_vehicle; ++e) b->out[0][(i + k) * per_vehicle + e] = NAN;
         }
     }
 }

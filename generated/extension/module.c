@@ -422,16 +422,44 @@ static PyArrayObject *take_out(const char *function, PyObject *given, npy_intp n
     return out;
 }
 
-/* f, A, B and their nonzeros: (x, u, p[, min_regularity[, out]]) through a tile kernel, in threads. */
+/* One result of a kernel: which of its functions (the batch's out[slot]) and its shape per point. */
+typedef struct {
+    int slot, rank;
+    npy_intp tail[2];
+} qg_result;
+
+/* The caller's `out` for result r of `count`: `given` itself for one result, an item of the
+ * tuple `given` for two; NULL (a new array) when `given` is None or absent. */
+static int out_item(PyObject *given, int count, int r, PyObject **item)
+{
+    *item = given;
+    if (count == 1 || given == NULL || given == Py_None) return 1;
+    if (!PyTuple_Check(given) || PyTuple_GET_SIZE(given) != count) {
+        if (PyTuple_Check(given)) {
+            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got a tuple of %zd", count,
+                         PyTuple_GET_SIZE(given));
+        } else {
+            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got %.100s", count,
+                         Py_TYPE(given)->tp_name);
+        }
+        return 0;
+    }
+    *item = PyTuple_GET_ITEM(given, r);
+    return 1;
+}
+
+/* f, A, B, their nonzeros and linearize: (x, u, p[, min_regularity[, out]]) through a tile
+ * kernel, in threads; `count` results (a tuple of them when 2). */
 static PyObject *call_kernel(const char *name, const char *signature, qg_work work, size_t grain,
-                             PyObject *const *args, Py_ssize_t nargs, int rank, const npy_intp *tail, int dense)
+                             PyObject *const *args, Py_ssize_t nargs, int count, const qg_result *results, int dense)
 {
     argument in[3] = {
         {"x", 12, NULL, -1},
         {"u", 4, NULL, -1},
         {"p", 8, NULL, -1},
     };
-    PyArrayObject *out = NULL;
+    PyArrayObject *out[2] = {NULL, NULL};
+    PyObject *returned = NULL;
     npy_intp n;
     double min_regularity = 0.0;
     if (!check_count(name, signature, nargs, 3, 5)) return NULL;
@@ -440,33 +468,46 @@ static PyObject *call_kernel(const char *name, const char *signature, qg_work wo
     }
     if (!batch_size(in, 3, &n)) goto done;
     if ((nargs > 3 && !take_min_regularity(args[3], &min_regularity)) || !valid_parameters(&in[2])) goto done;
-    out = take_out(name, nargs > 4 ? args[4] : NULL, n, rank, tail, dense);
-    if (out == NULL) goto done;
+    for (int r = 0; r < count; ++r) {
+        PyObject *given;
+        if (!out_item(nargs > 4 ? args[4] : NULL, count, r, &given)) goto done;
+        out[r] = take_out(name, given, n, results[r].rank, results[r].tail, dense);
+        if (out[r] == NULL) goto done;
+    }
     {
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], 4), stride(&in[2], 8), 0, 0.0,
-                          min_regularity, (double *)PyArray_DATA(out), NULL, dense, SIZE_MAX, 0.0};
+                          min_regularity, {NULL, NULL}, NULL, dense, SIZE_MAX, 0.0};
+        for (int r = 0; r < count; ++r) batch.out[results[r].slot] = (double *)PyArray_DATA(out[r]);
         PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
         run_parallel(work, &batch, n < 0 ? 1 : (size_t)n, grain);
         if (state != NULL) PyEval_RestoreThread(state);
         if (batch.singular != SIZE_MAX) {
             raise_singular(name, in[0].n < 0 ? -1 : (npy_intp)batch.singular, -1, batch.margin, min_regularity, 0, 0.0, NULL);
-            Py_CLEAR(out);
+            goto done;
         }
     }
+    returned = count == 1 ? (PyObject *)out[0] : PyTuple_Pack(2, (PyObject *)out[0], (PyObject *)out[1]);
+    if (count == 1) out[0] = NULL;
 done:
+    Py_XDECREF(out[0]);
+    Py_XDECREF(out[1]);
     release(in, 3);
-    return (PyObject *)out;
+    return returned;
 }
+
+/* The functions of the tile kernels: f, A and B, A's and B's nonzeros, and both at once. */
 
 PyDoc_STRVAR(doc_f, "f(x, u, p, min_regularity=0, out=None)\n--\n\nstate derivative ẋ = f(x, u, p), notes 1.4. Returns xdot, shape (12,) per point.");
 
 static PyObject *py_f(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const npy_intp tail[] = {12};
-    return call_kernel("f", "(x, u, p, min_regularity=0, out=None)", qg_f_work, 16384, args, nargs,
-                       1, tail, 0);
+    static const qg_result results[] = {
+        {0, 1, {12}},
+    };
+    return call_kernel("f", "(x, u, p, min_regularity=0, out=None)", qg_f_work, 16384, args,
+                       nargs, 1, results, 0);
 }
 
 PyDoc_STRVAR(doc_A, "A(x, u, p, min_regularity=0, out=None)\n--\n\nA = ∂f/∂x at (x, u, p), notes 1.5. Returns A, shape (12, 12) per point.");
@@ -474,9 +515,11 @@ PyDoc_STRVAR(doc_A, "A(x, u, p, min_regularity=0, out=None)\n--\n\nA = ∂f/∂x
 static PyObject *py_A(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const npy_intp tail[] = {12, 12};
-    return call_kernel("A", "(x, u, p, min_regularity=0, out=None)", qg_A_work, 4096, args, nargs,
-                       2, tail, 1);
+    static const qg_result results[] = {
+        {0, 2, {12, 12}},
+    };
+    return call_kernel("A", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 4096, args,
+                       nargs, 1, results, 1);
 }
 
 PyDoc_STRVAR(doc_A_nonzeros, "A_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe 29 entries of A that are not identically zero, in the order of A_sparsity. Shape (29,) per point.");
@@ -484,8 +527,11 @@ PyDoc_STRVAR(doc_A_nonzeros, "A_nonzeros(x, u, p, min_regularity=0, out=None)\n-
 static PyObject *py_A_nonzeros(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const npy_intp tail[] = {29};
-    return call_kernel("A_nonzeros", "(x, u, p, min_regularity=0, out=None)", qg_A_work, 8192, args, nargs, 1, tail, 0);
+    static const qg_result results[] = {
+        {0, 1, {29}},
+    };
+    return call_kernel("A_nonzeros", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 8192, args,
+                       nargs, 1, results, 0);
 }
 
 PyDoc_STRVAR(doc_B, "B(x, u, p, min_regularity=0, out=None)\n--\n\nB = ∂f/∂u at (x, u, p), notes 1.5. Returns B, shape (12, 4) per point.");
@@ -493,9 +539,11 @@ PyDoc_STRVAR(doc_B, "B(x, u, p, min_regularity=0, out=None)\n--\n\nB = ∂f/∂u
 static PyObject *py_B(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const npy_intp tail[] = {12, 4};
-    return call_kernel("B", "(x, u, p, min_regularity=0, out=None)", qg_B_work, 4096, args, nargs,
-                       2, tail, 1);
+    static const qg_result results[] = {
+        {1, 2, {12, 4}},
+    };
+    return call_kernel("B", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 4096, args,
+                       nargs, 1, results, 1);
 }
 
 PyDoc_STRVAR(doc_B_nonzeros, "B_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe 6 entries of B that are not identically zero, in the order of B_sparsity. Shape (6,) per point.");
@@ -503,8 +551,37 @@ PyDoc_STRVAR(doc_B_nonzeros, "B_nonzeros(x, u, p, min_regularity=0, out=None)\n-
 static PyObject *py_B_nonzeros(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const npy_intp tail[] = {6};
-    return call_kernel("B_nonzeros", "(x, u, p, min_regularity=0, out=None)", qg_B_work, 8192, args, nargs, 1, tail, 0);
+    static const qg_result results[] = {
+        {1, 1, {6}},
+    };
+    return call_kernel("B_nonzeros", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 8192, args,
+                       nargs, 1, results, 0);
+}
+
+PyDoc_STRVAR(doc_linearize, "linearize(x, u, p, min_regularity=0, out=None)\n--\n\nA and B in one pass. Returns a tuple of them, shapes (12, 12) and (12, 4) per point.");
+
+static PyObject *py_linearize(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const qg_result results[] = {
+        {0, 2, {12, 12}},
+        {1, 2, {12, 4}},
+    };
+    return call_kernel("linearize", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 4096, args,
+                       nargs, 2, results, 1);
+}
+
+PyDoc_STRVAR(doc_linearize_nonzeros, "linearize_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe nonzero entries of A and B in one pass, in the order of their sparsity. Returns a tuple of them, shapes (29,) and (6,) per point.");
+
+static PyObject *py_linearize_nonzeros(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const qg_result results[] = {
+        {0, 1, {29}},
+        {1, 1, {6}},
+    };
+    return call_kernel("linearize_nonzeros", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 8192, args,
+                       nargs, 2, results, 0);
 }
 
 PyDoc_STRVAR(doc_inputs_from_rotor_speeds, "inputs_from_rotor_speeds(sigma, p)\n--\n\nu = W σ², notes 1.3. Returns u, shape (4,) per point.");
@@ -680,7 +757,7 @@ static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     {
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], 4), stride(&in[2], 8), 0, dt,
-                          min_regularity, (double *)PyArray_DATA(out), NULL, 0, SIZE_MAX, 0.0};
+                          min_regularity, {(double *)PyArray_DATA(out), NULL}, NULL, 0, SIZE_MAX, 0.0};
         PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
         run_parallel(qg_step_work, &batch, n < 0 ? 1 : (size_t)n, 4096);
         if (state != NULL) PyEval_RestoreThread(state);
@@ -726,7 +803,7 @@ static PyObject *py_rollout(PyObject *self, PyObject *const *args, Py_ssize_t na
         }
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], (size_t)steps * 4), stride(&in[2], 8),
-                          (size_t)steps, dt, min_regularity, (double *)PyArray_DATA(out), regular_states, 0, SIZE_MAX, 0.0};
+                          (size_t)steps, dt, min_regularity, {(double *)PyArray_DATA(out), NULL}, regular_states, 0, SIZE_MAX, 0.0};
         PyThreadState *state = (size_t)vehicles * (size_t)steps >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
         run_parallel(qg_rollout_work, &batch, vehicles, steps > 0 ? 4096 / (size_t)steps + TILE : 4096);
         if (state != NULL) PyEval_RestoreThread(state);
@@ -755,14 +832,16 @@ done:
 static PyMethodDef methods[] = {
     {"f", (PyCFunction)(void (*)(void))py_f, METH_FASTCALL, doc_f},
     {"A", (PyCFunction)(void (*)(void))py_A, METH_FASTCALL, doc_A},
-    {"A_nonzeros", (PyCFunction)(void (*)(void))py_A_nonzeros, METH_FASTCALL, doc_A_nonzeros},
     {"B", (PyCFunction)(void (*)(void))py_B, METH_FASTCALL, doc_B},
-    {"B_nonzeros", (PyCFunction)(void (*)(void))py_B_nonzeros, METH_FASTCALL, doc_B_nonzeros},
     {"inputs_from_rotor_speeds", (PyCFunction)(void (*)(void))py_inputs_from_rotor_speeds, METH_FASTCALL, doc_inputs_from_rotor_speeds},
     {"rotor_speed_squares_from_inputs", (PyCFunction)(void (*)(void))py_rotor_speed_squares_from_inputs, METH_FASTCALL, doc_rotor_speed_squares_from_inputs},
     {"rotor_speeds_from_inputs", (PyCFunction)(void (*)(void))py_rotor_speeds_from_inputs, METH_FASTCALL, doc_rotor_speeds_from_inputs},
     {"hover_input", (PyCFunction)(void (*)(void))py_hover_input, METH_FASTCALL, doc_hover_input},
     {"regularity", (PyCFunction)(void (*)(void))py_regularity, METH_FASTCALL, doc_regularity},
+    {"A_nonzeros", (PyCFunction)(void (*)(void))py_A_nonzeros, METH_FASTCALL, doc_A_nonzeros},
+    {"B_nonzeros", (PyCFunction)(void (*)(void))py_B_nonzeros, METH_FASTCALL, doc_B_nonzeros},
+    {"linearize", (PyCFunction)(void (*)(void))py_linearize, METH_FASTCALL, doc_linearize},
+    {"linearize_nonzeros", (PyCFunction)(void (*)(void))py_linearize_nonzeros, METH_FASTCALL, doc_linearize_nonzeros},
     {"threads", (PyCFunction)(void (*)(void))py_threads, METH_FASTCALL, doc_threads},
     {"step", (PyCFunction)(void (*)(void))py_step, METH_FASTCALL, doc_step},
     {"rollout", (PyCFunction)(void (*)(void))py_rollout, METH_FASTCALL, doc_rollout},

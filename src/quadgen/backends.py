@@ -47,7 +47,8 @@ def sparsity() -> Mapping[str, tuple[tuple[int, ...], tuple[int, ...]]]:
 
 def extension() -> Backend:
     module = import_module("quadgen._ext")
-    names = (*generated("numpy").SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros")
+    names = (*generated("numpy").SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros", "linearize",
+             "linearize_nonzeros")
     return {name: getattr(module, name) for name in names if hasattr(module, name)}
 
 
@@ -121,6 +122,17 @@ def _take_out(given, shape):
     return given
 
 
+def _out_items(given, count: int) -> list:
+    """The caller's `out` for each of `count` results: itself for one, the items of a tuple for
+    several (the extension's rule and words)."""
+    if count == 1 or given is None:
+        return [given] * count
+    if not isinstance(given, tuple) or len(given) != count:
+        got = f"a tuple of {len(given)}" if isinstance(given, tuple) else type_name(given)
+        raise TypeError(f"out: expected a tuple of {count} float64 arrays, got {got}")
+    return list(given)
+
+
 def _into(out, result):
     if out is None:
         return result
@@ -141,10 +153,12 @@ def _check_count(function: str, signature: str, args, low: int, high: int) -> No
         raise TypeError(f"{function}{signature} takes {counts} arguments, got {len(args)}")
 
 
-def _checked(name, signature, rules: _Rules, evaluate):
+def _checked(name, signature, rules: _Rules, evaluate, results: int = 1):
     """Wrap `evaluate(n, arrays)` with the argument, parameter and singularity rules; functions of
-    x also take min_regularity and out."""
+    x also take min_regularity and out. With several `results`, the signature holds the shape of
+    each, `evaluate` returns a tuple and `out` is a tuple."""
     groups, shape = signature
+    shapes = [shape] if results == 1 else list(shape)
     guarded = "x" in groups and rules.singularity is not None and name != rules.singularity[0]
     text = f"({', '.join(groups)}{', min_regularity=0, out=None' if guarded else ''})"
 
@@ -156,12 +170,15 @@ def _checked(name, signature, rules: _Rules, evaluate):
         limit = _min_regularity(args[len(groups)]) if len(args) > len(groups) else 0.0
         if "p" in arrays:
             rules.check_parameters(arrays["p"])
-        out = _take_out(args[len(groups) + 1] if len(args) > len(groups) + 1 else None,
-                        shape if n < 0 else (n, *shape))
+        given = _out_items(args[len(groups) + 1] if len(args) > len(groups) + 1 else None, results)
+        outs = [_take_out(item, each if n < 0 else (n, *each)) for item, each in zip(given, shapes)]
         if guarded and (error := rules.singular(name, arrays["x"], limit)):
             raise error
         with _naming_memory_errors(name):
-            return _into(out, evaluate(n, [a for _, a, _ in taken]))
+            value = evaluate(n, [a for _, a, _ in taken])
+        if results == 1:
+            return _into(outs[0], value)
+        return tuple(_into(out, v) for out, v in zip(outs, value))
 
     return call
 
@@ -218,6 +235,25 @@ def _dynamics(rules: _Rules, f_step, f_rollout):
     return step, rollout
 
 
+def _linearize(module, rules: _Rules, evaluate) -> Backend:
+    """linearize and linearize_nonzeros, (A, B) from one call, from `evaluate(name, n, arrays)`
+    of each matrix function (the extension computes both in one pass)."""
+    names = ("A", "B")
+    groups = module.SIGNATURES["A"][0]
+    dense = tuple(module.SIGNATURES[name][1] for name in names)
+    packed = tuple((len(module.SPARSITY[name][0]),) for name in names)
+
+    def both(n, arrays):
+        return tuple(evaluate(name, n, arrays) for name in names)
+
+    def nonzeros(n, arrays):
+        return tuple(matrix[..., rows, cols] for matrix, (rows, cols) in
+                     zip(both(n, arrays), (module.SPARSITY[name] for name in names)))
+
+    return {"linearize": _checked("linearize", (groups, dense), rules, both, results=2),
+            "linearize_nonzeros": _checked("linearize_nonzeros", (groups, packed), rules, nonzeros, results=2)}
+
+
 def numpy() -> Backend:
     module = generated("numpy")
     rules = _Rules(module, getattr(module, module.REGULARITY[0]) if module.REGULARITY else None)
@@ -225,6 +261,8 @@ def numpy() -> Backend:
         name: _checked(name, signature, rules, lambda n, arrays, fn=getattr(module, name): fn(*arrays))
         for name, signature in module.SIGNATURES.items()
     }
+
+    backend.update(_linearize(module, rules, lambda name, n, arrays: getattr(module, name)(*arrays)))
 
     def rollout(n, x0, U, p, dt):
         steps = U.shape[-2]
@@ -267,6 +305,8 @@ def casadi() -> Backend:
                        evaluate(F, shape, n, columns(*arrays)))
         for name, signature in module.SIGNATURES.items()
     }
+    backend.update(_linearize(module, rules, lambda name, n, arrays: evaluate(
+        functions[name], module.SIGNATURES[name][1], n, columns(*arrays))))
     rollout_of = functools.lru_cache(maxsize=8)(module.rollout)
 
     def rollout(n, x0, U, p, dt):

@@ -4,6 +4,7 @@
     p = quadgen.Params.preset("crazyflie")
     xdot = model.f(x, u, p)                     # x (12,) or (N, 12); u (4,) or (N, 4); p Params, (8,) or (N, 8)
     A, B = model.A(x, u, p), model.B(x, u, p)   # (12, 12), (12, 4), batched with a leading N
+    A, B = model.linearize(x, u, p)             # the same from one pass; nonzeros=True: entries only
     x1 = model.step(x, u, dt, p)                # one RK4 step
     X = model.rollout(x0, U, dt, p)             # U (T, 4) or (N, T, 4) -> (T + 1, 12) or (N, T + 1, 12)
     u = model.inputs_from_rotor_speeds(sigma, p)
@@ -70,6 +71,13 @@ class Dynamics:
     def step(self, x, u, dt, p, out=None):
         """One classical Runge-Kutta (RK4) step of size dt, u held constant; `out` may be x."""
         return self._functions["step"](x, u, dt, _p(p), self.min_regularity, out)
+
+    def linearize(self, x, u, p, nonzeros: bool = False, out=None):
+        """(A, B) at (x, u, p) from one pass over the points (notes 1.5); with nonzeros=True, the
+        entries of each at A_sparsity and B_sparsity. `out`: a tuple of two float64 arrays of the
+        results' shapes to write into."""
+        name = "linearize_nonzeros" if nonzeros else "linearize"
+        return self._functions[name](x, u, _p(p), self.min_regularity, out)
 
     def A_nonzeros(self, x, u, p):
         """The entries of A that are not identically zero, at `A_sparsity` (rows, columns)."""

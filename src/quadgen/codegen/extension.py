@@ -19,7 +19,10 @@ from quadgen.model import Model
 from quadgen.render import render
 
 TEMPLATES = (("extension/module.c.jinja", "extension/module.c"), ("extension/kernels.h.jinja", "extension/kernels.h"))
-KERNELS = ("f", "A", "B")
+# The tile kernels and the functions each computes in its one pass. A and B share one (one
+# gather, one set of sines and cosines), which A, B, their nonzeros and linearize all run, so
+# that each of them gives the same bits as the others.
+KERNELS = {"f": ("f",), "AB": ("A", "B")}
 
 
 class KernelPrinter(CPrinter):
@@ -47,6 +50,7 @@ def kernel_context(code: StraightLine, dense: bool = False) -> dict:
     return {
         "name": code.function.name,
         "size": code.size,
+        "args": [a.name for a in code.arguments],
         "unpack": [(s.name, a.name, i) for a in code.arguments for i, s in code.used(a)],
         "unused": [a.name for a in code.arguments if not code.used(a)],
         "angles": [a.name for a in angles],
@@ -57,31 +61,88 @@ def kernel_context(code: StraightLine, dense: bool = False) -> dict:
     }
 
 
-def guarded(model: Model, name: str) -> StraightLine:
-    """`name` with the model's regularity appended as extra entries, in one CSE pass: a kernel then
-    gets its margins from the sines and cosines it computes anyway (f's cos θ2 is the margin)."""
-    function = model.function(name)
-    margins = model.function(model.regularity).expr
-    joined = sp.Matrix([*function.expr, *margins])
-    return straight_line(model, dataclasses.replace(function, expr=joined))
+def joined(model: Model, name: str, parts: tuple[str, ...]) -> StraightLine:
+    """The functions `parts` as one kernel `name`, their entries one after the other, with the
+    model's regularity appended, in one CSE pass: a kernel then gets its margins from the sines
+    and cosines it computes anyway (f's cos θ2 is the margin)."""
+    functions = [model.function(part) for part in parts]
+    entries = [e for function in functions for e in function.expr]
+    if model.regularity:
+        entries += list(model.function(model.regularity).expr)
+    return straight_line(model, dataclasses.replace(functions[0], name=name, expr=sp.Matrix(entries)))
+
+
+def kernel_parts(model: Model, kernel: dict, parts: tuple[str, ...]) -> list[dict]:
+    """Where each function's nonzero entries are among a joined kernel's rows, and their flat
+    (row-major) indices in that function's matrix."""
+    placed, row, offset = [], 0, 0
+    for part in parts:
+        expr = model.function(part).expr
+        size = expr.rows * expr.cols
+        indices = [index - offset for index, _ in kernel["nonzeros"] if offset <= index < offset + size]
+        placed.append({"name": part, "size": size, "row": row, "nonzero": indices})
+        row, offset = row + len(indices), offset + size
+    return placed
+
+
+def _shape(dims) -> str:
+    return "(" + ", ".join(map(str, dims)) + ("," if len(dims) == 1 else "") + ")"
+
+
+def kernel_functions(model: Model, kernels: dict) -> list[dict]:
+    """The module's functions that run a tile kernel: each function of a kernel, dense, and for a
+    matrix its nonzeros too; and for a kernel of several functions all of them at once
+    (`linearize`: A and B), dense and as nonzeros."""
+    entries = []
+    for name, kernel in kernels.items():
+        if "parts" not in kernel:
+            continue
+        dense_results, packed_results = [], []
+        for slot, part in enumerate(kernel["parts"]):
+            function = model.function(part["name"])
+            rows, cols = function.expr.shape
+            dense = cols > 1
+            tail = (rows, cols) if dense else (rows,)
+            entries.append({"name": part["name"], "kernel": name, "dense": dense, "grain": 4096 if dense else 16384,
+                            "doc": f"{function.doc}. Returns {function.output}, shape {_shape(tail)} per point.",
+                            "results": [{"slot": slot, "tail": tail}]})
+            dense_results.append({"slot": slot, "tail": tail})
+            if dense:
+                count = len(part["nonzero"])
+                entries.append({"name": f"{part['name']}_nonzeros", "kernel": name, "dense": False, "grain": 8192,
+                                "doc": f"The {count} entries of {part['name']} that are not identically zero, in the "
+                                       f"order of {part['name']}_sparsity. Shape ({count},) per point.",
+                                "results": [{"slot": slot, "tail": (count,)}]})
+                packed_results.append({"slot": slot, "tail": (count,)})
+        if len(kernel["parts"]) == 2 and len(packed_results) == 2:
+            both = " and ".join(part["name"] for part in kernel["parts"])
+            entries.append({"name": "linearize", "kernel": name, "dense": True, "grain": 4096,
+                            "doc": f"{both} in one pass. Returns a tuple of them, shapes "
+                                   + " and ".join(_shape(r["tail"]) for r in dense_results) + " per point.",
+                            "results": dense_results})
+            entries.append({"name": "linearize_nonzeros", "kernel": name, "dense": False, "grain": 8192,
+                            "doc": f"The nonzero entries of {both} in one pass, in the order of their sparsity. "
+                                   "Returns a tuple of them, shapes "
+                                   + " and ".join(_shape(r["tail"]) for r in packed_results) + " per point.",
+                            "results": packed_results})
+    return entries
 
 
 def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
     shared = context(model, CPrinter(), code)
     kernels = {}
-    for name in KERNELS:
-        function = model.function(name)
-        joined = guarded(model, name) if model.regularity else code[name]
-        context_ = kernel_context(joined, dense=name == "f")
-        size = function.expr.rows * function.expr.cols
-        context_.update(size=size, outputs=[(row, index) for row, (index, _) in enumerate(context_["nonzeros"])
-                                            if index < size])
-        context_["margin_row"] = len(context_["outputs"])
-        kernels[name] = context_
+    for name, parts in KERNELS.items():
+        kernel = kernel_context(joined(model, name, parts), dense=name == "f")
+        kernel["parts"] = kernel_parts(model, kernel, parts)
+        kernel["size"] = sum(part["size"] for part in kernel["parts"])
+        kernel["margin_row"] = sum(len(part["nonzero"]) for part in kernel["parts"])
+        kernels[name] = kernel
     if model.regularity:
         kernels[model.regularity] = kernel_context(code[model.regularity])
+    entries = kernel_functions(model, kernels)
+    names = [*(fn["name"] for fn in shared["functions"]), *(e["name"] for e in entries)]
     return {
-        path: render(template, header=header_lines(model, f"templates/{template}"), kernels=kernels, fast=KERNELS,
-                     **shared)
+        path: render(template, header=header_lines(model, f"templates/{template}"), kernels=kernels,
+                     kernel_functions=entries, method_names=list(dict.fromkeys(names)), **shared)
         for template, path in TEMPLATES
     }
