@@ -17,7 +17,7 @@ from pathlib import Path
 import sympy as sp
 
 from quadgen.check import Claim
-from quadgen.latex import aligned_equations, environment_body, normalized_name, parse, parse_matrix
+from quadgen.latex import aligned_equations, environment_body, matrix_cells, normalized_name, parse, parse_matrix
 from quadgen.linearize import deviation
 from quadgen.model import Model
 
@@ -182,6 +182,15 @@ def claims(model: Model) -> list[Claim]:
         Claim("A_hover_yaw", "1.5, A at hover with any yaw θ1 (the notes' A, gravity block turned by Rz(θ1))",
               A, rotated_by_yaw(A_level, yaw)),
     ]
+
+
+def latex_pieces() -> list[str]:
+    """Every piece of LaTeX that `claims` parses (right sides, matrix cells), found without a
+    model, so that they can be parsed ahead while the model is derived."""
+    pieces = [right_side(text) for text in (TAU_X, TAU_Y, TAU_Z, THRUST)]
+    pieces += [cell for text in (W, R01, F_ROTORS, A, B) for row in matrix_cells(text) for cell in row]
+    pieces += [rhs for text in (EQUATIONS_OF_MOTION, LINEAR_EQUATIONS) for _, rhs in aligned_equations(text)]
+    return pieces
 
 
 def errata() -> list[dict]:

@@ -56,8 +56,9 @@ def test_generate_prints_a_line_per_step_with_its_time(tmp_path, capsys):
     assert main(["generate", "--out", str(tmp_path / "g")]) == 0
     lines = capsys.readouterr().out.splitlines()
     steps = [line for line in lines if line.endswith(" s")]
-    assert [line.split()[0] for line in steps] == ["derive", "read", "check", "render", "common-subexpression",
-                                                   *["generate"] * len(CODE_TARGETS), "write"]
+    # the code is generated while another process parses the notes; the report shows the verdicts
+    assert [line.split()[0] for line in steps] == ["derive", "common-subexpression", *["generate"] * len(CODE_TARGETS),
+                                                   "read", "check", "render", "write"]
     assert lines[len(steps)].startswith(f"{tmp_path / 'g'}/: ")
 
 

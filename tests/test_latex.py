@@ -89,3 +89,27 @@ def test_left_sides_must_follow_the_state_order(model, table):
     swapped = notes.EQUATIONS_OF_MOTION.replace(r"\dot{q}_1", r"\dot{q}_9", 1)
     with pytest.raises(ValueError, match="state order"):
         notes.parse_equations(swapped, table, "1.4", model.names("x"))
+
+
+def test_reading_ahead_parses_every_piece_the_claims_read(model, tmp_path, monkeypatch):
+    """The pieces `latex_pieces` lists, parsed in a second process into an empty cache, are all
+    that `claims` parses: afterwards it calls the parser not once, and gets the same claims."""
+    import quadgen.latex as latex
+    import sympy.parsing.latex as sympy_latex
+
+    expected = notes.claims(model)
+    monkeypatch.setattr(latex, "CACHE", tmp_path / "parses.json")
+    latex._disk.cache_clear()
+    latex._parse_cached.cache_clear()
+    wait = latex.read_ahead(notes.latex_pieces())
+    wait()
+    assert (tmp_path / "parses.json").exists()  # written by the other process
+    calls = []
+    monkeypatch.setattr(sympy_latex, "parse_latex", lambda *args, **kwargs: calls.append(args))
+    try:
+        claims = notes.claims(model)
+    finally:
+        latex._disk.cache_clear()
+        latex._parse_cached.cache_clear()
+    assert calls == []
+    assert [(c.key, c.published) for c in claims] == [(c.key, c.published) for c in expected]

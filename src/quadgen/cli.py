@@ -2,7 +2,8 @@
 simulate and explore.
 
 The model and the reference are parameters ("module:function" and a module with `claims(model)`
-and `errata()`), so another vehicle's derivation goes through the same toolchain. Each step prints
+and `errata()`, and optionally `latex_pieces()` to parse ahead), so another vehicle's derivation
+goes through the same toolchain. Each step prints
 one line with its time. Nothing is written unless derivation and check succeed, and writing swaps a
 complete new tree in (see `quadgen.files`).
 """
@@ -55,30 +56,20 @@ def load_model(spec: str) -> Model:
     return model
 
 
-def derive_and_check(model_spec: str, notes_spec: str):
+def derive_and_check(model_spec: str, notes_spec: str, targets=()):
+    """Derive, generate the code of `targets` in memory, and compare the derivation with the notes
+    (whose LaTeX a second process parses meanwhile); the report comes last, as it shows the
+    verdicts. Nothing is written here."""
+    from quadgen import codegen
+    from quadgen.latex import read_ahead
+    from quadgen.report import report
+
+    notes = _import(notes_spec)
+    parsed = read_ahead(notes.latex_pieces() if hasattr(notes, "latex_pieces") else [])
     with step(f"derive ({model_spec})"):
         model = load_model(model_spec)
     names.validate(model)
-    notes = _import(notes_spec)
-    with step(f"read the notes ({notes_spec})"):
-        try:
-            claims = notes.claims(model)
-        except ValueError as error:  # LaTeX that does not parse, or a model the notes do not describe
-            raise SystemExit(f"quadgen: cannot compare {model_spec} with {notes_spec}: {error}") from None
-    with step(f"check {len(claims)} results against the notes"):
-        verdicts = require(model, claims)
-    return model, notes, verdicts
-
-
-def render(model, notes, verdicts, targets) -> dict[str, str]:
-    """Every generated file of `targets`, in memory; nothing is written here."""
-    from quadgen import codegen
-    from quadgen.report import report
-
     files: dict[str, str] = {}
-    if "report" in targets:
-        with step("render the derivation report"):
-            files["report/derivation.md"] = report(model, verdicts, notes.errata())
     if set(targets) & set(CODE_TARGETS):
         with step("common-subexpression elimination"):
             code = codegen.straight_lines(model)
@@ -86,19 +77,29 @@ def render(model, notes, verdicts, targets) -> dict[str, str]:
         if target in targets:
             with step(f"generate the {target} target"):
                 files.update(codegen.files(target, model, code))
-    return files
+    with step(f"read the notes ({notes_spec})"):
+        parsed()
+        try:
+            claims = notes.claims(model)
+        except ValueError as error:  # LaTeX that does not parse, or a model the notes do not describe
+            raise SystemExit(f"quadgen: cannot compare {model_spec} with {notes_spec}: {error}") from None
+    with step(f"check {len(claims)} results against the notes"):
+        verdicts = require(model, claims)
+    if "report" in targets:
+        with step("render the derivation report"):
+            files["report/derivation.md"] = report(model, verdicts, notes.errata())
+    return model, files
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Derive, compare with the notes, and check that `--out` holds what the derivation generates."""
     from quadgen.files import read_tree, verify
 
-    model, notes, verdicts = derive_and_check(args.model, args.notes)
+    _, expected = derive_and_check(args.model, args.notes, TARGETS)
     print("every derived result equals the notes'")
     out = Path(args.out)
     problems = verify(out)
     edited = {problem.split(":")[0] for problem in problems}
-    expected = render(model, notes, verdicts, TARGETS)
     present = read_tree(out)
     for path in sorted(set(expected) | set(present)):
         if expected.get(path, "").encode() != present.get(path) and str(out / path) not in edited:
@@ -117,8 +118,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     unknown = set(targets) - set(TARGETS)
     if unknown:
         raise SystemExit(f"quadgen: unknown targets {sorted(unknown)}; known: {', '.join(TARGETS)}")
-    model, notes, verdicts = derive_and_check(args.model, args.notes)
-    files = render(model, notes, verdicts, targets)
+    _, files = derive_and_check(args.model, args.notes, targets)
     with step(f"write {len(files)} files to {args.out}"):
         changed = write_tree(Path(args.out), files, replaced=targets)
     print(f"{args.out}/: {len(changed)} of {len(files)} files changed" + "".join(f"\n  {p}" for p in changed))

@@ -11,7 +11,9 @@ symbols:
 
 The ANTLR parser takes about 25 ms a call and more while it warms up, so parses are remembered on
 disk (`.cache/latex-parses.json` in the checkout, ignored by git) under a key of the text, this
-module's source and the SymPy and ANTLR versions: a changed text or parser is parsed anew.
+module's source and the SymPy and ANTLR versions: a changed text or parser is parsed anew. Where
+nothing is remembered yet (a fresh clone), `read_ahead` parses the texts in a second process
+while this one derives and generates code.
 """
 
 from __future__ import annotations
@@ -20,10 +22,11 @@ import atexit
 import functools
 import hashlib
 import json
+import multiprocessing
 import re
 from importlib import metadata
 from pathlib import Path
-from typing import Mapping
+from typing import Callable, Mapping
 
 import sympy as sp
 from sympy.core.function import AppliedUndef
@@ -82,6 +85,34 @@ def _parse_cached(text: str) -> sp.Basic:
     expr = parse_latex(_CALL_PITFALL.sub(r"\1 \\cdot (", text))
     _remember(text, expr)
     return expr
+
+
+def _parse_into_cache(texts: list[str]) -> None:
+    for text in texts:
+        try:
+            _parse_cached(text)
+        except Exception:  # noqa: BLE001 - the reader parses it again and reports it with its place
+            pass
+    _save()  # a forked process leaves without running atexit
+
+
+def read_ahead(texts: list[str]) -> Callable[[], None]:
+    """Start parsing `texts` (those not remembered yet) into the disk cache in a forked process;
+    return the function that waits for it and makes this process read the cache anew. Where
+    processes cannot be forked, or the cache cannot be written, the texts are parsed when read,
+    as without it."""
+    pending = [t.strip() for t in texts if t.strip() and t.strip() not in _disk()]
+    if not pending or "fork" not in multiprocessing.get_all_start_methods():
+        return lambda: None
+    reader = multiprocessing.get_context("fork").Process(target=_parse_into_cache, args=(pending,), daemon=True)
+    reader.start()
+
+    def wait() -> None:
+        reader.join()
+        _disk.cache_clear()
+        _parse_cached.cache_clear()
+
+    return wait
 
 
 def normalized_name(name: str) -> str:
