@@ -212,21 +212,28 @@ def numba_paths():
             "step": lambda X, U: step(X, U, p, DT)}
 
 
-def threads_side_by_side(call, threads, pairs: int) -> tuple[dict[int, float], float]:
-    """ns per call with 1 and with 2 threads, and the median ratio of the two over `pairs` calls
-    made alternately: the load of a shared machine drifts between two separate medians, but
-    hardly within one pair of calls."""
-    times: dict[int, list[float]] = {1: [], 2: []}
-    call()
-    for _ in range(pairs):
-        for count in (1, 2):
-            threads(count)
-            start = time.perf_counter()
+def in_turn(calls: dict, budget: float, rounds: int) -> tuple[dict, dict]:
+    """ns per call of each of `calls` (name: call), timed in turn over `rounds` rounds; and the
+    median over the rounds of each one's time over the first one's. The load of a shared machine
+    drifts between two separate medians, but hardly within one round."""
+    number = {}
+    for name, call in calls.items():
+        call()
+        start, count = time.perf_counter(), 0
+        while time.perf_counter() - start < budget / 10 or count < 1:
             call()
-            times[count].append((time.perf_counter() - start) * 1e9)
-    threads(0)
-    ratio = statistics.median(one / two for one, two in zip(times[1], times[2]))
-    return {count: statistics.median(values) for count, values in times.items()}, ratio
+            count += 1
+        number[name] = count
+    times: dict = {name: [] for name in calls}
+    for _ in range(rounds):
+        for name, call in calls.items():
+            start = time.perf_counter()
+            for _ in range(number[name]):
+                call()
+            times[name].append((time.perf_counter() - start) / number[name] * 1e9)
+    first = next(iter(calls))
+    ratios = {name: statistics.median(t / f for t, f in zip(times[name], times[first])) for name in calls}
+    return {name: statistics.median(values) for name, values in times.items()}, ratios
 
 
 def machine_limits(n: int, budget: float, repeats: int) -> dict[str, float]:
@@ -332,12 +339,32 @@ def main() -> None:
     agree("CasADi map→C", "A+B nonzeros", nonzeros["CasADi map→C"](), nonzeros["quadgen"]())
     rows.append(("A+B, nonzeros only", len(X),
                  {name: median_ns(run, budget, repeats) / len(X) for name, run in nonzeros.items()}))
-    x1, u1 = X[0].copy(), U[0].copy()
-    out = np.empty(12)
-    rows.append(("f, one point, result into out=", 1, {"quadgen": median_ns(
-        lambda: model.f(x1, u1, P.array, out=out), budget, repeats)}))
+    # With results preallocated, as CasADi's buffers are: quadgen's out= against them, in turn.
+    f_out, step_out = np.empty_like(X), np.empty_like(X)
+    AB_out = (np.empty((len(X), 12, 12)), np.empty((len(X), 12, 4)))
+    casadi_c = paths["CasADi map→C"]
+    for work, mine, theirs in [("f", lambda: model.f(X, U, P.array, out=f_out), lambda: casadi_c["f"](X, U)),
+                               ("A+B", lambda: model.linearize(X, U, P.array, out=AB_out), lambda: casadi_c["A+B"](X, U)),
+                               ("step", lambda: model.step(X, U, DT, P.array, out=step_out),
+                                lambda: casadi_c["step"](X, U))]:
+        times, _ = in_turn({"quadgen": mine, "CasADi map→C": theirs}, budget, repeats)
+        rows.append((f"{work}, results preallocated (out=)", len(X), {k: v / len(X) for k, v in times.items()}))
+    x1, u1, out = X[0].copy(), U[0].copy(), np.empty(12)
+    one, one_ratio = in_turn({"fresh": lambda: model.f(x1, u1, P.array),
+                              "out": lambda: model.f(x1, u1, P.array, out=out)}, budget, repeats)
+    rows.append(("f, one point, a fresh result", 1, {"quadgen": one["fresh"]}))
+    rows.append(("f, one point, result into out=", 1, {"quadgen": one["out"]}))
     X, U = points(sizes[-1])
-    timings, speedup = threads_side_by_side(lambda: model.step(X, U, DT, P.array), ext.threads, 3 if args.tiny else 21)
+
+    def threads(count: int, call):
+        def run():
+            ext.threads(count)
+            call()
+        return run
+
+    step_1e6 = lambda: model.step(X, U, DT, P.array)  # noqa: E731
+    timings, speedup = in_turn({1: threads(1, step_1e6), 2: threads(2, step_1e6)}, budget, 3 if args.tiny else 21)
+    ext.threads(0)
     rows.append(("step, 1 thread", len(X), {"quadgen": timings[1] / len(X)}))
     rows.append(("step, 2 threads", len(X), {"quadgen": timings[2] / len(X)}))
 
@@ -358,8 +385,9 @@ def main() -> None:
     print(table(rows, columns))
     print(f"\nsin+cos: NumPy's vectorized sin and cos of the 3 angles of a state; memory: moving the bytes "
           f"of x and u in and ẋ out at this machine's copy bandwidth. Rollout: {rollout / single:.2f} × the "
-          f"time of single batched steps; 2 threads: {speedup:.2f} × the throughput of one (median of "
-          f"the ratios of calls alternating between 1 and 2 threads).")
+          f"time of single batched steps; 2 threads: {1 / speedup[2]:.2f} × the throughput of one; one "
+          f"point into out=: {one_ratio['out']:.2f} × the time with a fresh result (medians of the ratios "
+          f"of calls made in turn).")
 
 
 if __name__ == "__main__":

@@ -91,6 +91,27 @@ def test_results_do_not_depend_on_the_thread_count():
         ext.threads(0)
 
 
+def test_one_point_alone_gives_the_bits_it_gets_in_a_tile():
+    """A batch of one point runs in one lane, not a tile of repeats: the same arithmetic, so the
+    same bits, for ordinary and huge (libm) angles, in f, A and B, a step and a rollout."""
+    model = quadgen.load()
+    p = quadgen.Params.preset("crazyflie")
+    rng = np.random.default_rng(10)
+    X, U = rng.uniform(-3, 3, (11, 12)), rng.normal(size=(11, 4)) * 0.01 + [0, 0, 0, 0.3]
+    X[:, 7] = rng.uniform(-1.5, 1.5, len(X))
+    X[4, 6], X[9, 8] = 3e7, -2e6  # two lanes beyond qg_sincos's range
+    schedule = np.tile(U[:, None, :], (1, 6, 1))
+    tile = (model.f(X, U, p), *model.linearize(X, U, p), *model.linearize(X, U, p, nonzeros=True),
+            model.step(X, U, 0.01, p), model.rollout(X, schedule, 0.01, p))
+    for i in range(len(X)):
+        alone = (model.f(X[i], U[i], p), *model.linearize(X[i], U[i], p),
+                 *model.linearize(X[i], U[i], p, nonzeros=True), model.step(X[i], U[i], 0.01, p),
+                 model.rollout(X[i], schedule[i], 0.01, p))
+        for in_tile, single in zip(tile, alone):
+            np.testing.assert_array_equal(single, in_tile[i])
+        np.testing.assert_array_equal(model.f(X[i:i + 1], U[i:i + 1], p)[0], tile[0][i])  # (1, 12) too
+
+
 def test_kernels_equal_the_portable_c_library():
     # The C library is scalar and uses libm's sin and cos; the kernels agree to rounding.
     model = quadgen.load()

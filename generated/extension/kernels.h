@@ -30,7 +30,7 @@
 #define QG_CLONES
 #endif
 
-/* Angles beyond this use libm for their whole tile: the reduction below is exact only while
+/* A lane with an angle beyond this uses libm: the reduction below is exact only while
  * |a| / (π/2) < 2^20. */
 #define QG_SINCOS_LIMIT 1.0e6
 
@@ -93,18 +93,19 @@ QG_INLINE void qg_scatter(size_t width, double tile[][TILE], size_t count, doubl
     }
 }
 
-/* Whether any lane has an angle too large for qg_sincos (or NaN, which libm handles alike). */
-QG_INLINE int qg_large(double angle[TILE])
+/* Whether any of the first `lanes` lanes has an angle too large for qg_sincos (or NaN, which
+ * libm handles alike). */
+QG_INLINE int qg_large(double angle[TILE], int lanes)
 {
     int large = 0;
-    for (int k = 0; k < TILE; ++k) large |= !(fabs(angle[k]) <= QG_SINCOS_LIMIT);
+    for (int k = 0; k < lanes; ++k) large |= !(fabs(angle[k]) <= QG_SINCOS_LIMIT);
     return large;
 }
 
 /* f on a tile: rows 0 to 11 hold the entries of f, then the 1 margins of the regularity. */
-QG_INLINE void qg_f_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact)
+QG_INLINE void qg_f_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact, int lanes)
 {
-    for (int k = 0; k < TILE; ++k) {
+    for (int k = 0; k < lanes; ++k) {
         const double v1 = x[3][k];
         const double v2 = x[4][k];
         const double v3 = x[5][k];
@@ -153,8 +154,8 @@ QG_INLINE void qg_f_tile(double x[][TILE], double u[][TILE], double p[][TILE], d
         out[11][k] = (J1*t9 - J2*t9 + u3)/J3;
         out[12][k] = cos_theta2;
     }
-    if (exact) { /* a lane with a huge angle: recompute the tile with libm's sin and cos */
-        for (int k = 0; k < TILE; ++k) {
+    if (exact) { /* a lane with a huge angle: recompute it with libm's sin and cos */
+        for (int k = 0; k < lanes; ++k) {
             const double v1 = x[3][k];
             const double v2 = x[4][k];
             const double v3 = x[5][k];
@@ -173,6 +174,8 @@ QG_INLINE void qg_f_tile(double x[][TILE], double u[][TILE], double p[][TILE], d
             const double J1 = p[5][k];
             const double J2 = p[6][k];
             const double J3 = p[7][k];
+            /* only a lane with a huge angle is recomputed: a point's result never depends on its tile */
+            if (fabs(theta1) <= QG_SINCOS_LIMIT && fabs(theta2) <= QG_SINCOS_LIMIT && fabs(theta3) <= QG_SINCOS_LIMIT) continue;
             const double cos_theta1 = cos(theta1);
             const double sin_theta1 = sin(theta1);
             const double cos_theta2 = cos(theta2);
@@ -207,9 +210,9 @@ QG_INLINE void qg_f_tile(double x[][TILE], double u[][TILE], double p[][TILE], d
 }
 
 /* A and B on a tile: rows 0 to 28 hold the nonzero entries of A, rows 29 to 34 hold the nonzero entries of B, then the 1 margins of the regularity. */
-QG_INLINE void qg_AB_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact)
+QG_INLINE void qg_AB_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact, int lanes)
 {
-    for (int k = 0; k < TILE; ++k) {
+    for (int k = 0; k < lanes; ++k) {
         const double theta1 = x[6][k];
         const double theta2 = x[7][k];
         const double theta3 = x[8][k];
@@ -292,8 +295,8 @@ QG_INLINE void qg_AB_tile(double x[][TILE], double u[][TILE], double p[][TILE], 
         out[34][k] = t26;
         out[35][k] = cos_theta2;
     }
-    if (exact) { /* a lane with a huge angle: recompute the tile with libm's sin and cos */
-        for (int k = 0; k < TILE; ++k) {
+    if (exact) { /* a lane with a huge angle: recompute it with libm's sin and cos */
+        for (int k = 0; k < lanes; ++k) {
             const double theta1 = x[6][k];
             const double theta2 = x[7][k];
             const double theta3 = x[8][k];
@@ -305,6 +308,8 @@ QG_INLINE void qg_AB_tile(double x[][TILE], double u[][TILE], double p[][TILE], 
             const double J1 = p[5][k];
             const double J2 = p[6][k];
             const double J3 = p[7][k];
+            /* only a lane with a huge angle is recomputed: a point's result never depends on its tile */
+            if (fabs(theta1) <= QG_SINCOS_LIMIT && fabs(theta2) <= QG_SINCOS_LIMIT && fabs(theta3) <= QG_SINCOS_LIMIT) continue;
             const double cos_theta1 = cos(theta1);
             const double sin_theta1 = sin(theta1);
             const double cos_theta2 = cos(theta2);
@@ -386,17 +391,19 @@ static const size_t qg_A_nonzero[] = {3, 16, 29, 42, 43, 44, 54, 55, 56, 67, 68,
 static const size_t qg_B_nonzero[] = {15, 19, 23, 36, 41, 46};
 
 /* regularity on a tile: out[j] holds its j-th entry. */
-QG_INLINE void qg_regularity_tile(double x[][TILE], double out[][TILE], int exact)
+QG_INLINE void qg_regularity_tile(double x[][TILE], double out[][TILE], int exact, int lanes)
 {
-    for (int k = 0; k < TILE; ++k) {
+    for (int k = 0; k < lanes; ++k) {
         const double theta2 = x[7][k];
         double sin_theta2, cos_theta2;
         qg_sincos(theta2, &sin_theta2, &cos_theta2);
         out[0][k] = cos_theta2;
     }
-    if (exact) { /* a lane with a huge angle: recompute the tile with libm's sin and cos */
-        for (int k = 0; k < TILE; ++k) {
+    if (exact) { /* a lane with a huge angle: recompute it with libm's sin and cos */
+        for (int k = 0; k < lanes; ++k) {
             const double theta2 = x[7][k];
+            /* only a lane with a huge angle is recomputed: a point's result never depends on its tile */
+            if (fabs(theta2) <= QG_SINCOS_LIMIT) continue;
             const double cos_theta2 = cos(theta2);
             out[0][k] = cos_theta2;
         }
@@ -415,10 +422,10 @@ typedef struct {
     double margin;         /* out: its regularity */
 } qg_batch;
 
-/* The angles of x's tile that f, A and B take the sine and cosine of. */
-QG_INLINE int qg_large_angles(double x[][TILE])
+/* Whether an angle of x's tile that f, A and B take the sine and cosine of is too large. */
+QG_INLINE int qg_large_angles(double x[][TILE], int lanes)
 {
-    return qg_large(x[6]) | qg_large(x[7]) | qg_large(x[8]);
+    return qg_large(x[6], lanes) | qg_large(x[7], lanes) | qg_large(x[8], lanes);
 }
 
 /* Record the batch's first point (from `first`) whose |cos_theta2| < min_regularity, from
@@ -435,7 +442,9 @@ QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first
     }
 }
 
-/* How many points of the tile from i are real, not repeats of the last. */
+/* How many points of the tile from i are real, not repeats of the last. A batch of one point is
+ * computed in one lane (each kernel body is compiled for 1 and for TILE lanes): the same
+ * arithmetic, so the same bits, without the work of seven repeats. */
 #define QG_COUNT(i, end) ((end) - (i) < TILE ? (end) - (i) : TILE)
 
 /* Rows of a tile into a batch's results: packed (the nonzeros alone, `count_rows` per point), or
@@ -452,7 +461,7 @@ QG_INLINE void qg_put(double rows[][TILE], size_t count_rows, const size_t *inde
     }
 }
 
-QG_CLONES static void qg_f_work(qg_batch *b, size_t begin, size_t end)
+QG_INLINE void qg_f_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], out[13][TILE];
     /* A point shared by the whole batch is put in its tile once. */
@@ -463,13 +472,22 @@ QG_CLONES static void qg_f_work(qg_batch *b, size_t begin, size_t end)
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u);
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
-        qg_f_tile(x, u, p, out, qg_large_angles(x));
+        qg_f_tile(x, u, p, out, qg_large_angles(x, lanes), lanes);
         if (b->min_regularity > 0.0) qg_check_margins(b, out + 12, i, count);
         qg_scatter(12, out, count, b->out[0] + i * 12, 12);
     }
 }
 
-QG_CLONES static void qg_AB_work(qg_batch *b, size_t begin, size_t end)
+QG_CLONES static void qg_f_work(qg_batch *b, size_t begin, size_t end)
+{
+    if (end - begin == 1) {
+        qg_f_run(b, begin, end, 1);
+    } else {
+        qg_f_run(b, begin, end, TILE);
+    }
+}
+
+QG_INLINE void qg_AB_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], out[36][TILE];
     /* A point shared by the whole batch is put in its tile once. */
@@ -480,7 +498,7 @@ QG_CLONES static void qg_AB_work(qg_batch *b, size_t begin, size_t end)
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u);
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
-        qg_AB_tile(x, u, p, out, qg_large_angles(x));
+        qg_AB_tile(x, u, p, out, qg_large_angles(x, lanes), lanes);
         if (b->min_regularity > 0.0) qg_check_margins(b, out + 35, i, count);
         if (b->out[0] != NULL) { /* a dense result is zeroed already */
             qg_put(out + 0, 29, qg_A_nonzero, 144, b->dense, count,
@@ -493,25 +511,34 @@ QG_CLONES static void qg_AB_work(qg_batch *b, size_t begin, size_t end)
     }
 }
 
-/* RK4 on a tile, the C library's formula lane by lane: x + dt/6 (k1 + 2 k2 + 2 k3 + k4). k1, the
- * caller's, also holds the margins of x. */
-QG_INLINE void qg_step_tile(double x[][TILE], double u[][TILE], double p[][TILE], double dt, double next[][TILE],
-                            double k1[][TILE])
+QG_CLONES static void qg_AB_work(qg_batch *b, size_t begin, size_t end)
 {
-    double k2[13][TILE], k3[13][TILE], k4[13][TILE], stage[12][TILE];
-    qg_f_tile(x, u, p, k1, qg_large_angles(x));
-    for (int j = 0; j < 12; ++j) for (int k = 0; k < TILE; ++k) stage[j][k] = x[j][k] + 0.5 * dt * k1[j][k];
-    qg_f_tile(stage, u, p, k2, qg_large_angles(stage));
-    for (int j = 0; j < 12; ++j) for (int k = 0; k < TILE; ++k) stage[j][k] = x[j][k] + 0.5 * dt * k2[j][k];
-    qg_f_tile(stage, u, p, k3, qg_large_angles(stage));
-    for (int j = 0; j < 12; ++j) for (int k = 0; k < TILE; ++k) stage[j][k] = x[j][k] + dt * k3[j][k];
-    qg_f_tile(stage, u, p, k4, qg_large_angles(stage));
-    for (int j = 0; j < 12; ++j) {
-        for (int k = 0; k < TILE; ++k) next[j][k] = x[j][k] + dt / 6.0 * (k1[j][k] + 2.0 * k2[j][k] + 2.0 * k3[j][k] + k4[j][k]);
+    if (end - begin == 1) {
+        qg_AB_run(b, begin, end, 1);
+    } else {
+        qg_AB_run(b, begin, end, TILE);
     }
 }
 
-QG_CLONES static void qg_step_work(qg_batch *b, size_t begin, size_t end)
+/* RK4 on a tile, the C library's formula lane by lane: x + dt/6 (k1 + 2 k2 + 2 k3 + k4). k1, the
+ * caller's, also holds the margins of x. */
+QG_INLINE void qg_step_tile(double x[][TILE], double u[][TILE], double p[][TILE], double dt, double next[][TILE],
+                            double k1[][TILE], int lanes)
+{
+    double k2[13][TILE], k3[13][TILE], k4[13][TILE], stage[12][TILE];
+    qg_f_tile(x, u, p, k1, qg_large_angles(x, lanes), lanes);
+    for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + 0.5 * dt * k1[j][k];
+    qg_f_tile(stage, u, p, k2, qg_large_angles(stage, lanes), lanes);
+    for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + 0.5 * dt * k2[j][k];
+    qg_f_tile(stage, u, p, k3, qg_large_angles(stage, lanes), lanes);
+    for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + dt * k3[j][k];
+    qg_f_tile(stage, u, p, k4, qg_large_angles(stage, lanes), lanes);
+    for (int j = 0; j < 12; ++j) {
+        for (int k = 0; k < lanes; ++k) next[j][k] = x[j][k] + dt / 6.0 * (k1[j][k] + 2.0 * k2[j][k] + 2.0 * k3[j][k] + k4[j][k]);
+    }
+}
+
+QG_INLINE void qg_step_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], next[12][TILE];
     double k1[13][TILE];
@@ -523,16 +550,25 @@ QG_CLONES static void qg_step_work(qg_batch *b, size_t begin, size_t end)
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u);
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
-        qg_step_tile(x, u, p, b->dt, next, k1);
+        qg_step_tile(x, u, p, b->dt, next, k1, lanes);
         if (b->min_regularity > 0.0) qg_check_margins(b, k1 + 12, i, count);
         qg_scatter(12, next, count, b->out[0] + i * 12, 12);
+    }
+}
+
+QG_CLONES static void qg_step_work(qg_batch *b, size_t begin, size_t end)
+{
+    if (end - begin == 1) {
+        qg_step_run(b, begin, end, 1);
+    } else {
+        qg_step_run(b, begin, end, TILE);
     }
 }
 
 /* `steps` RK4 steps of the vehicles [begin, end): states to out (vehicle, step, entry), and per
  * vehicle how many leading states are regular, as quadrotor_rollout does it: the first state
  * too near the singularity (or whose regularity changed sign) is kept, those after it are NaN. */
-QG_CLONES static void qg_rollout_work(qg_batch *b, size_t begin, size_t end)
+QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     const size_t steps = b->steps, per_vehicle = (steps + 1) * 12;
     double x[12][TILE], u[4][TILE], p[8][TILE], next[12][TILE];
@@ -547,8 +583,8 @@ QG_CLONES static void qg_rollout_work(qg_batch *b, size_t begin, size_t end)
         qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
         for (size_t t = 0;; ++t) {
             if (b->min_regularity > 0.0) {
-                qg_regularity_tile(x, margin, qg_large_angles(x));
-                for (int k = 0; k < TILE; ++k) {
+                qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
+                for (int k = 0; k < lanes; ++k) {
                     for (int j = 0; j < 1; ++j) {
                         const int crossed = t > 0 && margin[j][k] * previous[j][k] < 0.0;
                         if (regular[k] > steps && (fabs(margin[j][k]) < b->min_regularity || crossed)) regular[k] = t;
@@ -558,14 +594,23 @@ QG_CLONES static void qg_rollout_work(qg_batch *b, size_t begin, size_t end)
             }
             if (t == steps) break;
             qg_gather(4, b->u + i * b->u_stride + t * 4, b->u_stride, count, u);
-            qg_step_tile(x, u, p, b->dt, next, k1);
-            for (int j = 0; j < 12; ++j) for (int k = 0; k < TILE; ++k) x[j][k] = next[j][k];
+            qg_step_tile(x, u, p, b->dt, next, k1, lanes);
+            for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) x[j][k] = next[j][k];
             qg_scatter(12, x, count, b->out[0] + i * per_vehicle + (t + 1) * 12, per_vehicle);
         }
         for (size_t k = 0; k < count; ++k) {
             b->regular_states[i + k] = regular[k];
             for (size_t e = (regular[k] + 1) * 12; e < per_vehicle; ++e) b->out[0][(i + k) * per_vehicle + e] = NAN;
         }
+    }
+}
+
+QG_CLONES static void qg_rollout_work(qg_batch *b, size_t begin, size_t end)
+{
+    if (end - begin == 1) {
+        qg_rollout_run(b, begin, end, 1);
+    } else {
+        qg_rollout_run(b, begin, end, TILE);
     }
 }
 
