@@ -9,6 +9,7 @@ every path once at tiny sizes so that the benchmark cannot rot (tests/test_bench
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import statistics
@@ -73,8 +74,10 @@ def quadgen_paths(backend: str):
 def casadi_paths(to_c: bool, workdir: Path):
     """CasADi at its fastest from Python: `Function.map(N)` with the parameters (and dt) passed
     once, not per state, evaluated through `Function.buffer()` straight on NumPy memory (CasADi's
-    DM call path costs ~150 ns more per state in copies). With `to_c` the map is code-generated,
-    compiled -O3 and loaded with `casadi.external`; otherwise CasADi's SX virtual machine runs it."""
+    DM call path costs ~150 ns more per state in copies), into new result arrays (as quadgen's by
+    default) or, under "WORK, preallocated", into the same ones at every call. With `to_c` the
+    map is code-generated, compiled -O3 and loaded with `casadi.external`; otherwise CasADi's SX
+    virtual machine runs it."""
     import casadi
 
     made = generated("casadi").functions()
@@ -87,6 +90,7 @@ def casadi_paths(to_c: bool, workdir: Path):
     shared = {"f": [2], "A+B": [2], "A+B nonzeros": [2], "step": [2, 3]}  # the same for every state
     cache: dict = {}
 
+    @functools.lru_cache(maxsize=None)
     def evaluator(work: str, n: int):
         stem = f"cq_{work.replace('+', '').replace(' ', '_')}_{n}"
         F = made[work].map(stem, "serial", n, shared[work], [])
@@ -101,7 +105,7 @@ def casadi_paths(to_c: bool, workdir: Path):
         return F
 
     def bound(work: str, X, U):
-        """The buffer of `work` bound to X, U and result arrays (made once per array pair)."""
+        """The buffer of `work` bound to X and U (once per array pair), and its result shapes."""
         key = (work, id(X), id(U))
         if key not in cache:
             cache.clear()
@@ -111,20 +115,24 @@ def casadi_paths(to_c: bool, workdir: Path):
             for i, value in enumerate(inputs):
                 buffer.set_arg(i, memoryview(np.ascontiguousarray(value)))
             # (N, k) row-major is CasADi's column-major (k, N): the map's layout, without a copy.
-            results = [np.empty((len(X), F.nnz_out(i) // len(X))) for i in range(F.n_out())]
-            for i, r in enumerate(results):
-                buffer.set_res(i, memoryview(r))
-            cache[key] = (buffer, evaluate, inputs, results)
+            shapes = [(len(X), F.nnz_out(i) // len(X)) for i in range(F.n_out())]
+            cache[key] = (buffer, evaluate, inputs, shapes, [np.empty(shape) for shape in shapes])
         return cache[key]
 
-    def call(work: str):
+    def call(work: str, preallocated: bool):
+        """Results in new arrays at every call (as quadgen's by default), or in the same ones."""
         def run(X, U):
-            _, evaluate, _, results = bound(work, X, U)
+            buffer, evaluate, _, shapes, results = bound(work, X, U)
+            if not preallocated:
+                results = [np.empty(shape) for shape in shapes]
+            for i, r in enumerate(results):
+                buffer.set_res(i, memoryview(r))
             evaluate()
             return results
         return run
 
-    return {work: call(work) for work in shared}
+    return {**{work: call(work, False) for work in shared},
+            **{f"{work}, preallocated": call(work, True) for work in shared}}
 
 
 def lambdify_paths():
@@ -343,10 +351,10 @@ def main() -> None:
     f_out, step_out = np.empty_like(X), np.empty_like(X)
     AB_out = (np.empty((len(X), 12, 12)), np.empty((len(X), 12, 4)))
     casadi_c = paths["CasADi map→C"]
-    for work, mine, theirs in [("f", lambda: model.f(X, U, P.array, out=f_out), lambda: casadi_c["f"](X, U)),
-                               ("A+B", lambda: model.linearize(X, U, P.array, out=AB_out), lambda: casadi_c["A+B"](X, U)),
-                               ("step", lambda: model.step(X, U, DT, P.array, out=step_out),
-                                lambda: casadi_c["step"](X, U))]:
+    for work, mine in [("f", lambda: model.f(X, U, P.array, out=f_out)),
+                       ("A+B", lambda: model.linearize(X, U, P.array, out=AB_out)),
+                       ("step", lambda: model.step(X, U, DT, P.array, out=step_out))]:
+        theirs = functools.partial(casadi_c[f"{work}, preallocated"], X, U)
         times, _ = in_turn({"quadgen": mine, "CasADi map→C": theirs}, budget, repeats)
         rows.append((f"{work}, results preallocated (out=)", len(X), {k: v / len(X) for k, v in times.items()}))
     x1, u1, out = X[0].copy(), U[0].copy(), np.empty(12)

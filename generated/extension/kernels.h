@@ -417,7 +417,7 @@ typedef struct {
     double dt, min_regularity;
     double *out[2];        /* the results; a kernel of two functions skips one left NULL */
     size_t *regular_states;
-    int dense;             /* A, B: scatter into zeroed dense matrices, or write the nonzeros alone */
+    int dense;             /* A, B: write dense matrices, or the nonzeros alone */
     size_t singular;       /* out: the first point too near the singularity, or SIZE_MAX */
     double margin;         /* out: its regularity */
 } qg_batch;
@@ -448,7 +448,8 @@ QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first
 #define QG_COUNT(i, end) ((end) - (i) < TILE ? (end) - (i) : TILE)
 
 /* Rows of a tile into a batch's results: packed (the nonzeros alone, `count_rows` per point), or
- * at their flat indices into zeroed dense matrices of `size` entries. */
+ * as dense matrices of `size` entries, each zeroed and then given its nonzeros at their flat
+ * indices while it is in cache, so that a result is written in one pass. */
 QG_INLINE void qg_put(double rows[][TILE], size_t count_rows, const size_t *index, size_t size, int dense,
                       size_t count, double *first)
 {
@@ -457,7 +458,9 @@ QG_INLINE void qg_put(double rows[][TILE], size_t count_rows, const size_t *inde
         return;
     }
     for (size_t k = 0; k < count; ++k) {
-        for (size_t j = 0; j < count_rows; ++j) first[k * size + index[j]] = rows[j][k];
+        double *matrix = first + k * size;
+        for (size_t e = 0; e < size; ++e) matrix[e] = 0.0;
+        for (size_t j = 0; j < count_rows; ++j) matrix[index[j]] = rows[j][k];
     }
 }
 
@@ -500,11 +503,11 @@ QG_INLINE void qg_AB_run(qg_batch *b, size_t begin, size_t end, const int lanes)
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
         qg_AB_tile(x, u, p, out, qg_large_angles(x, lanes), lanes);
         if (b->min_regularity > 0.0) qg_check_margins(b, out + 35, i, count);
-        if (b->out[0] != NULL) { /* a dense result is zeroed already */
+        if (b->out[0] != NULL) {
             qg_put(out + 0, 29, qg_A_nonzero, 144, b->dense, count,
                    b->out[0] + i * (b->dense ? 144 : 29));
         }
-        if (b->out[1] != NULL) { /* a dense result is zeroed already */
+        if (b->out[1] != NULL) {
             qg_put(out + 29, 6, qg_B_nonzero, 48, b->dense, count,
                    b->out[1] + i * (b->dense ? 48 : 6));
         }

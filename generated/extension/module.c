@@ -154,14 +154,13 @@ static size_t stride(const argument *a, size_t size) { return a->n < 0 ? 0 : siz
 
 /* A new float64 array of shape (N, *tail) for a batch, or tail alone for a single point; a
  * MemoryError names the function and the shape it needed. */
-static PyArrayObject *new_output(const char *function, npy_intp n, int rank, const npy_intp *tail, int zeroed)
+static PyArrayObject *new_output(const char *function, npy_intp n, int rank, const npy_intp *tail)
 {
     npy_intp shape[4];
     int ndim = 0;
     if (n >= 0) shape[ndim++] = n;
     for (int i = 0; i < rank; ++i) shape[ndim++] = tail[i];
-    PyArrayObject *out = (PyArrayObject *)(zeroed ? PyArray_ZEROS(ndim, shape, NPY_DOUBLE, 0)
-                                                  : PyArray_SimpleNew(ndim, shape, NPY_DOUBLE));
+    PyArrayObject *out = (PyArrayObject *)PyArray_SimpleNew(ndim, shape, NPY_DOUBLE);
     if (out == NULL && PyErr_ExceptionMatches(PyExc_MemoryError)) {
         PyErr_Clear();
         PyObject *dims = PyArray_IntTupleFromIntp(ndim, shape);
@@ -390,10 +389,10 @@ static PyObject *py_threads(PyObject *self, PyObject *const *args, Py_ssize_t na
 }
 
 /* The result array: a new one, or the caller's `out` if it is exactly what the result would be
- * (float64, C-contiguous, aligned, writable, of the result's shape); zeroed when `zeroed`. */
-static PyArrayObject *take_out(const char *function, PyObject *given, npy_intp n, int rank, const npy_intp *tail, int zeroed)
+ * (float64, C-contiguous, aligned, writable, of the result's shape). */
+static PyArrayObject *take_out(const char *function, PyObject *given, npy_intp n, int rank, const npy_intp *tail)
 {
-    if (given == NULL || given == Py_None) return new_output(function, n, rank, tail, zeroed);
+    if (given == NULL || given == Py_None) return new_output(function, n, rank, tail);
     npy_intp shape[4];
     int ndim = 0;
     if (n >= 0) shape[ndim++] = n;
@@ -417,7 +416,6 @@ static PyArrayObject *take_out(const char *function, PyObject *given, npy_intp n
         return NULL;
     }
     Py_XDECREF(expected);
-    if (zeroed) memset(PyArray_DATA(out), 0, (size_t)PyArray_NBYTES(out));
     Py_INCREF(out);
     return out;
 }
@@ -471,7 +469,7 @@ static PyObject *call_kernel(const char *name, const char *signature, qg_work wo
     for (int r = 0; r < count; ++r) {
         PyObject *given;
         if (!out_item(nargs > 4 ? args[4] : NULL, count, r, &given)) goto done;
-        out[r] = take_out(name, given, n, results[r].rank, results[r].tail, dense);
+        out[r] = take_out(name, given, n, results[r].rank, results[r].tail);
         if (out[r] == NULL) goto done;
     }
     {
@@ -602,7 +600,7 @@ static PyObject *py_inputs_from_rotor_speeds(PyObject *self, PyObject *const *ar
     }
     if (!batch_size(in, 2, &n)) goto done;
     if (!valid_parameters(&in[1])) goto done;
-    out = new_output("inputs_from_rotor_speeds", n, 1, tail, 0);
+    out = new_output("inputs_from_rotor_speeds", n, 1, tail);
     if (out == NULL) goto done;
     PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     quadrotor_inputs_from_rotor_speeds_batch(n < 0 ? 1 : (size_t)n,
@@ -633,7 +631,7 @@ static PyObject *py_rotor_speed_squares_from_inputs(PyObject *self, PyObject *co
     }
     if (!batch_size(in, 2, &n)) goto done;
     if (!valid_parameters(&in[1])) goto done;
-    out = new_output("rotor_speed_squares_from_inputs", n, 1, tail, 0);
+    out = new_output("rotor_speed_squares_from_inputs", n, 1, tail);
     if (out == NULL) goto done;
     PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     quadrotor_rotor_speed_squares_from_inputs_batch(n < 0 ? 1 : (size_t)n,
@@ -664,7 +662,7 @@ static PyObject *py_rotor_speeds_from_inputs(PyObject *self, PyObject *const *ar
     }
     if (!batch_size(in, 2, &n)) goto done;
     if (!valid_parameters(&in[1])) goto done;
-    out = new_output("rotor_speeds_from_inputs", n, 1, tail, 0);
+    out = new_output("rotor_speeds_from_inputs", n, 1, tail);
     if (out == NULL) goto done;
     PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     (void)quadrotor_rotor_speeds_from_inputs_batch(n < 0 ? 1 : (size_t)n,
@@ -694,7 +692,7 @@ static PyObject *py_hover_input(PyObject *self, PyObject *const *args, Py_ssize_
     }
     if (!batch_size(in, 1, &n)) goto done;
     if (!valid_parameters(&in[0])) goto done;
-    out = new_output("hover_input", n, 1, tail, 0);
+    out = new_output("hover_input", n, 1, tail);
     if (out == NULL) goto done;
     PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     quadrotor_hover_input_batch(n < 0 ? 1 : (size_t)n,
@@ -722,7 +720,7 @@ static PyObject *py_regularity(PyObject *self, PyObject *const *args, Py_ssize_t
         if (!take(&in[i], args[i], 1)) goto done;
     }
     if (!batch_size(in, 1, &n)) goto done;
-    out = new_output("regularity", n, 1, tail, 0);
+    out = new_output("regularity", n, 1, tail);
     if (out == NULL) goto done;
     PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
     quadrotor_regularity_batch(n < 0 ? 1 : (size_t)n,
@@ -752,7 +750,7 @@ static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     if (!take(&in[0], args[0], 1) || !take(&in[1], args[1], 1) || !take_dt(args[2], &dt)
         || !take(&in[2], args[3], 1) || !batch_size(in, 3, &n)) goto done;
     if ((nargs > 4 && !take_min_regularity(args[4], &min_regularity)) || !valid_parameters(&in[2])) goto done;
-    out = take_out("step", nargs > 5 ? args[5] : NULL, n, 1, tail, 0);
+    out = take_out("step", nargs > 5 ? args[5] : NULL, n, 1, tail);
     if (out == NULL) goto done;
     {
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
@@ -794,7 +792,7 @@ static PyObject *py_rollout(PyObject *self, PyObject *const *args, Py_ssize_t na
         const npy_intp steps = PyArray_DIMS(in[1].array)[ndim - 2];
         const npy_intp tail[] = {steps + 1, 12};
         const size_t vehicles = n < 0 ? 1 : (size_t)n;
-        out = new_output("rollout", n, 2, tail, 0);
+        out = new_output("rollout", n, 2, tail);
         regular_states = PyMem_Malloc(sizeof(size_t) * (vehicles + 1));
         if (out == NULL || regular_states == NULL) {
             if (regular_states == NULL) PyErr_NoMemory();
