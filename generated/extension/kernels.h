@@ -63,10 +63,10 @@ QG_INLINE void qg_sincos(double a, double *s, double *c)
     *c = ((m == 1.0) | (m == 2.0)) ? -cosine : cosine;
 }
 
-/* Lane k of a tile holds point min(k, count - 1): a short last tile repeats its last point. A
- * whole tile of packed points (stride = width) is a plain transpose with constant bounds, which
- * the compiler turns into vector loads and shuffles. */
-QG_INLINE void qg_gather(size_t width, const double *first, size_t stride, size_t count, double tile[][TILE])
+/* Lane k of the first `lanes` of a tile holds point min(k, count - 1): a short last tile repeats
+ * its last point. A whole tile of packed points (stride = width) is a plain transpose with
+ * constant bounds, which the compiler turns into vector loads and shuffles. */
+QG_INLINE void qg_gather(size_t width, const double *first, size_t stride, size_t count, double tile[][TILE], int lanes)
 {
     if (count == TILE && stride == width) {
         for (size_t k = 0; k < TILE; ++k) {
@@ -74,7 +74,7 @@ QG_INLINE void qg_gather(size_t width, const double *first, size_t stride, size_
         }
         return;
     }
-    for (size_t k = 0; k < TILE; ++k) {
+    for (size_t k = 0; k < (size_t)lanes; ++k) {
         const double *point = first + (k < count ? k : count - 1) * stride;
         for (size_t j = 0; j < width; ++j) tile[j][k] = point[j];
     }
@@ -468,13 +468,13 @@ QG_INLINE void qg_f_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], out[13][TILE];
     /* A point shared by the whole batch is put in its tile once. */
-    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u);
-    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p);
+    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u, lanes);
+    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p, lanes);
     for (size_t i = begin; i < end; i += TILE) {
         const size_t count = QG_COUNT(i, end);
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
-        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u);
-        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
+        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
+        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
+        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
         qg_f_tile(x, u, p, out, qg_large_angles(x, lanes), lanes);
         if (b->min_regularity > 0.0) qg_check_margins(b, out + 12, i, count);
         qg_scatter(12, out, count, b->out[0] + i * 12, 12);
@@ -494,13 +494,13 @@ QG_INLINE void qg_AB_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], out[36][TILE];
     /* A point shared by the whole batch is put in its tile once. */
-    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u);
-    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p);
+    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u, lanes);
+    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p, lanes);
     for (size_t i = begin; i < end; i += TILE) {
         const size_t count = QG_COUNT(i, end);
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
-        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u);
-        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
+        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
+        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
+        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
         qg_AB_tile(x, u, p, out, qg_large_angles(x, lanes), lanes);
         if (b->min_regularity > 0.0) qg_check_margins(b, out + 35, i, count);
         if (b->out[0] != NULL) {
@@ -546,13 +546,13 @@ QG_INLINE void qg_step_run(qg_batch *b, size_t begin, size_t end, const int lane
     double x[12][TILE], u[4][TILE], p[8][TILE], next[12][TILE];
     double k1[13][TILE];
     /* A point shared by the whole batch is put in its tile once. */
-    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u);
-    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p);
+    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u, lanes);
+    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p, lanes);
     for (size_t i = begin; i < end; i += TILE) {
         const size_t count = QG_COUNT(i, end);
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
-        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u);
-        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
+        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
+        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
+        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
         qg_step_tile(x, u, p, b->dt, next, k1, lanes);
         if (b->min_regularity > 0.0) qg_check_margins(b, k1 + 12, i, count);
         qg_scatter(12, next, count, b->out[0] + i * 12, 12);
@@ -581,8 +581,8 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
         const size_t count = QG_COUNT(i, end);
         size_t regular[TILE];
         for (int k = 0; k < TILE; ++k) regular[k] = steps + 1;
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x);
-        qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p);
+        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
+        qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
         qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
         for (size_t t = 0;; ++t) {
             if (b->min_regularity > 0.0) {
@@ -596,7 +596,7 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
                 }
             }
             if (t == steps) break;
-            qg_gather(4, b->u + i * b->u_stride + t * 4, b->u_stride, count, u);
+            qg_gather(4, b->u + i * b->u_stride + t * 4, b->u_stride, count, u, lanes);
             qg_step_tile(x, u, p, b->dt, next, k1, lanes);
             for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) x[j][k] = next[j][k];
             qg_scatter(12, x, count, b->out[0] + i * per_vehicle + (t + 1) * 12, per_vehicle);

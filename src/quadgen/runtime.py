@@ -48,6 +48,7 @@ class Dynamics:
             raise ValueError(f"min_regularity: must be >= 0, got {min_regularity!r}")
         self.backend, self.min_regularity = backend, float(min_regularity)
         self._functions = backends.BACKENDS[backend]()
+        self._f = self._functions["f"]
         names = backends.names()
         self.sparsity = backends.sparsity()
         self.state_names, self.input_names = names["x"], names["u"]
@@ -58,7 +59,8 @@ class Dynamics:
 
     def f(self, x, u, p, out=None):
         """ẋ = f(x, u, p), notes 1.4. `out`: a float64 array of the result's shape to write into."""
-        return self._functions["f"](x, u, _p(p), self.min_regularity, out)
+        # Inlined _p and a bound function: at one point this call's own cost is a third of f's.
+        return self._f(x, u, p._array if p.__class__ is Params else p, self.min_regularity, out)
 
     def A(self, x, u, p, out=None):
         """A = ∂f/∂x at (x, u, p), notes 1.5. `out`: a float64 array of the result's shape to write into."""
