@@ -104,9 +104,10 @@ def casadi_paths(to_c: bool, workdir: Path):
             F = casadi.external(stem, str(library))
         return F
 
-    def bound(work: str, X, U):
-        """The buffer of `work` bound to X and U (once per array pair), and its result shapes."""
-        key = (work, id(X), id(U))
+    def bound(work: str, X, U, preallocated: bool):
+        """A buffer of `work` bound to X and U (once per array pair and mode), and its results:
+        the same arrays at every call if `preallocated`, else their shapes."""
+        key = (work, id(X), id(U), preallocated)
         if key not in cache:
             cache.clear()
             F = evaluator(work, len(X))
@@ -116,17 +117,20 @@ def casadi_paths(to_c: bool, workdir: Path):
                 buffer.set_arg(i, memoryview(np.ascontiguousarray(value)))
             # (N, k) row-major is CasADi's column-major (k, N): the map's layout, without a copy.
             shapes = [(len(X), F.nnz_out(i) // len(X)) for i in range(F.n_out())]
-            cache[key] = (buffer, evaluate, inputs, shapes, [np.empty(shape) for shape in shapes])
+            results = [np.empty(shape) for shape in shapes]
+            for i, r in enumerate(results):
+                buffer.set_res(i, memoryview(r))
+            cache[key] = (buffer, evaluate, inputs, shapes, results)
         return cache[key]
 
     def call(work: str, preallocated: bool):
         """Results in new arrays at every call (as quadgen's by default), or in the same ones."""
         def run(X, U):
-            buffer, evaluate, _, shapes, results = bound(work, X, U)
+            buffer, evaluate, _, shapes, results = bound(work, X, U, preallocated)
             if not preallocated:
                 results = [np.empty(shape) for shape in shapes]
-            for i, r in enumerate(results):
-                buffer.set_res(i, memoryview(r))
+                for i, r in enumerate(results):
+                    buffer.set_res(i, memoryview(r))
             evaluate()
             return results
         return run
@@ -357,6 +361,10 @@ def main() -> None:
         theirs = functools.partial(casadi_c[f"{work}, preallocated"], X, U)
         times, _ = in_turn({"quadgen": mine, "CasADi map→C": theirs}, budget, repeats)
         rows.append((f"{work}, results preallocated (out=)", len(X), {k: v / len(X) for k, v in times.items()}))
+    X1, U1, f1_out = X[:1].copy(), U[:1].copy(), np.empty((1, 12))
+    times, _ = in_turn({"quadgen": lambda: model.f(X1, U1, P.array, out=f1_out),
+                        "CasADi map→C": functools.partial(casadi_c["f, preallocated"], X1, U1)}, budget, repeats)
+    rows.append(("f, results preallocated (out=)", 1, times))
     x1, u1, out = X[0].copy(), U[0].copy(), np.empty(12)
     one, one_ratio = in_turn({"fresh": lambda: model.f(x1, u1, P.array),
                               "out": lambda: model.f(x1, u1, P.array, out=out)}, budget, repeats)

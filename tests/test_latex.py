@@ -113,3 +113,19 @@ def test_reading_ahead_parses_every_piece_the_claims_read(model, tmp_path, monke
         latex._parse_cached.cache_clear()
     assert calls == []
     assert [(c.key, c.published) for c in claims] == [(c.key, c.published) for c in expected]
+
+
+def test_the_two_stage_parse_is_sympys_parse():
+    """ANTLR's SLL prediction either gives LL's parse or fails (then LL runs): on every piece of
+    the notes the result is SymPy's own parse, term for term, and SymPy's parser is left as it was."""
+    from sympy.parsing.latex import _parse_latex_antlr, parse_latex
+
+    import quadgen.latex as latex
+
+    parser = _parse_latex_antlr.LaTeXParser
+    for piece in dict.fromkeys(latex._CALL_PITFALL.sub(r"\1 \\cdot (", p.strip()) for p in notes.latex_pieces()):
+        assert sp.srepr(latex.parse_two_stage(piece)) == sp.srepr(parse_latex(piece)), piece
+    assert _parse_latex_antlr.LaTeXParser is parser
+    with pytest.raises(Exception, match="I expected something else here|don't understand"):
+        latex.parse_two_stage(r"\frac{u_1")  # a real syntax error is still one, from the LL stage
+    assert _parse_latex_antlr.LaTeXParser is parser

@@ -1,6 +1,7 @@
 """Reading published LaTeX into SymPy, one equation or matrix cell at a time.
 
-SymPy's LaTeX parser (ANTLR backend) does the parsing. This module only splits environments into
+SymPy's LaTeX parser (ANTLR backend) does the parsing (in ANTLR's two-stage mode, see
+`parse_two_stage`). This module only splits environments into
 their pieces, guards against the parser's known pitfalls, and maps the parsed names onto a model's
 symbols:
 
@@ -76,13 +77,37 @@ def _remember(text: str, expr: sp.Basic) -> None:
     _disk()[text] = sp.srepr(expr)
 
 
+def parse_two_stage(text: str) -> sp.Basic:
+    """SymPy's ANTLR parse of `text` in ANTLR's two-stage mode: SLL prediction first, which
+    either gives the parse LL prediction gives or a syntax error, then the parse as SymPy makes
+    it (LL) where SLL failed. SLL caches its decisions better: half the time on the notes.
+    SymPy does not expose the mode, so its parser class is swapped for the call."""
+    from antlr4.atn.PredictionMode import PredictionMode
+    from sympy.parsing.latex import LaTeXParsingError, parse_latex
+    from sympy.parsing.latex import _parse_latex_antlr as frontend
+
+    parser = frontend.LaTeXParser
+
+    class SLLParser(parser):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self._interp.predictionMode = PredictionMode.SLL
+
+    frontend.LaTeXParser = SLLParser
+    try:
+        return parse_latex(text)
+    except LaTeXParsingError:
+        pass
+    finally:
+        frontend.LaTeXParser = parser
+    return parse_latex(text)
+
+
 @functools.lru_cache(maxsize=None)
 def _parse_cached(text: str) -> sp.Basic:
     if text in _disk():
         return sp.sympify(_disk()[text], locals={"Symbol": sp.Symbol})
-    from sympy.parsing.latex import parse_latex
-
-    expr = parse_latex(_CALL_PITFALL.sub(r"\1 \\cdot (", text))
+    expr = parse_two_stage(_CALL_PITFALL.sub(r"\1 \\cdot (", text))
     _remember(text, expr)
     return expr
 
