@@ -3,9 +3,9 @@ simulate and explore.
 
 The model and the reference are parameters ("module:function" and a module with `claims(model)`
 and `errata()`, and optionally `latex_pieces()` to parse ahead), so another vehicle's derivation
-goes through the same toolchain. Each step prints
-one line with its time. Nothing is written unless derivation and check succeed, and writing swaps a
-complete new tree in (see `quadgen.files`).
+goes through the same toolchain. Each step prints one line with its time. Nothing is written
+unless derivation and check succeed, and writing swaps a complete new tree in (see
+`quadgen.files`).
 """
 
 from __future__ import annotations
@@ -56,9 +56,9 @@ def load_model(spec: str) -> Model:
     return model
 
 
-def derive_and_check(model_spec: str, notes_spec: str, targets=()):
-    """Derive, generate the code of `targets` in memory, and compare the derivation with the notes
-    (whose LaTeX a second process parses meanwhile); the report comes last, as it shows the
+def derive_and_check(model_spec: str, notes_spec: str, targets=()) -> dict[str, str]:
+    """Derive, generate the files of `targets` in memory, and compare the derivation with the
+    notes (whose LaTeX a second process parses meanwhile); the report comes last, as it shows the
     verdicts. Nothing is written here."""
     from quadgen import codegen
     from quadgen.latex import read_ahead
@@ -88,14 +88,14 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=()):
     if "report" in targets:
         with step("render the derivation report"):
             files["report/derivation.md"] = report(model, verdicts, notes.errata())
-    return model, files
+    return files
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Derive, compare with the notes, and check that `--out` holds what the derivation generates."""
     from quadgen.files import read_tree, verify
 
-    _, expected = derive_and_check(args.model, args.notes, TARGETS)
+    expected = derive_and_check(args.model, args.notes, TARGETS)
     print("every derived result equals the notes'")
     out = Path(args.out)
     problems = verify(out)
@@ -118,7 +118,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     unknown = set(targets) - set(TARGETS)
     if unknown:
         raise SystemExit(f"quadgen: unknown targets {sorted(unknown)}; known: {', '.join(TARGETS)}")
-    _, files = derive_and_check(args.model, args.notes, targets)
+    files = derive_and_check(args.model, args.notes, targets)
     with step(f"write {len(files)} files to {args.out}"):
         changed = write_tree(Path(args.out), files, replaced=targets)
     print(f"{args.out}/: {len(changed)} of {len(files)} files changed" + "".join(f"\n  {p}" for p in changed))

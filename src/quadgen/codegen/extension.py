@@ -23,6 +23,8 @@ TEMPLATES = (("extension/module.c.jinja", "extension/module.c"), ("extension/ker
 # gather, one set of sines and cosines), which A, B, their nonzeros and linearize all run, so
 # that each of them gives the same bits as the others.
 KERNELS = {"f": ("f",), "AB": ("A", "B")}
+# The module's name for all the functions of a kernel at once, dense and (+ "_nonzeros") packed.
+ALL_AT_ONCE = {"AB": "linearize"}
 
 
 class KernelPrinter(CPrinter):
@@ -85,14 +87,10 @@ def kernel_parts(model: Model, kernel: dict, parts: tuple[str, ...]) -> list[dic
     return placed
 
 
-def _shape(dims) -> str:
-    return "(" + ", ".join(map(str, dims)) + ("," if len(dims) == 1 else "") + ")"
-
-
 def kernel_functions(model: Model, kernels: dict) -> list[dict]:
     """The module's functions that run a tile kernel: each function of a kernel, dense, and for a
-    matrix its nonzeros too; and for a kernel of several functions all of them at once
-    (`linearize`: A and B), dense and as nonzeros."""
+    matrix its nonzeros too; and, under its ALL_AT_ONCE name, all of a kernel's functions at
+    once, dense and as nonzeros."""
     entries = []
     for name, kernel in kernels.items():
         if "parts" not in kernel:
@@ -104,7 +102,7 @@ def kernel_functions(model: Model, kernels: dict) -> list[dict]:
             dense = cols > 1
             tail = (rows, cols) if dense else (rows,)
             entries.append({"name": part["name"], "kernel": name, "dense": dense, "grain": 4096 if dense else 16384,
-                            "doc": f"{function.doc}. Returns {function.output}, shape {_shape(tail)} per point.",
+                            "doc": f"{function.doc}. Returns {function.output}, shape {tuple(tail)} per point.",
                             "results": [{"slot": slot, "tail": tail}]})
             dense_results.append({"slot": slot, "tail": tail})
             if dense:
@@ -114,16 +112,16 @@ def kernel_functions(model: Model, kernels: dict) -> list[dict]:
                                        f"order of {part['name']}_sparsity. Shape ({count},) per point.",
                                 "results": [{"slot": slot, "tail": (count,)}]})
                 packed_results.append({"slot": slot, "tail": (count,)})
-        if len(kernel["parts"]) == 2 and len(packed_results) == 2:
+        if name in ALL_AT_ONCE:
             both = " and ".join(part["name"] for part in kernel["parts"])
-            entries.append({"name": "linearize", "kernel": name, "dense": True, "grain": 4096,
+            entries.append({"name": ALL_AT_ONCE[name], "kernel": name, "dense": True, "grain": 4096,
                             "doc": f"{both} in one pass. Returns a tuple of them, shapes "
-                                   + " and ".join(_shape(r["tail"]) for r in dense_results) + " per point.",
+                                   + " and ".join(str(tuple(r["tail"])) for r in dense_results) + " per point.",
                             "results": dense_results})
-            entries.append({"name": "linearize_nonzeros", "kernel": name, "dense": False, "grain": 8192,
+            entries.append({"name": f"{ALL_AT_ONCE[name]}_nonzeros", "kernel": name, "dense": False, "grain": 8192,
                             "doc": f"The nonzero entries of {both} in one pass, in the order of their sparsity. "
                                    "Returns a tuple of them, shapes "
-                                   + " and ".join(_shape(r["tail"]) for r in packed_results) + " per point.",
+                                   + " and ".join(str(tuple(r["tail"])) for r in packed_results) + " per point.",
                             "results": packed_results})
     return entries
 
