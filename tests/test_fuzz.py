@@ -22,6 +22,7 @@ WIDTHS = {"x": 12, "u": 4, "p": 8, "sigma": 4}
 SIGNATURES = {
     "f": ("x", "u", "p"), "A": ("x", "u", "p"), "B": ("x", "u", "p"),
     "linearize": ("x", "u", "p"), "linearize_nonzeros": ("x", "u", "p"),
+    "A_nonzeros": ("x", "u", "p"), "B_nonzeros": ("x", "u", "p"),
     "inputs_from_rotor_speeds": ("sigma", "p"), "rotor_speed_squares_from_inputs": ("u", "p"),
     "hover_input": ("p",), "regularity": ("x",),
 }

@@ -244,6 +244,9 @@ def test_nonzeros_are_the_dense_matrices_entries(everyone):
             dense = getattr(model, name)(X, U, P)
             values = getattr(model, f"{name}_nonzeros")(X, U, P)
             np.testing.assert_array_equal(values, dense[:, rows, cols])
+            out = np.full(values.shape, np.nan)
+            assert getattr(model, f"{name}_nonzeros")(X, U, P, out=out) is out
+            np.testing.assert_array_equal(out, values)
             mask = np.zeros(dense.shape[1:], bool)
             mask[rows, cols] = True
             assert (dense[:, ~mask] == 0).all()

@@ -236,22 +236,29 @@ def _dynamics(rules: _Rules, f_step, f_rollout):
 
 
 def _linearize(module, rules: _Rules, evaluate) -> Backend:
-    """linearize and linearize_nonzeros, (A, B) from one call, from `evaluate(name, n, arrays)`
-    of each matrix function (the extension computes both in one pass)."""
+    """A_nonzeros, B_nonzeros, and linearize and linearize_nonzeros ((A, B) from one call), from
+    `evaluate(name, n, arrays)` of each matrix function (the extension computes them in one pass)."""
     names = ("A", "B")
     groups = module.SIGNATURES["A"][0]
     dense = tuple(module.SIGNATURES[name][1] for name in names)
     packed = tuple((len(module.SPARSITY[name][0]),) for name in names)
 
+    def nonzeros_of(name, n, arrays):
+        rows, cols = module.SPARSITY[name]
+        return evaluate(name, n, arrays)[..., rows, cols]
+
     def both(n, arrays):
         return tuple(evaluate(name, n, arrays) for name in names)
 
-    def nonzeros(n, arrays):
-        return tuple(matrix[..., rows, cols] for matrix, (rows, cols) in
-                     zip(both(n, arrays), (module.SPARSITY[name] for name in names)))
+    def both_nonzeros(n, arrays):
+        return tuple(nonzeros_of(name, n, arrays) for name in names)
 
-    return {"linearize": _checked("linearize", (groups, dense), rules, both, results=2),
-            "linearize_nonzeros": _checked("linearize_nonzeros", (groups, packed), rules, nonzeros, results=2)}
+    made = {f"{name}_nonzeros": _checked(f"{name}_nonzeros", (groups, shape), rules,
+                                         functools.partial(nonzeros_of, name))
+            for name, shape in zip(names, packed)}
+    made["linearize"] = _checked("linearize", (groups, dense), rules, both, results=2)
+    made["linearize_nonzeros"] = _checked("linearize_nonzeros", (groups, packed), rules, both_nonzeros, results=2)
+    return made
 
 
 def numpy() -> Backend:

@@ -81,19 +81,13 @@ class Dynamics:
         name = "linearize_nonzeros" if nonzeros else "linearize"
         return self._functions[name](x, u, _p(p), self.min_regularity, out)
 
-    def A_nonzeros(self, x, u, p):
+    def A_nonzeros(self, x, u, p, out=None):
         """The entries of A that are not identically zero, at `A_sparsity` (rows, columns)."""
-        return self._nonzeros("A", x, u, p)
+        return self._functions["A_nonzeros"](x, u, _p(p), self.min_regularity, out)
 
-    def B_nonzeros(self, x, u, p):
+    def B_nonzeros(self, x, u, p, out=None):
         """The entries of B that are not identically zero, at `B_sparsity` (rows, columns)."""
-        return self._nonzeros("B", x, u, p)
-
-    def _nonzeros(self, name, x, u, p):
-        if f"{name}_nonzeros" in self._functions:
-            return self._functions[f"{name}_nonzeros"](x, u, _p(p), self.min_regularity)
-        rows, cols = self.sparsity[name]
-        return self._functions[name](x, u, _p(p), self.min_regularity)[..., rows, cols]
+        return self._functions["B_nonzeros"](x, u, _p(p), self.min_regularity, out)
 
     @property
     def A_sparsity(self):
