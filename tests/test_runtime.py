@@ -257,3 +257,16 @@ def test_nonzeros_are_the_dense_matrices_entries(everyone):
         expected = [(i, j) for i in range(12) for j in range(model.function(name).expr.cols)
                     if model.function(name).expr[i, j] != 0]
         assert list(zip(*getattr(everyone[0], f"{name}_sparsity"))) == expected
+
+
+def test_a_wrong_argument_count_names_the_signature_and_the_range():
+    x, u = np.zeros(12), np.array([0.0, 0.0, 0.0, 0.3])
+    for backend in (quadgen.backends.extension(), quadgen.backends.numpy(), quadgen.backends.casadi()):
+        with pytest.raises(TypeError, match=re.escape(
+                "f(x, u, p, min_regularity=0, out=None) takes 3 to 5 arguments, got 6")):
+            backend["f"](x, u, P.array, 0.0, None, 1)
+        with pytest.raises(TypeError, match=re.escape(
+                "rollout(x0, U, dt, p, min_regularity=0) takes 4 or 5 arguments, got 3")):
+            backend["rollout"](x, u[None], 0.01)
+        with pytest.raises(TypeError, match=re.escape("hover_input(p) takes 1 argument, got 2")):
+            backend["hover_input"](P.array, P.array)

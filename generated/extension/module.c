@@ -119,9 +119,11 @@ static int check_count(const char *function, const char *signature, Py_ssize_t n
 {
     if (nargs >= low && nargs <= high) return 1;
     if (low == high) {
-        PyErr_Format(PyExc_TypeError, "%s%s takes %zd arguments, got %zd", function, signature, low, nargs);
+        PyErr_Format(PyExc_TypeError, "%s%s takes %zd argument%s, got %zd", function, signature, low, low == 1 ? "" : "s",
+                     nargs);
     } else {
-        PyErr_Format(PyExc_TypeError, "%s%s takes %zd or %zd arguments, got %zd", function, signature, low, high, nargs);
+        PyErr_Format(PyExc_TypeError, "%s%s takes %zd %s %zd arguments, got %zd", function, signature, low,
+                     high == low + 1 ? "or" : "to", high, nargs);
     }
     return 0;
 }

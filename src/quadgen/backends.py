@@ -149,8 +149,11 @@ def _min_regularity(value) -> float:
 
 def _check_count(function: str, signature: str, args, low: int, high: int) -> None:
     if not low <= len(args) <= high:
-        counts = f"{low}" if low == high else f"{low} or {high}"
-        raise TypeError(f"{function}{signature} takes {counts} arguments, got {len(args)}")
+        if low == high:
+            counts = f"{low} argument{'' if low == 1 else 's'}"
+        else:
+            counts = f"{low} {'or' if high == low + 1 else 'to'} {high} arguments"
+        raise TypeError(f"{function}{signature} takes {counts}, got {len(args)}")
 
 
 def _checked(name, signature, rules: _Rules, evaluate, results: int = 1):
