@@ -91,6 +91,19 @@ def test_results_do_not_depend_on_the_thread_count():
         ext.threads(0)
 
 
+@pytest.mark.parametrize("level", ["-O2", "-O3"])
+def test_the_extension_compiles_warning_free_with_strict_flags(tmp_path, level):
+    """module.c and kernels.h as setup.py compiles them, with every warning an error (not
+    -pedantic: NumPy's own API headers fail it), at both levels GCC's flow analysis differs."""
+    import sysconfig
+
+    includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", f"-I{ROOT / 'generated/c'}"]
+    done = subprocess.run(["gcc", "-std=c99", level, "-ffp-contract=off", "-pthread", "-Wall", "-Wextra", "-Werror",
+                           *includes, "-c", str(ROOT / "generated/extension/module.c"), "-o", str(tmp_path / "m.o")],
+                          capture_output=True, text=True)
+    assert done.returncode == 0 and done.stderr == "", done.stderr[-3000:]
+
+
 def test_one_point_alone_gives_the_bits_it_gets_in_a_tile():
     """A batch of one point runs in one lane, not a tile of repeats: the same arithmetic, so the
     same bits, for ordinary and huge (libm) angles, in f, A and B, a step and a rollout."""

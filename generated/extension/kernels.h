@@ -467,11 +467,12 @@ QG_INLINE void qg_put(double rows[][TILE], size_t count_rows, const size_t *inde
 QG_INLINE void qg_f_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], out[13][TILE];
-    /* A point shared by the whole batch is put in its tile once. */
-    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u, lanes);
-    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p, lanes);
+    /* A point shared by the whole batch (stride 0) is put in its tile once, here; a batch of
+     * points overwrites this tile by tile. */
+    qg_gather(4, b->u, 0, 1, u, lanes);
+    qg_gather(8, b->p, 0, 1, p, lanes);
     for (size_t i = begin; i < end; i += TILE) {
-        const size_t count = QG_COUNT(i, end);
+        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
@@ -493,11 +494,12 @@ QG_CLONES static void qg_f_work(qg_batch *b, size_t begin, size_t end)
 QG_INLINE void qg_AB_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], out[36][TILE];
-    /* A point shared by the whole batch is put in its tile once. */
-    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u, lanes);
-    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p, lanes);
+    /* A point shared by the whole batch (stride 0) is put in its tile once, here; a batch of
+     * points overwrites this tile by tile. */
+    qg_gather(4, b->u, 0, 1, u, lanes);
+    qg_gather(8, b->p, 0, 1, p, lanes);
     for (size_t i = begin; i < end; i += TILE) {
-        const size_t count = QG_COUNT(i, end);
+        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
@@ -545,11 +547,12 @@ QG_INLINE void qg_step_run(qg_batch *b, size_t begin, size_t end, const int lane
 {
     double x[12][TILE], u[4][TILE], p[8][TILE], next[12][TILE];
     double k1[13][TILE];
-    /* A point shared by the whole batch is put in its tile once. */
-    if (!b->u_stride) qg_gather(4, b->u, 0, 1, u, lanes);
-    if (!b->p_stride) qg_gather(8, b->p, 0, 1, p, lanes);
+    /* A point shared by the whole batch (stride 0) is put in its tile once, here; a batch of
+     * points overwrites this tile by tile. */
+    qg_gather(4, b->u, 0, 1, u, lanes);
+    qg_gather(8, b->p, 0, 1, p, lanes);
     for (size_t i = begin; i < end; i += TILE) {
-        const size_t count = QG_COUNT(i, end);
+        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
         if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
@@ -578,7 +581,7 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
     double k1[13][TILE];
     double margin[1][TILE], previous[1][TILE];
     for (size_t i = begin; i < end; i += TILE) {
-        const size_t count = QG_COUNT(i, end);
+        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         size_t regular[TILE];
         for (int k = 0; k < TILE; ++k) regular[k] = steps + 1;
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
