@@ -71,7 +71,7 @@ def outcome(call):
             return type(error), str(error)
 
 
-def same(a, b):
+def same(a, b, rtol=1e-12):
     assert a[0] == b[0], (a, b)
     if a[0] != "result":
         assert a[1] == b[1], (a, b)
@@ -80,7 +80,7 @@ def same(a, b):
         assert isinstance(a[1], tuple) == isinstance(b[1], tuple)
         for got, want in results:
             assert got.shape == want.shape
-            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-300, equal_nan=True)
+            np.testing.assert_allclose(got, want, rtol=rtol, atol=1e-300, equal_nan=True)
 
 
 @st.composite
@@ -107,7 +107,10 @@ def calls(draw):
 def test_extension_never_crashes_and_matches_numpy(call):
     name, args = call
     ext, ref = quadgen.backends.extension(), quadgen.backends.numpy()
-    same(outcome(lambda: ext[name](*args)), outcome(lambda: ref[name](*args)))
+    # RK4's stages amplify the kernels' sines (within 3 ulp of libm's) by dt·∂f/∂x, which the
+    # fuzzed rates make large; test_targets bounds that properly, here only a looser agreement.
+    same(outcome(lambda: ext[name](*args)), outcome(lambda: ref[name](*args)),
+         rtol=1e-9 if name in ("step", "rollout") else 1e-12)
 
 
 @pytest.mark.skipif(os.environ.get("QUADGEN_ASAN") != "1", reason="only under make asan-test")

@@ -14,7 +14,7 @@ import dataclasses
 import sympy as sp
 
 from quadgen.codegen.c import CPrinter, context
-from quadgen.codegen.common import StraightLine, header_lines, straight_line
+from quadgen.codegen.common import StraightLine, arguments, header_lines, straight_line
 from quadgen.model import Model
 from quadgen.render import render
 
@@ -64,14 +64,38 @@ def kernel_context(code: StraightLine, dense: bool = False) -> dict:
 
 
 def joined(model: Model, name: str, parts: tuple[str, ...]) -> StraightLine:
-    """The functions `parts` as one kernel `name`, their entries one after the other, with the
-    model's regularity appended, in one CSE pass: a kernel then gets its margins from the sines
-    and cosines it computes anyway (f's cos θ2 is the margin)."""
-    functions = [model.function(part) for part in parts]
-    entries = [e for function in functions for e in function.expr]
-    if model.regularity:
-        entries += list(model.function(model.regularity).expr)
-    return straight_line(model, dataclasses.replace(functions[0], name=name, expr=sp.Matrix(entries)))
+    """The functions `parts` as one kernel `name`: their entries one after the other, then the
+    model's regularity. Each part keeps its own CSE pass (the first with the regularity appended,
+    so that the margins come from sines and cosines it computes anyway: f's cos θ2 is the
+    margin), so that each entry is computed by the very operations of the other targets and
+    overflows where theirs does; the parts share the gather and one sincos per angle, and the
+    compiler merges what they compute alike."""
+    margins = list(model.function(model.regularity).expr) if model.regularity else []
+    temporaries: list[tuple[sp.Symbol, sp.Expr]] = []
+    defined: dict[str, sp.Expr] = {}
+    entries, appended = [], []
+    for index, part in enumerate(parts):
+        function = model.function(part)
+        extra = margins if index == 0 else []
+        code = straight_line(model, dataclasses.replace(function, expr=sp.Matrix([*function.expr, *extra])))
+        renames: dict[sp.Symbol, sp.Symbol] = {}
+        for symbol, value in code.temporaries:
+            value = value.xreplace(renames)
+            if symbol.name in defined:
+                if defined[symbol.name] == value:
+                    continue  # the same temporary (a sine, a cosine, 1/m) in another part
+                renames[symbol] = symbol = sp.Symbol(f"{symbol.name}_{part}", real=True)
+            defined[symbol.name] = value
+            temporaries.append((symbol, value))
+        size = function.expr.rows * function.expr.cols
+        results = [e.xreplace(renames) for e in code.outputs]
+        entries += results[:size]
+        appended += results[size:]
+    outputs = (*entries, *appended)
+    function = dataclasses.replace(model.function(parts[0]), name=name, expr=sp.Matrix(outputs))
+    operations = sum(sp.count_ops(e) for e in [*(v for _, v in temporaries), *outputs])
+    return StraightLine(function, arguments(model, function), tuple(temporaries), outputs, (), len(outputs), 1,
+                        operations)
 
 
 def kernel_parts(model: Model, kernel: dict, parts: tuple[str, ...]) -> list[dict]:
