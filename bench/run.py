@@ -36,20 +36,27 @@ P = quadgen.Params.preset("crazyflie")
 DT = 0.002
 
 
-def median_ns(call, budget: float, repeats: int) -> float:
-    """Median over `repeats` of the time of one call, each repetition running ≥ budget seconds."""
+def calls_in(call, seconds: float) -> int:
+    """How many calls of `call` (after one that warms it) take about `seconds`, at least one."""
     call()
     start, number = time.perf_counter(), 0
-    while time.perf_counter() - start < budget / 4 or number < 1:
+    while time.perf_counter() - start < seconds or number < 1:
         call()
         number += 1
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(number):
-            call()
-        samples.append((time.perf_counter() - start) / number * 1e9)
-    return statistics.median(samples)
+    return number
+
+
+def ns_per_call(call, number: int) -> float:
+    start = time.perf_counter()
+    for _ in range(number):
+        call()
+    return (time.perf_counter() - start) / number * 1e9
+
+
+def median_ns(call, budget: float, repeats: int) -> float:
+    """Median over `repeats` of the time of one call, each repetition running ≥ budget / 4 seconds."""
+    number = calls_in(call, budget / 4)
+    return statistics.median(ns_per_call(call, number) for _ in range(repeats))
 
 
 def points(n: int, seed: int = 1):
@@ -228,21 +235,11 @@ def in_turn(calls: dict, budget: float, rounds: int) -> tuple[dict, dict]:
     """ns per call of each of `calls` (name: call), timed in turn over `rounds` rounds; and the
     median over the rounds of each one's time over the first one's. The load of a shared machine
     drifts between two separate medians, but hardly within one round."""
-    number = {}
-    for name, call in calls.items():
-        call()
-        start, count = time.perf_counter(), 0
-        while time.perf_counter() - start < budget / 10 or count < 1:
-            call()
-            count += 1
-        number[name] = count
+    number = {name: calls_in(call, budget / 10) for name, call in calls.items()}
     times: dict = {name: [] for name in calls}
     for _ in range(rounds):
         for name, call in calls.items():
-            start = time.perf_counter()
-            for _ in range(number[name]):
-                call()
-            times[name].append((time.perf_counter() - start) / number[name] * 1e9)
+            times[name].append(ns_per_call(call, number[name]))
     first = next(iter(calls))
     ratios = {name: statistics.median(t / f for t, f in zip(times[name], times[first])) for name in calls}
     return {name: statistics.median(values) for name, values in times.items()}, ratios

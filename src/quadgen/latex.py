@@ -126,7 +126,7 @@ def read_ahead(texts: list[str]) -> Callable[[], None]:
     return the function that waits for it and makes this process read the cache anew. Where
     processes cannot be forked, or the cache cannot be written, the texts are parsed when read,
     as without it."""
-    pending = [t.strip() for t in texts if t.strip() and t.strip() not in _disk()]
+    pending = [text for text in (t.strip() for t in texts) if text and text not in _disk()]
     if not pending or "fork" not in multiprocessing.get_all_start_methods():
         return lambda: None
     reader = multiprocessing.get_context("fork").Process(target=_parse_into_cache, args=(pending,), daemon=True)
