@@ -78,8 +78,9 @@ def test_infeasible_rotor_command_names_rotor_and_amount(model):
     with pytest.raises(InfeasibleRotorCommand, match=r"rotor 1 needs σ² = -3\.45\d*e\+06 \(rad/s\)² < 0; rotor 3") as caught:
         model.rotor_speeds_from_inputs(u, P)
     assert "clip=True" in str(caught.value)
-    with pytest.warns(UserWarning, match="clipped an infeasible rotor command"):
+    with pytest.warns(UserWarning, match="rotor 1 needs σ².*; clipped to the nearest feasible speeds$") as warned:
         sigma = model.rotor_speeds_from_inputs(u, P, clip=True)
+    assert "clip=True" not in str(warned[0].message)  # the warning says what was done, not what to pass
     assert sigma[0] == 0 and sigma[2] == 0 and sigma[1] > 0 and sigma[3] > 0
     with pytest.raises(InfeasibleRotorCommand, match="point 1, rotor 1"):
         model.rotor_speeds_from_inputs(np.stack([model.hover_input(P), u]), P)

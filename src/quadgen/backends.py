@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import functools
 from importlib import import_module
+from types import MappingProxyType
 from typing import Callable, Mapping
 
 import numpy as np
@@ -335,3 +336,22 @@ def casadi() -> Backend:
 
 
 BACKENDS = {"extension": extension, "numpy": numpy, "casadi": casadi}
+
+# What each backend needs beyond NumPy, and how to get it: (module, what to do).
+REQUIREMENTS = {
+    "extension": ("quadgen._ext", "the compiled extension is not built: run `make generate` in the checkout, "
+                                  "or install a wheel (`pip install .`); load('numpy') needs no compiler"),
+    "casadi": ("casadi", "the casadi backend needs CasADi: pip install 'quadgen[casadi]'"),
+}
+
+
+def raw_functions(backend: str) -> Mapping[str, Callable]:
+    """The backend's own functions by name, as its target generates them: the extension's C
+    functions; the NumPy module's (arrays broadcast over leading axes, no checks); CasADi's
+    `casadi.Function`s with named inputs and outputs, for Opti, nlpsol and integrator."""
+    if backend == "extension":
+        return MappingProxyType(extension())
+    module = generated(backend)
+    if backend == "casadi":
+        return MappingProxyType(module.functions())
+    return MappingProxyType({name: getattr(module, name) for name in (*module.SIGNATURES, "step")})

@@ -15,6 +15,7 @@ Every backend follows the same rules (see `quadgen.arrays`) and returns new arra
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import numpy as np
@@ -28,6 +29,17 @@ ROUNDING = 1e-12
 # Nearer than this to gimbal lock (|cos θ2| < 1e-6, within 1e-6 rad of θ2 = ±90°), f, A, B and
 # step refuse to evaluate and a rollout stops: the Euler-rate map S grows like 1/cos θ2 there.
 MIN_REGULARITY = 1e-6
+
+
+def _made(backend: str):
+    """The backend's checked functions; a missing requirement is one line saying what to install."""
+    try:
+        return backends.BACKENDS[backend]()
+    except ModuleNotFoundError as error:
+        module, remedy = backends.REQUIREMENTS.get(backend, (None, None))
+        if module is None or error.name is None or not module.startswith(error.name):
+            raise
+        raise ModuleNotFoundError(f"load({backend!r}): {remedy}", name=error.name) from None
 
 
 def _p(p):
@@ -47,12 +59,19 @@ class Dynamics:
         if not float(min_regularity) >= 0:
             raise ValueError(f"min_regularity: must be >= 0, got {min_regularity!r}")
         self.backend, self.min_regularity = backend, float(min_regularity)
-        self._functions = backends.BACKENDS[backend]()
+        self._functions = _made(backend)
         self._f = self._functions["f"]
         names = backends.names()
         self.sparsity = backends.sparsity()
         self.state_names, self.input_names = names["x"], names["u"]
         self.param_names, self.rotor_speed_names = names["p"], names["sigma"]
+
+    @functools.cached_property
+    def functions(self):
+        """The backend's own functions by name, unchecked, for composing them yourself: for
+        "casadi", `casadi.Function`s (f, A, B, step, the mixer ...) to use in Opti or nlpsol;
+        for "numpy", the generated NumPy functions; for "extension", its C functions."""
+        return backends.raw_functions(self.backend)
 
     def __repr__(self) -> str:
         return f"quadgen.load({self.backend!r}, min_regularity={self.min_regularity!r})"
@@ -122,8 +141,8 @@ class Dynamics:
         infeasible = squares < -rounding
         if infeasible.any():
             if not clip:
-                raise InfeasibleRotorCommand(_describe(squares, infeasible))
-            warnings.warn(f"clipped an infeasible rotor command: {_describe(squares, infeasible)}", stacklevel=2)
+                raise InfeasibleRotorCommand(f"{_describe(squares, infeasible)} (pass clip=True for the nearest feasible speeds)")
+            warnings.warn(f"{_describe(squares, infeasible)}; clipped to the nearest feasible speeds", stacklevel=2)
         sigma = np.sqrt(np.maximum(squares, 0.0))
         if clip and isinstance(p, Params):
             sigma = np.clip(sigma, p.sigma_min, p.sigma_max)
@@ -133,6 +152,10 @@ class Dynamics:
         """u* = (0, 0, 0, m g), which holds hover at any position and yaw (notes 1.5)."""
         return self._functions["hover_input"](_p(p))
 
+    def regularity(self, x):
+        """cos θ2 = −det E (notes 1.4): how far x is from gimbal lock, where it is 0."""
+        return self._functions["regularity"](x)
+
 
 def _describe(squares: np.ndarray, infeasible: np.ndarray) -> str:
     points = np.argwhere(infeasible)
@@ -141,12 +164,7 @@ def _describe(squares: np.ndarray, infeasible: np.ndarray) -> str:
         where = f"point {index[0]}, " if squares.ndim == 2 else ""
         shown.append(f"{where}rotor {index[-1] + 1} needs σ² = {squares[tuple(index)]:.6g} (rad/s)² < 0")
     more = f" and {len(points) - 4} more" if len(points) > 4 else ""
-    return "infeasible rotor command: " + "; ".join(shown) + more + " (pass clip=True for the nearest feasible speeds)"
-
-
-    def regularity(self, x):
-        """cos θ2 (notes 1.4): how far x is from gimbal lock, where it is 0."""
-        return self._functions["regularity"](x)
+    return "infeasible rotor command: " + "; ".join(shown) + more
 
 
 def load(backend: str = "extension", min_regularity: float = MIN_REGULARITY) -> Dynamics:
