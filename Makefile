@@ -8,8 +8,9 @@ STAMP  := $(VENV)/.quadgen-installed
 .PHONY: generate extension check test asan-test bench clean
 
 $(STAMP): pyproject.toml setup.py
-	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
+	@test -x $(BIN)/python || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
+	@echo "installing quadgen and its dependencies into $(VENV) (pip; about two minutes the first time)"
+	$(BIN)/python -m pip install --disable-pip-version-check --progress-bar on -e '.[dev]'
 	@touch $@
 
 generate: $(STAMP)

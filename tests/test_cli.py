@@ -89,3 +89,27 @@ def test_write_refuses_paths_outside_the_tree(tmp_path, path):
 def test_unknown_target_is_refused():
     result = run("generate", "--targets", "fortran", "--out", "/nonexistent/x")
     assert result.returncode != 0 and "unknown targets ['fortran']" in result.stderr
+
+
+def test_help_describes_every_command_in_whole_sentences():
+    shown = run("--help")
+    assert shown.returncode == 0
+    description = shown.stdout.split("positional arguments")[0]
+    assert description.rstrip().endswith("dynamics explorer.")  # the first paragraph, not a cut line
+    for command in ("check", "generate", "build", "params", "simulate", "explore"):
+        assert command in shown.stdout
+
+
+@pytest.mark.parametrize("command", ["check", "generate"])
+def test_outside_a_checkout_generation_says_where_to_run_in_one_line(tmp_path, command):
+    done = subprocess.run([sys.executable, "-m", "quadgen.cli", command, "--out", str(tmp_path / "g")],
+                          cwd=tmp_path, capture_output=True, text=True)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
+    assert "no module 'derivation." in done.stderr and "quadgen checkout" in done.stderr
+    assert not (tmp_path / "g").exists()
+
+
+def test_an_unknown_model_function_is_one_line(tmp_path):
+    done = run("check", "--model", "derivation.quadrotor:no_such_thing")
+    assert done.returncode == 2 and done.stderr == "quadgen: --model: derivation.quadrotor has no function 'no_such_thing'\n"

@@ -1,6 +1,7 @@
 """`quadgen explore` serves the explorer folder on 127.0.0.1 (the browser tests load the page from it too)."""
 
 import re
+import socket
 import subprocess
 import sys
 import urllib.request
@@ -27,3 +28,15 @@ def test_explore_serves_the_page_and_its_assets_on_localhost():
 def test_explore_without_a_page_says_where_it_looked(tmp_path, capsys):
     assert main(["explore", "--dir", str(tmp_path), "--no-browser"]) == 2
     assert f"no explorer page at {tmp_path / 'index.html'}" in capsys.readouterr().err
+
+
+def test_explore_on_a_busy_port_is_one_line():
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        done = subprocess.run([sys.executable, "-m", "quadgen.cli", "explore", "--port", str(port), "--no-browser"],
+                              cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr == (f"quadgen: cannot serve on 127.0.0.1:{port}: Address already in use "
+                           "(another server there? pass --port 0 for a free port)\n")

@@ -1,11 +1,12 @@
-"""The `quadgen` command: check, generate and build (what `make generate` calls), params,
-simulate and explore.
+"""The `quadgen` command: derive, check and generate the model's code, build the extension, and
+use the model: print a parameter set, fly a scenario, serve the dynamics explorer.
 
-The model and the reference are parameters ("module:function" and a module with `claims(model)`
-and `errata()`, and optionally `latex_pieces()` to parse ahead), so another vehicle's derivation
-goes through the same toolchain. Each step prints one line with its time. Nothing is written
-unless derivation and check succeed, and writing swaps a complete new tree in (see
-`quadgen.files`).
+`generate`, `check` and `build` work in a checkout (they need the `generate` extra); `params`,
+`simulate` and `explore` need only the installed model. The model and the reference are
+parameters ("module:function" and a module with `claims(model)` and `errata()`, and optionally
+`latex_pieces()` to parse ahead), so another vehicle's derivation goes through the same
+toolchain. Each step prints one line with its time. Nothing is written unless derivation and
+check succeed, and writing swaps a complete new tree in (see `quadgen.files`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -20,15 +22,32 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-from quadgen.check import CheckFailed, require
 from quadgen.codegen import TARGETS as CODE_TARGETS
-from quadgen.codegen import names
 from quadgen.errors import ParamsError
-from quadgen.model import Model
 
 DEFAULT_MODEL = "derivation.quadrotor:derive"
 DEFAULT_NOTES = "derivation.notes"
 TARGETS = ("report", *CODE_TARGETS)
+# What `generate` and `check` import beyond the runtime: the `generate` extra.
+GENERATE_EXTRA = ("sympy", "jinja2", "antlr4")
+
+
+class CommandError(Exception):
+    """A problem the user can fix: printed as one line, `quadgen: …`, with exit status `code`."""
+
+    def __init__(self, message: str, code: int = 2):
+        super().__init__(message)
+        self.code = code
+
+
+def require_generate_extra(command: str) -> None:
+    """Say in one line what to install when the generation tools are missing (a wheel install)."""
+    for module in GENERATE_EXTRA:
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            raise CommandError(f"{command} needs the generate extra ({module} is missing): "
+                               "pip install 'quadgen[generate]', in a quadgen checkout") from None
 
 
 @contextmanager
@@ -38,21 +57,32 @@ def step(label: str) -> Iterator[None]:
     print(f"{label:<34} {time.perf_counter() - start:6.2f} s", flush=True)
 
 
-def _import(module: str):
+def _import(module: str, option: str):
     # A derivation lives in the user's checkout, beside src/: import it from the working folder.
     if os.getcwd() not in sys.path:
         sys.path.insert(0, os.getcwd())
-    return importlib.import_module(module)
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as error:
+        if error.name is None or not module.startswith(error.name):
+            raise
+        raise CommandError(f"no module {module!r} here ({option}): run quadgen from a quadgen checkout "
+                           f"(the folder with derivation/), or pass {option} MODULE") from None
 
 
-def load_model(spec: str) -> Model:
+def load_model(spec: str):
     """Call the `module:function` that builds a Model."""
+    from quadgen.model import Model
+
     module, _, function = spec.partition(":")
     if not module or not function:
-        raise SystemExit(f"quadgen: --model must be module:function, got {spec!r}")
-    model = getattr(_import(module), function)()
+        raise CommandError(f"--model must be module:function, got {spec!r}")
+    build = getattr(_import(module, "--model"), function, None)
+    if build is None:
+        raise CommandError(f"--model: {module} has no function {function!r}")
+    model = build()
     if not isinstance(model, Model):
-        raise SystemExit(f"quadgen: {spec} returned {type(model).__name__}, not a quadgen.Model")
+        raise CommandError(f"{spec} returned {type(model).__name__}, not a quadgen.Model")
     return model
 
 
@@ -61,14 +91,19 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=()) -> dict[str, 
     notes (whose LaTeX a second process parses meanwhile); the report comes last, as it shows the
     verdicts. Nothing is written here."""
     from quadgen import codegen
+    from quadgen.check import require
+    from quadgen.codegen import names
     from quadgen.latex import read_ahead
     from quadgen.report import report
 
-    notes = _import(notes_spec)
+    notes = _import(notes_spec, "--notes")
     parsed = read_ahead(notes.latex_pieces() if hasattr(notes, "latex_pieces") else [])
     with step(f"derive ({model_spec})"):
         model = load_model(model_spec)
-    names.validate(model)
+    try:
+        names.validate(model)
+    except names.InvalidModel as error:
+        raise CommandError(str(error)) from None
     files: dict[str, str] = {}
     if set(targets) & set(CODE_TARGETS):
         with step("common-subexpression elimination"):
@@ -82,7 +117,7 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=()) -> dict[str, 
         try:
             claims = notes.claims(model)
         except ValueError as error:  # LaTeX that does not parse, or a model the notes do not describe
-            raise SystemExit(f"quadgen: cannot compare {model_spec} with {notes_spec}: {error}") from None
+            raise CommandError(f"cannot compare {model_spec} with {notes_spec}: {error}", 1) from None
     with step(f"check {len(claims)} results against the notes"):
         verdicts = require(model, claims)
     if "report" in targets:
@@ -95,6 +130,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     """Derive, compare with the notes, and check that `--out` holds what the derivation generates."""
     from quadgen.files import read_tree, verify
 
+    require_generate_extra("quadgen check")
     expected = derive_and_check(args.model, args.notes, TARGETS)
     print("every derived result equals the notes'")
     out = Path(args.out)
@@ -117,7 +153,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
     targets = tuple(t for t in args.targets.split(",") if t)
     unknown = set(targets) - set(TARGETS)
     if unknown:
-        raise SystemExit(f"quadgen: unknown targets {sorted(unknown)}; known: {', '.join(TARGETS)}")
+        raise CommandError(f"unknown targets {sorted(unknown)}; known: {', '.join(TARGETS)}")
+    require_generate_extra("quadgen generate")
     files = derive_and_check(args.model, args.notes, targets)
     with step(f"write {len(files)} files to {args.out}"):
         changed = write_tree(Path(args.out), files, replaced=targets)
@@ -141,6 +178,9 @@ def cmd_params(args: argparse.Namespace) -> int:
 def cmd_build(args: argparse.Namespace) -> int:
     """Compile quadgen._ext in place from generated/, as `pip install` would into a wheel."""
     root = Path(__file__).resolve().parents[2]
+    if not (root / "setup.py").is_file():
+        raise CommandError("build compiles the extension in a quadgen checkout; an installed quadgen has it built")
+    print("building the extension from generated/ (gcc -O3; about half a minute when the C changed)", flush=True)
     with step("build the extension (in place)"):
         done = subprocess.run([sys.executable, "setup.py", "--quiet", "build_ext", "--inplace"],
                               cwd=root, capture_output=True, text=True)
@@ -157,6 +197,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     try:
         scenario = simulate.load(args.scenario)
         print(simulate.describe(scenario))
+        if args.animate and not shutil.which("ffmpeg"):
+            print("  no ffmpeg on PATH: writing the GIF only (install ffmpeg for an MP4 too)")
         written, stopped = simulate.run(args.scenario, args.out, args.animate, args.backend)
     except simulate.ScenarioError as error:
         print(f"quadgen: {error}", file=sys.stderr)
@@ -169,6 +211,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def explorer_folder() -> Path:
+    """The explorer page: installed beside the package (a wheel), else this checkout's generated/."""
+    here = Path(__file__).resolve().parent
+    installed = here / "_explorer"
+    return installed if installed.is_dir() else here.parents[1] / "generated" / "explorer"
+
+
 def cmd_explore(args: argparse.Namespace) -> int:
     """Serve the explorer page on 127.0.0.1 and open it in the browser, until interrupted."""
     import functools
@@ -176,16 +225,19 @@ def cmd_explore(args: argparse.Namespace) -> int:
     import threading
     import webbrowser
 
-    folder = Path(args.dir)
+    folder = Path(args.dir) if args.dir else explorer_folder()
     if not (folder / "index.html").is_file():
-        print(f"quadgen: no explorer page at {folder / 'index.html'} (run `make generate`)", file=sys.stderr)
-        return 2
+        raise CommandError(f"no explorer page at {folder / 'index.html'} (run `make generate`)")
 
     class Handler(http.server.SimpleHTTPRequestHandler):
         def log_message(self, *args):  # a page and three scripts per load: not worth a line each
             pass
 
-    server = http.server.ThreadingHTTPServer(("127.0.0.1", args.port), functools.partial(Handler, directory=str(folder)))
+    try:
+        server = http.server.ThreadingHTTPServer(("127.0.0.1", args.port), functools.partial(Handler, directory=str(folder)))
+    except OSError as error:
+        raise CommandError(f"cannot serve on 127.0.0.1:{args.port}: {error.strerror} "
+                           "(another server there? pass --port 0 for a free port)") from None
     url = f"http://127.0.0.1:{server.server_address[1]}/index.html"
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
@@ -204,7 +256,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    top = argparse.ArgumentParser(prog="quadgen", description=__doc__.splitlines()[0])
+    top = argparse.ArgumentParser(prog="quadgen", description=__doc__.split("\n\n")[0].replace("\n", " "))
     commands = top.add_subparsers(dest="command", required=True)
 
     def with_sources(sub: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -232,8 +284,8 @@ def parser() -> argparse.ArgumentParser:
     explore = commands.add_parser("explore", help="serve the dynamics explorer on 127.0.0.1 and open the browser")
     explore.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (default 8765; 0 picks a free one)")
     explore.add_argument("--no-browser", action="store_true", help="only serve, do not open a browser")
-    explore.add_argument("--dir", default=str(Path(__file__).resolve().parents[2] / "generated" / "explorer"),
-                         help="the folder served (default: generated/explorer of this checkout)")
+    explore.add_argument("--dir", help="the folder served (default: the installed explorer, "
+                                       "generated/explorer in a checkout)")
     explore.set_defaults(run=cmd_explore)
     return top
 
@@ -242,12 +294,14 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.run(args)
-    except CheckFailed as failure:
-        print(f"quadgen: the check against the notes failed; nothing was written.\n{failure}", file=sys.stderr)
-        return 1
-    except (ParamsError, names.InvalidModel) as error:
+    except (CommandError, ParamsError) as error:
         print(f"quadgen: {error}", file=sys.stderr)
-        return 2
+        return getattr(error, "code", 2)
+    except Exception as error:
+        if type(error).__name__ != "CheckFailed":  # quadgen.check needs SymPy: not imported here
+            raise
+        print(f"quadgen: the check against the notes failed; nothing was written.\n{error}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -23,8 +23,10 @@ Figures and animations need matplotlib (`pip install 'quadgen[plot]'`).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import shutil
+import sys
 import tomllib
 from pathlib import Path
 
@@ -284,12 +286,24 @@ def write_animation(path: Path, scenario: Scenario, t, X, fps: int = 20, frames:
 
     movie = animation.FuncAnimation(figure, draw, frames=shown, interval=1000 / fps)
     written = [path.with_suffix(".gif")]
-    movie.save(written[0], writer=animation.PillowWriter(fps=fps))
+    writers = [animation.PillowWriter(fps=fps)]
     if shutil.which("ffmpeg"):
         written.append(path.with_suffix(".mp4"))
-        movie.save(written[1], writer=animation.FFMpegWriter(fps=fps))
+        writers.append(animation.FFMpegWriter(fps=fps))
+    for target, writer in zip(written, writers):
+        with _progress(f"drawing {target.name}", len(shown)) as advance:
+            movie.save(target, writer=writer, progress_callback=lambda done, total: advance())
     plt.close(figure)
     return written
+
+
+@contextlib.contextmanager
+def _progress(label: str, total: int):
+    """A progress bar on stderr (tqdm, of the plot extra) that `advance()` moves by one frame."""
+    from tqdm import tqdm
+
+    with tqdm(total=total, desc=label, unit="frame", leave=True, file=sys.stderr) as bar:
+        yield lambda: bar.update(1)
 
 
 def run(scenario_path: str | Path, out: str | Path = ".", animate: bool = False, backend: str = "extension") -> tuple[list[Path], str | None]:

@@ -9,15 +9,16 @@ from __future__ import annotations
 
 from importlib import import_module
 
-from quadgen.codegen.common import StraightLine, straight_line
-
+# Importing this package needs no SymPy (the CLI lists the targets in its help).
 TARGETS = ("c", "extension", "numpy", "casadi", "javascript", "explorer")
 
 
-def straight_lines(model) -> dict[str, StraightLine]:
-    """Every function of the model as straight-line code: one CSE pass each."""
+def straight_lines(model) -> dict:
+    """Every function of the model as straight-line code (`common.StraightLine`): one CSE pass each."""
+    from quadgen.codegen.common import straight_line
+
     return {fn.name: straight_line(model, fn) for fn in model.functions}
 
 
-def files(target: str, model, code: dict[str, StraightLine] | None = None) -> dict[str, str]:
+def files(target: str, model, code: dict | None = None) -> dict[str, str]:
     return import_module(f"quadgen.codegen.{target}").files(model, code or straight_lines(model))
