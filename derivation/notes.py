@@ -148,7 +148,7 @@ def rotated_by_yaw(A_level: sp.Matrix, yaw: sp.Symbol) -> sp.Matrix:
 def claims(model: Model) -> list[Claim]:
     """Every published final result of the chapter, read from the notes' LaTeX."""
     table, linear = symbols(model), linear_symbols(model)
-    states = model.names("x")
+    states = tuple(v.name for v in model.groups["x"])
     g, m = table["g"], table["m"]
     yaw = table["theta1"]
 
@@ -165,22 +165,25 @@ def claims(model: Model) -> list[Claim]:
         scalar("tau_x", "1.2, τx", TAU_X),
         scalar("tau_y", "1.2, τy", TAU_Y),
         scalar("tau_z", "1.2, τz", TAU_Z),
-        scalar("thrust", "1.2, f_rotors (the thrust's magnitude; see errata)", THRUST),
+        # The notes print the thrust's magnitude under the name of the body-z force (erratum
+        # thrust-sign): compared as what it is, u4 = k_f Σσi², so the claim holds and the name errs.
+        scalar("thrust", "1.2, f_rotors as printed: the thrust's magnitude u4 (its body-z component is −u4, erratum thrust-sign)", THRUST),
         matrix("W", "1.3, W", W),
         matrix("R01", "1.4, R01", R01),
         matrix("f_rotors", "1.4, f_rotors", F_ROTORS),
         # f = R01 f_rotors + (0, 0, mg) does not parse as one expression: it is rebuilt here
         # from the two parsed matrices it names.
         Claim("f_world", "1.4, f = R01 f_rotors + (0, 0, mg)", WORLD_FORCE,
-              R_published * f_rotors_published + sp.Matrix([0, 0, m * g])),
+              R_published * f_rotors_published + sp.Matrix([0, 0, m * g]),
+              reading="rebuilt from the parsed R01 and f_rotors (the sum does not parse as one expression)"),
         Claim("f", "1.4, the 12 equations of motion", EQUATIONS_OF_MOTION,
               parse_equations(EQUATIONS_OF_MOTION, table, "1.4", states)),
         Claim("linear", "1.5, the 12 linear equations", LINEAR_EQUATIONS,
               parse_equations(LINEAR_EQUATIONS, linear, "1.5", states)),
         Claim("A_hover", "1.5, A", A, A_level),
         matrix("B_hover", "1.5, B", B),
-        Claim("A_hover_yaw", "1.5, A at hover with any yaw θ1 (the notes' A, gravity block turned by Rz(θ1))",
-              A, rotated_by_yaw(A_level, yaw)),
+        Claim("A_hover_yaw", "1.5, A at hover with any yaw θ1", A, rotated_by_yaw(A_level, yaw), source="quadgen",
+              reading="quadgen's own: the notes print A at θ1 = 0 only; this is their parsed A with its gravity block turned by Rz(θ1)"),
     ]
 
 

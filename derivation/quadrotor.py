@@ -15,7 +15,7 @@ from __future__ import annotations
 import sympy as sp
 
 from quadgen.linearize import deviation, jacobians, solve_equilibrium
-from quadgen.model import Function, Model, Result, Variable
+from quadgen.model import Function, Model, Steps, Variable
 
 # --- symbols, in the notes' names and order ---------------------------------------------------
 
@@ -63,7 +63,8 @@ ROTOR_SPEEDS = tuple(Variable(s, "rad/s", f"speed of rotor {i}") for i, s in enu
 CONVENTIONS = """\
 World frame: z points down, so gravity is +g along z and thrust enters as −u4. Euler angles
 Z-Y-X: R01 = Rz(θ1) Ry(θ2) Rx(θ3) maps body vectors to the world (θ1 yaw, θ2 pitch, θ3 roll);
-θ̇ = S(θ) w is singular where cos θ2 = 0. Rotors in the "plus" layout: 1 at (+l, 0, 0),
+θ̇ = S(θ) w is singular where cos θ2 = 0. The notes' picture of the body axes and rotors is lost:
+the layout is inferred from their torques τx, τy, τz of 1.2. Rotors in the "plus" layout: 1 at (+l, 0, 0),
 2 at (0, +l, 0), 3 at (−l, 0, 0), 4 at (0, −l, 0) in the body frame; 1 and 3 spin clockwise seen
 from above (reaction torque −k_m σ² about body z), 2 and 4 anticlockwise (+k_m σ²). The notes
 write c_i, s_i for cos θi, sin θi; so does this report."""
@@ -206,48 +207,61 @@ def hover_equilibrium(f: sp.Matrix, W_inv: sp.Matrix) -> tuple[dict, dict]:
 # --- the model -------------------------------------------------------------------------------
 
 def derive() -> Model:
-    """Run every step and hand the results to the toolchain as one `Model`."""
-    force_sigma, torque_sigma = rotor_forces()
-    W, W_inv = mixer(force_sigma, torque_sigma)
-    squares, speeds = rotor_speeds(W_inv)
-    force, torque = body_wrench_in_inputs(force_sigma, torque_sigma, W_inv)
-    R = rotation()
-    E, det_E, S = euler_rate_map()
-    f_world = world_force(R, force)
-    f = newton_euler(f_world, S, torque)
-    A, B = jacobians(f, X, U)
-    u_star, sigma_star = hover_equilibrium(f, W_inv)
-    at_hover = {**hover_state(), **u_star}
-    A_hover_yaw, B_hover_yaw = A.xreplace(at_hover), B.xreplace(at_hover)
-    A_hover, B_hover = A_hover_yaw.xreplace({theta1: 0}), B_hover_yaw.xreplace({theta1: 0})
-    dx = sp.Matrix([deviation(s) for s in X])
-    du = sp.Matrix([deviation(s) for s in U])
-    sigma_squared = sp.Matrix([s**2 for s in sigma])
+    """Run every step and hand the results to the toolchain as one `Model`. A step that cannot be
+    carried out raises `DerivationFailed` with the results of the steps before it, so that the
+    check still compares those with the notes."""
+    groups = {"x": STATES, "u": INPUTS, "p": PARAMS, "sigma": ROTOR_SPEEDS}
+    steps = Steps(groups)
+    record = steps.record
+    with steps("rotor_forces", "1.2"):
+        force_sigma, torque_sigma = rotor_forces()
+        record("tau_x", torque_sigma[0], "torque about body x")
+        record("tau_y", torque_sigma[1], "torque about body y")
+        record("tau_z", torque_sigma[2], "torque about body z")
+        record("thrust", -force_sigma[2], "total thrust (magnitude, along body −z)")
+        record("f_rotors_sigma", force_sigma, "rotor force in the body frame")
+    with steps("mixer", "1.3"):
+        W, W_inv = mixer(force_sigma, torque_sigma)
+        record("W", W, "the mixer W, u = W σ²")
+        record("W_inv", W_inv, "its inverse, σ² = W⁻¹ u")
+    with steps("rotor_speeds", "1.3"):
+        squares, speeds = rotor_speeds(W_inv)
+        record("rotor_speeds", speeds, "rotor speeds σ = √(W⁻¹u), real where every W⁻¹u ≥ 0")
+    with steps("rotation", "1.4"):
+        R = rotation()
+        record("R01", R, "rotation body → world, Rz(θ1) Ry(θ2) Rx(θ3)")
+    with steps("euler_rate_map", "1.4"):
+        E, det_E, S = euler_rate_map()
+        record("E", E, "Euler-rate kinematics, w = E(θ) θ̇")
+        record("det_E", det_E, "det E: S is singular where cos θ2 = 0")
+        record("S", S, "Euler-rate map, θ̇ = S(θ) w")
+    with steps("body_wrench_in_inputs", "1.4"):
+        force, torque = body_wrench_in_inputs(force_sigma, torque_sigma, W_inv)
+        record("f_rotors", force, "rotor force in the body frame, in inputs")
+        record("tau", torque, "body torque, in inputs")
+    with steps("world_force", "1.4"):
+        f_world = world_force(R, force)
+        record("f_world", f_world, "total force in the world frame, R01 f_rotors + m g e3")
+    with steps("newton_euler", "1.4"):
+        f = newton_euler(f_world, S, torque)
+        record("f", f, "the 12 equations of motion ẋ = f(x, u, p)")
+    with steps("hover_equilibrium", "1.5"):
+        u_star, sigma_star = hover_equilibrium(f, W_inv)
+        record("hover_input", U.xreplace(u_star), "hover input, from f(x*, u) = 0")
+        record("hover_rotor_speeds", sp.Matrix(list(sigma_star.values())), "hover rotor speeds")
+    with steps("jacobians", "1.5"):
+        A, B = jacobians(f, X, U)
+        at_hover = {**hover_state(), **u_star}
+        A_hover_yaw, B_hover_yaw = A.xreplace(at_hover), B.xreplace(at_hover)
+        A_hover, B_hover = A_hover_yaw.xreplace({theta1: 0}), B_hover_yaw.xreplace({theta1: 0})
+        dx = sp.Matrix([deviation(s) for s in X])
+        du = sp.Matrix([deviation(s) for s in U])
+        record("A_hover_yaw", A_hover_yaw, "A at hover, any yaw θ1")
+        record("A_hover", A_hover, "A at hover, θ1 = 0")
+        record("B_hover", B_hover, "B at hover")
+        record("linear", A_hover * dx + B_hover * du, "the 12 linear equations δẋ = A δx + B δu")
 
-    results = {
-        "tau_x": Result(torque_sigma[0], "1.2", "torque about body x"),
-        "tau_y": Result(torque_sigma[1], "1.2", "torque about body y"),
-        "tau_z": Result(torque_sigma[2], "1.2", "torque about body z"),
-        "thrust": Result(-force_sigma[2], "1.2", "total thrust (magnitude, along body −z)"),
-        "f_rotors_sigma": Result(force_sigma, "1.2", "rotor force in the body frame"),
-        "W": Result(W, "1.3", "the mixer W, u = W σ²"),
-        "W_inv": Result(W_inv, "1.3", "its inverse, σ² = W⁻¹ u"),
-        "rotor_speeds": Result(speeds, "1.3", "rotor speeds σ = √(W⁻¹u), real where every W⁻¹u ≥ 0"),
-        "R01": Result(R, "1.4", "rotation body → world, Rz(θ1) Ry(θ2) Rx(θ3)"),
-        "E": Result(E, "1.4", "Euler-rate kinematics, w = E(θ) θ̇"),
-        "det_E": Result(det_E, "1.4", "det E: S is singular where cos θ2 = 0"),
-        "S": Result(S, "1.4", "Euler-rate map, θ̇ = S(θ) w"),
-        "f_rotors": Result(force, "1.4", "rotor force in the body frame, in inputs"),
-        "tau": Result(torque, "1.4", "body torque, in inputs"),
-        "f_world": Result(f_world, "1.4", "total force in the world frame, R01 f_rotors + m g e3"),
-        "f": Result(f, "1.4", "the 12 equations of motion ẋ = f(x, u, p)"),
-        "hover_input": Result(U.xreplace(u_star), "1.5", "hover input, from f(x*, u) = 0"),
-        "hover_rotor_speeds": Result(sp.Matrix(list(sigma_star.values())), "1.5", "hover rotor speeds"),
-        "A_hover_yaw": Result(A_hover_yaw, "1.5", "A at hover, any yaw θ1"),
-        "A_hover": Result(A_hover, "1.5", "A at hover, θ1 = 0"),
-        "B_hover": Result(B_hover, "1.5", "B at hover"),
-        "linear": Result(A_hover * dx + B_hover * du, "1.5", "the 12 linear equations δẋ = A δx + B δu"),
-    }
+    sigma_squared = sp.Matrix([s**2 for s in sigma])
     functions = (
         Function("f", ("x", "u", "p"), f, "state derivative ẋ = f(x, u, p), notes 1.4", "xdot"),
         Function("A", ("x", "u", "p"), A, "A = ∂f/∂x at (x, u, p), notes 1.5", "A"),
@@ -265,9 +279,9 @@ def derive() -> Model:
     return Model(
         name="quadrotor",
         source="derivation.quadrotor:derive",
-        groups={"x": STATES, "u": INPUTS, "p": PARAMS, "sigma": ROTOR_SPEEDS},
+        groups=groups,
         functions=functions,
-        results=results,
+        results=steps.results,
         description=CONVENTIONS,
         regularity="regularity",
     )

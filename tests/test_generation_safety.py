@@ -35,7 +35,8 @@ def test_hostile_names_and_texts_are_refused_before_anything_is_written(tmp_path
 
 
 def test_float_constants_are_printed_to_read_back_exactly(tmp_path):
-    assert main(["generate", "--model", "tests.hostile:float_constant", "--out", str(tmp_path),
+    # The constant changes the exported f, which the model's identities refuse: this is about printing.
+    assert main(["generate", "--model", "tests.hostile:float_constant", "--identities", "", "--out", str(tmp_path),
                  "--targets", "c,numpy,casadi"]) == 0
     literal = repr(1 / 3)  # 0.3333333333333333, which 15 digits would round
     for path in ("c/quadrotor.c", "numpy/quadrotor.py", "casadi/quadrotor.py"):

@@ -27,6 +27,7 @@ from quadgen.errors import ParamsError
 
 DEFAULT_MODEL = "derivation.quadrotor:derive"
 DEFAULT_NOTES = "derivation.notes"
+DEFAULT_IDENTITIES = "derivation.identities"
 TARGETS = ("report", *CODE_TARGETS)
 # What `generate` and `check` import beyond the runtime: the `generate` extra.
 GENERATE_EXTRA = ("sympy", "jinja2", "antlr4")
@@ -86,40 +87,58 @@ def load_model(spec: str):
     return model
 
 
-def derive_and_check(model_spec: str, notes_spec: str, targets=()) -> dict[str, str]:
+def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_spec: str | None = DEFAULT_IDENTITIES) -> dict[str, str]:
     """Derive, generate the files of `targets` in memory, and compare the derivation with the
-    notes (whose LaTeX a second process parses meanwhile); the report comes last, as it shows the
-    verdicts. Nothing is written here."""
+    notes (whose LaTeX a second process parses meanwhile) and with the model's own identities;
+    the report comes last, as it shows the verdicts. Nothing is written here.
+
+    A derivation that stops at a step, or code generation that fails, is reported through the
+    check: the first result that differs from the notes, else the step that failed and why."""
     from quadgen import codegen
-    from quadgen.check import require
+    from quadgen.check import require, require_partial
     from quadgen.codegen import names
     from quadgen.latex import read_ahead
+    from quadgen.model import DerivationFailed
     from quadgen.report import report
 
     notes = _import(notes_spec, "--notes")
+    identities = _import(identities_spec, "--identities") if identities_spec else None
     parsed = read_ahead(notes.latex_pieces() if hasattr(notes, "latex_pieces") else [])
-    with step(f"derive ({model_spec})"):
-        model = load_model(model_spec)
+
+    def notes_claims(model):
+        with step(f"read the notes ({notes_spec})"):
+            parsed()
+            try:
+                return notes.claims(model)
+            except ValueError as error:  # LaTeX that does not parse, or a model the notes do not describe
+                raise CommandError(f"cannot compare {model_spec} with {notes_spec}: {error}", 1) from None
+
+    try:
+        with step(f"derive ({model_spec})"):
+            model = load_model(model_spec)
+    except DerivationFailed as failure:
+        require_partial(failure, notes_claims(failure))
     try:
         names.validate(model)
     except names.InvalidModel as error:
         raise CommandError(str(error)) from None
     files: dict[str, str] = {}
-    if set(targets) & set(CODE_TARGETS):
-        with step("common-subexpression elimination"):
-            code = codegen.straight_lines(model)
-    for target in CODE_TARGETS:
-        if target in targets:
-            with step(f"generate the {target} target"):
-                files.update(codegen.files(target, model, code))
-    with step(f"read the notes ({notes_spec})"):
-        parsed()
-        try:
-            claims = notes.claims(model)
-        except ValueError as error:  # LaTeX that does not parse, or a model the notes do not describe
-            raise CommandError(f"cannot compare {model_spec} with {notes_spec}: {error}", 1) from None
-    with step(f"check {len(claims)} results against the notes"):
+    generation_failed = None
+    try:
+        if set(targets) & set(CODE_TARGETS):
+            with step("common-subexpression elimination"):
+                code = codegen.straight_lines(model)
+        for target in CODE_TARGETS:
+            if target in targets:
+                with step(f"generate the {target} target"):
+                    files.update(codegen.files(target, model, code))
+    except Exception as error:  # a wrong model can break a printer: the check names what is wrong
+        generation_failed = error
+    claims = notes_claims(model) + (identities.claims(model) if identities else [])
+    with step(f"check {len(claims)} claims"):
         verdicts = require(model, claims)
+    if generation_failed is not None:
+        raise generation_failed
     if "report" in targets:
         with step("render the derivation report"):
             files["report/derivation.md"] = report(model, verdicts, notes.errata())
@@ -131,7 +150,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     from quadgen.files import read_tree, verify
 
     require_generate_extra("quadgen check")
-    expected = derive_and_check(args.model, args.notes, TARGETS)
+    expected = derive_and_check(args.model, args.notes, TARGETS, args.identities)
     print("every derived result equals the notes'")
     out = Path(args.out)
     problems = verify(out)
@@ -155,7 +174,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if unknown:
         raise CommandError(f"unknown targets {sorted(unknown)}; known: {', '.join(TARGETS)}")
     require_generate_extra("quadgen generate")
-    files = derive_and_check(args.model, args.notes, targets)
+    files = derive_and_check(args.model, args.notes, targets, args.identities)
     with step(f"write {len(files)} files to {args.out}"):
         changed = write_tree(Path(args.out), files, replaced=targets)
     print(f"{args.out}/: {len(changed)} of {len(files)} files changed" + "".join(f"\n  {p}" for p in changed))
@@ -262,6 +281,8 @@ def parser() -> argparse.ArgumentParser:
     def with_sources(sub: argparse.ArgumentParser) -> argparse.ArgumentParser:
         sub.add_argument("--model", default=DEFAULT_MODEL, help="module:function that returns a quadgen.Model")
         sub.add_argument("--notes", default=DEFAULT_NOTES, help="module with claims(model) and errata()")
+        sub.add_argument("--identities", default=DEFAULT_IDENTITIES,
+                         help="module with claims(model): what the model exports, against its own results")
         return sub
 
     check = with_sources(commands.add_parser("check", help="derive, compare with the notes, verify generated/"))

@@ -7,9 +7,10 @@ lists — and therefore generated code — are deterministic.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping
+from typing import Iterator, Mapping
 
 import sympy as sp
 
@@ -58,6 +59,48 @@ class Result:
     expr: sp.Basic
     section: str
     title: str
+
+
+class DerivationFailed(Exception):
+    """A step of a derivation could not be carried out. Carries what the steps before it derived
+    (`groups`, `results`), so that the check can still compare those with the published ones."""
+
+    def __init__(self, step: str, section: str, cause: Exception, groups, results: Mapping[str, Result]):
+        self.step, self.section, self.cause = step, section, cause
+        self.groups, self.results = MappingProxyType(dict(groups)), MappingProxyType(dict(results))
+        super().__init__(f"{section}, step {step}: {type(cause).__name__}: {cause}")
+
+
+class Steps:
+    """A derivation's steps, run in order, and the results they record.
+
+        steps = Steps(groups)
+        with steps("mixer", "1.3"):
+            W, W_inv = mixer(force, torque)
+            steps.record("W", W, "the mixer W")
+
+    A step that raises becomes a `DerivationFailed` naming it, with every result recorded before.
+    """
+
+    def __init__(self, groups: Mapping[str, tuple[Variable, ...]]):
+        self.groups = groups
+        self.results: dict[str, Result] = {}
+        self._section = ""
+
+    @contextmanager
+    def __call__(self, step: str, section: str) -> Iterator[None]:
+        self._section = section
+        try:
+            yield
+        except DerivationFailed:
+            raise
+        except Exception as error:  # any failure of a step is reported as that step's
+            raise DerivationFailed(step, section, error, self.groups, self.results) from error
+
+    def record(self, key: str, expr: sp.Basic, title: str) -> None:
+        if key in self.results:
+            raise ValueError(f"result {key!r} recorded twice")
+        self.results[key] = Result(expr, self._section, title)
 
 
 @dataclass(frozen=True)

@@ -52,7 +52,8 @@ def entries(model: Model, verdicts: Sequence[Verdict]) -> list[Entry]:
     to_latex = latex_printer(model)
     by_key: dict[str, list[Verdict]] = {}
     for verdict in verdicts:
-        by_key.setdefault(verdict.claim.key, []).append(verdict)
+        if verdict.claim.derived is None:  # the identities have a table of their own
+            by_key.setdefault(verdict.claim.key, []).append(verdict)
     return [
         Entry(key, r.section, r.title, to_latex(r.expr), tuple(by_key.get(key, ())))
         for key, r in model.results.items()

@@ -1,0 +1,70 @@
+"""What the model exports beyond what the notes print, checked against the derivation's own results.
+
+The notes print W but not W⁻¹, the equations of motion but not the functions code is generated
+from. A one-line slip in the exported mixer, its inverse, the regularity or a domain would pass
+the notes' check and reach every target; these identities catch it. Each is a `Claim` whose
+`source` is "quadgen": the two sides come from the model (a result and a function, or a function
+and the result of another step), never from the notes. `quadgen check` runs them beside the
+notes' claims.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from quadgen.check import Claim
+from quadgen.model import Model
+
+
+def _identity(key: str, where: str, derived: sp.Matrix, expected: sp.Matrix) -> Claim:
+    """A claim that `derived` (stored under `key` as a pseudo-result) equals `expected`."""
+    return Claim(key, where, "", sp.Matrix(expected), source="quadgen", derived=sp.Matrix(derived))
+
+
+def radicands(expr: sp.Basic) -> set[sp.Expr]:
+    """The expressions under a square root in `expr`: where it is real, each must be ≥ 0."""
+    return {power.base for power in expr.atoms(sp.Pow) if power.exp == sp.Rational(1, 2)}
+
+
+def claims(model: Model) -> list[Claim]:
+    results = {key: result.expr for key, result in model.results.items()}
+    functions = {fn.name: fn for fn in model.functions}
+    x, u = sp.Matrix(model.symbols("x")), sp.Matrix(model.symbols("u"))
+    sigma_squared = sp.Matrix([s**2 for s in model.symbols("sigma")])
+    W, W_inv = results["W"], results["W_inv"]
+    rotors = W.cols
+    made = [
+        _identity("W W_inv", "1.3, W W⁻¹ = I", W * W_inv, sp.eye(W.rows)),
+        _identity("inputs_from_rotor_speeds", "1.3, the exported mixer is u = W σ²",
+                  functions["inputs_from_rotor_speeds"].expr, W * sigma_squared),
+        _identity("rotor_speed_squares_from_inputs", "1.3, the exported inverse is σ² = W⁻¹u",
+                  functions["rotor_speed_squares_from_inputs"].expr, W_inv * u),
+        _identity("rotor_speeds_from_inputs", "1.3, the exported rotor speeds are σ = √(W⁻¹u)",
+                  functions["rotor_speeds_from_inputs"].expr, (W_inv * u).applyfunc(sp.sqrt)),
+        _identity("hover_rotor_speeds", "1.5, the hover speeds square to W⁻¹u*",
+                  results["hover_rotor_speeds"].applyfunc(lambda s: s**2), W_inv * results["hover_input"]),
+        _identity("hover_input (function)", "1.5, the exported hover input holds f(x*, u*) = 0",
+                  results["f"].xreplace(dict(zip(u, functions["hover_input"].expr))).xreplace(_hover(model)),
+                  sp.zeros(x.rows, 1)),
+        _identity("regularity", "1.4, the exported regularity is −det E", functions["regularity"].expr,
+                  sp.Matrix([-results["det_E"]])),
+        _identity("f (function)", "1.4, the exported f is the derived f", functions["f"].expr, results["f"]),
+        _identity("A", "1.5, the exported A is ∂f/∂x", functions["A"].expr, results["f"].jacobian(x)),
+        _identity("B", "1.5, the exported B is ∂f/∂u", functions["B"].expr, results["f"].jacobian(u)),
+    ]
+    for fn in model.functions:
+        needed = sorted(radicands(fn.expr), key=sp.default_sort_key)
+        given = sorted(set(fn.domain), key=sp.default_sort_key)
+        # Compared as (sorted) columns; a missing or extra domain entry changes the shape or an entry.
+        made.append(_identity(f"domain of {fn.name}", f"{fn.name}: its domain is every expression under a root",
+                              sp.Matrix(given) if given else sp.zeros(0, 1),
+                              sp.Matrix(needed) if needed else sp.zeros(0, 1)))
+    if rotors != len(sigma_squared):
+        raise ValueError(f"W has {rotors} columns for {len(sigma_squared)} rotor speeds")
+    return made
+
+
+def _hover(model: Model) -> dict:
+    """The hover state of the notes (1.5): v = 0, w = 0, θ2 = θ3 = 0; position and yaw free."""
+    names = ("v1", "v2", "v3", "theta2", "theta3", "w1", "w2", "w3")
+    return {v.symbol: 0 for v in model.groups["x"] if v.name in names}
