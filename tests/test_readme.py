@@ -1,22 +1,112 @@
-"""The README's Python example runs as printed, so that it cannot drift from the API."""
+"""Every block of the README runs as printed: Python blocks are executed, C blocks compiled with
+-Wall -Wextra -Werror and run, TOML blocks read as what they claim to be, and every shell command
+is checked to exist (`quadgen CMD --help`, `make -n TARGET`). The README cannot drift from the API."""
 
 import re
+import shlex
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
+
+from quadgen import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+QUADGEN = Path(sys.executable).with_name("quadgen")
 
 
-def test_the_readme_example_runs_and_means_what_it_says():
-    text = (ROOT / "README.md").read_text()
-    example = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+def blocks(language: str) -> list[str]:
+    return re.findall(rf"```{language}\n(.*?)```", README, re.S)
+
+
+def run_python(source: str) -> dict:
     names: dict = {}
-    exec(compile(example, "README.md", "exec"), names)  # noqa: S102 - the project's own example
+    exec(compile(source, "README.md", "exec"), names)  # noqa: S102 - the project's own example
+    return names
+
+
+def test_the_first_example_runs_and_means_what_it_says(capsys):
+    names = run_python(blocks("python")[0])
     model, p = names["model"], names["p"]
     assert names["x1"].shape == (12,) and names["X"].shape == (101, 12)
     np.testing.assert_allclose(names["xdot"], 0, atol=1e-12)  # hover: at rest
-    A, B = names["A"], names["B"]
-    np.testing.assert_array_equal(A, model.A(names["x"], model.hover_input(p), p))
-    np.testing.assert_array_equal(B, model.B(names["x"], model.hover_input(p), p))
+    np.testing.assert_array_equal(names["A"], model.A(names["x"], model.hover_input(p), p))
+    np.testing.assert_array_equal(names["B"], model.B(names["x"], model.hover_input(p), p))
     np.testing.assert_allclose(names["u"], model.hover_input(p), rtol=1e-12)  # the mixer undoes W⁻¹
+    printed = capsys.readouterr().out.splitlines()
+    assert len(printed) == 3
+    assert float(printed[0].split("u4 =")[1].split()[0]) == pytest.approx(p.m * p.g, rel=1e-12)
+    hover_speed = np.sqrt(p.m * p.g / (4 * p.k_f))  # each rotor carries a quarter of m g
+    assert f"{hover_speed:.1f}" in printed[2]
+
+
+def test_the_casadi_example_finds_the_hover_thrust(capsys):
+    names = run_python(blocks("python")[1])
+    p = names["p"]
+    thrust = float(capsys.readouterr().out.split("hover thrust:")[1].split()[0])
+    assert thrust == pytest.approx(p.m * p.g, rel=1e-6)
+
+
+def test_every_python_block_is_tested():
+    assert len(blocks("python")) == 2
+
+
+def test_the_c_program_compiles_warning_free_and_runs(tmp_path):
+    (source,) = blocks("c")
+    program = tmp_path / "program.c"
+    program.write_text(source)
+    built = subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{ROOT / 'generated/c'}",
+                            str(program), str(ROOT / "generated/c/quadrotor.c"), "-lm", "-o", str(tmp_path / "program")],
+                           capture_output=True, text=True)
+    assert built.returncode == 0, built.stderr
+    ran = subprocess.run([str(tmp_path / "program")], capture_output=True, text=True)
+    assert ran.returncode == 0
+    fields = dict(re.findall(r"(\w+) = ([^ ,]+)", ran.stdout))
+    m, g, k_f = 0.027, 9.80665, 2.8799e-08
+    assert float(fields["sigma1"]) == pytest.approx(np.sqrt(m * g / (4 * k_f)), abs=0.05)
+    assert fields["infeasible"] == "0" and "11 regular states" in ran.stdout
+    assert abs(float(fields["q3"])) < 1e-12  # hover from rest stays put
+
+
+def test_the_scenario_format_reads_as_a_scenario(tmp_path):
+    (scenario,) = blocks("toml")
+    path = tmp_path / "readme.toml"
+    path.write_text(scenario)
+    loaded = simulate.load(path)
+    assert loaded.name == "one rotor stepped" and loaded.steps == 200 and loaded.params.name == "crazyflie"
+
+
+def shell_commands() -> list[list[str]]:
+    """Each command line of the sh blocks, without comments and continuation lines."""
+    commands = []
+    for block in blocks("sh"):
+        for line in block.splitlines():
+            line = line.split("#")[0].strip()
+            if line and not line.startswith("["):
+                commands.append(shlex.split(line.replace("[", "").replace("]", "")))
+    return commands
+
+
+def test_every_shell_command_exists():
+    commands = shell_commands()
+    assert {c[1] for c in commands if c[0] == "make"} == {"generate", "test"}
+    named = set()
+    for command in commands:
+        if command[0] == "make":
+            done = subprocess.run(["make", "-n", command[1]], cwd=ROOT, capture_output=True, text=True)
+        else:
+            assert command[0] in ("quadgen", ".venv/bin/quadgen"), command
+            named.add(command[1])
+            subcommand = [command[1]] if not command[1].startswith("-") else []
+            done = subprocess.run([str(QUADGEN), *subcommand, "--help"], cwd=ROOT, capture_output=True, text=True)
+        assert done.returncode == 0, (command, done.stderr)
+    assert {"generate", "check", "build", "params", "simulate", "explore"} <= named
+
+
+def test_the_commands_list_every_target():
+    from quadgen.cli import TARGETS
+
+    assert f"--targets {','.join(TARGETS)}" in README

@@ -1,8 +1,11 @@
-"""`pip wheel .` builds a wheel with the compiled extension and the generated modules, which
-installs into a fresh virtual environment and runs outside the checkout with NumPy alone."""
+"""`pip wheel .` builds a wheel with the compiled extension, the generated modules and the
+explorer page, which installs into a fresh virtual environment and runs outside the checkout with
+NumPy alone: the Python API and the commands that need only the model."""
 
+import re
 import subprocess
 import sys
+import urllib.request
 import venv
 from pathlib import Path
 
@@ -41,3 +44,26 @@ def test_wheel_installs_and_runs_with_numpy_alone(tmp_path):
     lines = run.stdout.splitlines()
     assert lines[0].split()[1] == lines[1].split()[1]  # the extension and the NumPy module agree
     assert lines[2].startswith("False ") and str(tmp_path / "env") in lines[2]
+
+    quadgen = tmp_path / "env" / "bin" / "quadgen"
+
+    def command(*args):
+        return subprocess.run([str(quadgen), *args], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+
+    assert command("--help").returncode == 0
+    shown = command("params", "crazyflie")
+    assert shown.returncode == 0 and "m    = 0.027" in shown.stdout
+    for generation in ("generate", "check"):
+        refused = command(generation)
+        assert refused.returncode == 2 and refused.stderr.count("\n") == 1, refused.stderr
+        assert "needs the generate extra" in refused.stderr and "pip install 'quadgen[generate]'" in refused.stderr
+    server = subprocess.Popen([str(quadgen), "explore", "--port", "0", "--no-browser"], cwd=tmp_path,
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        url = re.search(r"http://\S+", server.stdout.readline()).group(0)
+        for name in ("index.html", "explorer.js", "quadrotor.js", "three.js"):
+            with urllib.request.urlopen(url.replace("index.html", name), timeout=30) as page:
+                assert page.status == 200 and len(page.read()) > 1000
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
