@@ -3,6 +3,8 @@ answers a call with the documented shape: a function missing from the facade (as
 once was) fails here, not in a user's hands."""
 
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -93,3 +95,9 @@ def test_raw_functions_are_the_targets_own(model):
     np.testing.assert_allclose(value, model.f(x, u, P), rtol=1e-13, atol=1e-15)
     with pytest.raises(TypeError):
         raw["f"] = None  # read-only
+
+
+def test_a_backend_whose_library_is_missing_names_the_extra():
+    hidden = "import sys; sys.modules['casadi'] = None\nimport quadgen\ntry:\n    quadgen.load('casadi')\nexcept ModuleNotFoundError as error:\n    print(error)\n"
+    done = subprocess.run([sys.executable, "-c", hidden], capture_output=True, text=True)
+    assert done.stdout == "load('casadi'): the casadi backend needs CasADi: pip install 'quadgen[casadi]'\n", done.stderr
