@@ -17,7 +17,7 @@ from pathlib import Path
 import sympy as sp
 
 from quadgen.check import Claim
-from quadgen.latex import aligned_equations, environment_body, matrix_cells, normalized_name, parse, parse_matrix
+from quadgen.latex import aligned_equations, matrix_cells, normalized_name, parse, parse_matrix
 from quadgen.linearize import deviation
 from quadgen.model import Model
 
