@@ -1,6 +1,7 @@
 """`quadgen check` and `quadgen generate` as a user runs them: exit codes, messages, and files."""
 
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -62,13 +63,46 @@ def test_generate_prints_a_line_per_step_with_its_time(tmp_path, capsys):
     assert lines[len(steps)].startswith(f"{tmp_path / 'g'}/: ")
 
 
-def test_interrupted_swap_is_repaired(tmp_path):
+def stopped_generation(tmp_path, operation, stop_at):
+    """The committed tree with one generated file garbled and one deleted, and a real write of the
+    fresh tree into it killed before its `stop_at`-th `os.<operation>`."""
     out = tmp_path / "generated"
-    files.write_tree(out, {"report/a.md": "old"}, replaced=["report"])
-    out.rename(tmp_path / ".generated.previous")  # as if stopped between the two renames
-    files.write_tree(out, {"report/a.md": "new"}, replaced=["report"])
-    assert (out / "report" / "a.md").read_text() == "new"
-    assert not (tmp_path / ".generated.previous").exists()
+    shutil.copytree(ROOT / "generated", out)
+    (out / "c" / "quadrotor.c").write_text("garbled")
+    (out / "numpy" / "quadrotor.py").unlink()
+    writer = Path(__file__).with_name("interrupted_write.py")
+    done = subprocess.run([sys.executable, str(writer), str(out), str(ROOT / "generated"), str(stop_at), "die", operation],
+                          capture_output=True, text=True)
+    assert done.returncode == 9, done.stderr
+    return out, tmp_path / ".generated.staging"
+
+
+def test_a_stopped_write_is_reported_by_check_and_completed_by_generate(tmp_path, capsys):
+    # the first rename puts the journal in, the third would replace the second file: one is in place
+    out, staging = stopped_generation(tmp_path, "replace", 3)
+    assert (out / "c" / "quadrotor.c").read_bytes() == (ROOT / "generated" / "c" / "quadrotor.c").read_bytes()
+    assert not (out / "numpy" / "quadrotor.py").exists()
+    capsys.readouterr()
+    assert main(["check", "--out", str(out)]) == 1
+    error = capsys.readouterr().err
+    assert f"quadgen: {staging}: left by a quadgen generate that was stopped; the next quadgen generate completes its write\n" in error
+    assert f"quadgen: {out / 'numpy' / 'quadrotor.py'}: missing\n" in error
+    assert main(["generate", "--out", str(out)]) == 0
+    assert f"completed the write to {out} that a stopped quadgen generate had begun\n" in capsys.readouterr().out
+    assert not staging.exists()
+    assert main(["check", "--out", str(out)]) == 0
+
+
+def test_a_write_stopped_before_its_journal_changed_nothing_and_its_staging_folder_is_removed(tmp_path, capsys):
+    out, staging = stopped_generation(tmp_path, "fsync", 2)  # while the files are staged
+    assert (out / "c" / "quadrotor.c").read_text() == "garbled"
+    assert staging.is_dir() and not (staging / "journal.json").exists()
+    assert f"{staging}: left by a quadgen generate that was stopped; the next quadgen generate removes it" in files.verify(out)
+    capsys.readouterr()
+    assert main(["generate", "--out", str(out)]) == 0
+    assert f"removed {staging}, left by a quadgen generate that was stopped before it changed {out}\n" in capsys.readouterr().out
+    assert not staging.exists()
+    assert files.read_tree(out) == files.read_tree(ROOT / "generated") and files.verify(out) == []
 
 
 def test_write_keeps_folders_not_regenerated_and_records_hashes(tmp_path):

@@ -3,9 +3,9 @@ exactly, an interrupted write never leaves a broken tree, stale or edited files 
 
 import os
 import shutil
+import stat
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import pytest
@@ -44,48 +44,63 @@ def test_float_constants_are_printed_to_read_back_exactly(tmp_path):
         assert "0.333333333333333*" not in text and "0.333333333333333 " not in text
 
 
-KILLER = textwrap.dedent("""
-    import os, shutil, sys
-    from pathlib import Path
-    from quadgen import files
+INTERRUPTED = Path(__file__).with_name("interrupted_write.py")
 
-    budget = int(sys.argv[2])
-    def dying(original):
-        def call(*args, **kwargs):
-            global budget
-            budget -= 1
-            if budget < 0:
-                os._exit(9)  # a hard stop: no cleanup, no finally
-            return original(*args, **kwargs)
-        return call
-    Path.write_bytes = dying(Path.write_bytes)
-    Path.rename = dying(Path.rename)
-    shutil.copy2 = dying(shutil.copy2)
-    new = {f"c/file{i}.c": f"new {i}" for i in range(4)} | {"report/r.md": "new report"}
-    files.write_tree(Path(sys.argv[1]), new, replaced=["c", "report"])
-""")
+
+def write_source(folder, tree):
+    """A tree of files on disk, for the interrupted writer to write elsewhere."""
+    for path, text in tree.items():
+        (folder / path).parent.mkdir(parents=True, exist_ok=True)
+        (folder / path).write_text(text)
+    return folder
 
 
 def test_an_interrupted_write_leaves_the_old_or_the_new_tree(tmp_path):
-    script = tmp_path / "killer.py"
-    script.write_text(KILLER)
-    old = {f"c/file{i}.c": f"old {i}" for i in range(3)} | {"report/r.md": "old report"}
-    new = {f"c/file{i}.c": f"new {i}" for i in range(4)} | {"report/r.md": "new report"}
+    # the new tree keeps one file, changes two, adds two (one in a new folder), and drops one file
+    # and a whole folder; numpy/ is not regenerated, and the tree's folder is private (0700)
+    old = {"c/file0.c": "same", "c/file1.c": "old 1", "c/gone.c": "old gone", "c/old/deep.c": "old deep",
+           "report/r.md": "old report", "numpy/n.py": "kept"}
+    new = {"c/file0.c": "same", "c/file1.c": "new 1", "c/file3.c": "new 3", "c/sub/deep.c": "new deep",
+           "report/r.md": "new report"}
+    source = write_source(tmp_path / "source", new)
     encoded = lambda tree: {k: v.encode() for k, v in tree.items()}  # noqa: E731
-    outcomes = set()
-    for budget in range(0, 12):
-        out = tmp_path / f"run{budget}" / "generated"
-        files.write_tree(out, old, replaced=["c", "report"])
-        done = subprocess.run([sys.executable, str(script), str(out), str(budget)], capture_output=True)
-        assert done.returncode in (0, 9), done.stderr
+    expected_old, expected_new = encoded(old), encoded(new) | {"numpy/n.py": b"kept"}
+
+    def old_tree(name):
+        out = tmp_path / name / "generated"
+        files.write_tree(out, old, replaced=["c", "report", "numpy"])
+        out.chmod(0o700)
+        return out
+
+    def interrupted(out, stop_at):
+        return subprocess.run([sys.executable, str(INTERRUPTED), str(out), str(source), str(stop_at), "die"],
+                              capture_output=True, text=True)
+
+    done = interrupted(old_tree("whole"), 0)
+    assert done.returncode == 0, done.stderr
+    operations = int(done.stdout.split()[-1])
+    assert operations > 20  # the lock, the staged files, the journal, the renames, the clean-up
+    outcomes = []
+    for stop_at in range(1, operations + 1):
+        out = old_tree(f"run{stop_at}")
+        done = interrupted(out, stop_at)
+        assert done.returncode == 9, (stop_at, done.stderr)
+        staging = out.with_name(".generated.staging")
+        if staging.exists():  # what `quadgen check` reports until the next generation
+            assert any(problem.startswith(f"{staging}: left by a quadgen generate that was stopped")
+                       for problem in files.verify(out)), stop_at
         files.recover(out)  # what the next generation does first
         tree = files.read_tree(out)
-        assert tree in (encoded(old), encoded(new)), (budget, tree)
-        assert files.verify(out) == []
-        outcomes.add((done.returncode, tree == encoded(new)))
+        assert tree in (expected_old, expected_new), (stop_at, tree)
+        assert files.verify(out) == [], stop_at
+        assert not staging.exists() and sorted(p.name for p in out.parent.iterdir()) == [".generated.lock", "generated"]
+        assert stat.S_IMODE(out.stat().st_mode) == 0o700
+        outcomes.append(tree == expected_new)
         files.write_tree(out, new, replaced=["c", "report"])
-        assert files.read_tree(out) == encoded(new)
-    assert outcomes == {(9, False), (0, True)} | ({(9, True)} & outcomes)
+        assert files.read_tree(out) == expected_new
+    # stopped early, the old tree; once the journal is in, the new one; never back again
+    assert outcomes[0] is False and outcomes[-1] is True
+    assert outcomes == sorted(outcomes)
 
 
 def test_check_finds_edited_and_stale_files_by_name(tmp_path, capsys):

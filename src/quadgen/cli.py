@@ -4,8 +4,8 @@ simulate and explore.
 The model and the reference are parameters ("module:function" and a module with `claims(model)`
 and `errata()`, and optionally `latex_pieces()` to parse ahead), so another vehicle's derivation
 goes through the same toolchain. Each step prints one line with its time. Nothing is written
-unless derivation and check succeed, and writing swaps a complete new tree in (see
-`quadgen.files`).
+unless derivation and check succeed, and a write, stopped anywhere, leaves the old tree or the
+new one (see `quadgen.files`).
 """
 
 from __future__ import annotations
@@ -92,15 +92,20 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=()) -> dict[str, 
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    """Derive, compare with the notes, and check that `--out` holds what the derivation generates."""
-    from quadgen.files import read_tree, verify
+    """Derive, compare with the notes, and check that `--out` holds what the derivation generates,
+    reading it under the lock that `generate` writes under."""
+    from quadgen.files import TreeError, folder, locked, read_tree, verify
 
     expected = derive_and_check(args.model, args.notes, TARGETS)
     print("every derived result equals the notes'")
-    out = Path(args.out)
-    problems = verify(out)
+    try:
+        out = folder(Path(args.out))
+        with locked(out, exclusive=False, say=_say):
+            problems = verify(out)
+            present = read_tree(out)
+    except (TreeError, OSError) as error:
+        return _refuse(error)
     edited = {problem.split(":")[0] for problem in problems}
-    present = read_tree(out)
     for path in sorted(set(expected) | set(present)):
         if expected.get(path, "").encode() != present.get(path) and str(out / path) not in edited:
             problems.append(f"{out / path}: stale, not what the derivation generates now (run `make generate`)")
@@ -112,17 +117,36 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    from quadgen.files import write_tree
+    from quadgen.files import TreeError, folder, write_tree
 
     targets = tuple(t for t in args.targets.split(",") if t)
     unknown = set(targets) - set(TARGETS)
     if unknown:
         raise SystemExit(f"quadgen: unknown targets {sorted(unknown)}; known: {', '.join(TARGETS)}")
+    try:
+        folder(Path(args.out))  # a file or a device at --out is refused before the derivation, untouched
+    except TreeError as error:
+        return _refuse(error)
     files = derive_and_check(args.model, args.notes, targets)
-    with step(f"write {len(files)} files to {args.out}"):
-        changed = write_tree(Path(args.out), files, replaced=targets)
+    try:
+        with step(f"write {len(files)} files to {args.out}"):
+            changed = write_tree(Path(args.out), files, replaced=targets, say=_say)
+    except TreeError as error:
+        return _refuse(error)
     print(f"{args.out}/: {len(changed)} of {len(files)} files changed" + "".join(f"\n  {p}" for p in changed))
     return 0
+
+
+def _say(line: str) -> None:
+    print(line, flush=True)
+
+
+def _refuse(error: Exception) -> int:
+    """A tree that cannot be read or written as asked: one line naming the path, exit status 2."""
+    if isinstance(error, OSError):
+        error = f"{error.filename}: {error.strerror}; check the permissions of {error.filename}"
+    print(f"quadgen: {error}", file=sys.stderr)
+    return 2
 
 
 def cmd_params(args: argparse.Namespace) -> int:
