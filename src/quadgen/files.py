@@ -115,8 +115,7 @@ def _parse_manifest(path: Path, data: bytes) -> dict[str, str]:
         except ValueError:
             relative = None
         if relative is None or not re.fullmatch(r"[0-9a-f]{64}", digest):
-            raise TreeError(f"{path}: line {number} is not `sha256  relative/path`; "
-                            "restore the file (e.g. with git) or choose another --out")
+            raise TreeError(f"{path}: line {number} is not `sha256  relative/path`")
         recorded[relative] = digest
     return recorded
 
@@ -164,7 +163,7 @@ def verify(root: Path) -> list[str]:
     try:
         recorded = _parse_manifest(manifest_path, manifest_path.read_bytes())
     except TreeError as error:
-        return [*problems, str(error)]
+        return [*problems, f"{error}: restore it (e.g. with git)"]
     present = {relative: mode for relative, mode in _walk(root, "")
                if relative not in ("", MANIFEST) and not stat.S_ISDIR(mode)}
     for path in sorted(set(recorded) | set(present)):
@@ -337,7 +336,10 @@ def _survey(out: Path, replaced: tuple[str, ...]) -> tuple[bytes | None, dict[st
         raise TreeError(f"{manifest_path}: {_kind(status.st_mode)} where quadgen generate keeps its manifest; "
                         "nothing was written: move it away")
     old_manifest = manifest_path.read_bytes()
-    recorded = _parse_manifest(manifest_path, old_manifest)
+    try:
+        recorded = _parse_manifest(manifest_path, old_manifest)
+    except TreeError as error:
+        raise TreeError(f"{error}; nothing was written: restore it (e.g. with git) or choose another --out") from None
     folders = {str(parent) for path in recorded for parent in PurePosixPath(path).parents}
     owned, problems = {}, []
     for target in sorted(replaced):
