@@ -178,6 +178,17 @@ def test_out_that_is_not_a_folder_is_refused_and_untouched(tmp_path, capsys, cas
     assert snapshot(tmp_path) == before  # no lock, no staging folder, the thing itself as it was
 
 
+def test_out_a_link_to_a_folder_is_written_through_and_stays_a_link(tmp_path):
+    real = tmp_path / "disk" / "generated"
+    real.mkdir(parents=True)
+    link = tmp_path / "generated"
+    link.symlink_to(real)
+    files.write_tree(link, {"c/a.c": "int a;"}, replaced=["c"])
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert files.read_tree(real) == {"c/a.c": b"int a;"} and files.verify(link) == []
+    assert sorted(os.listdir(real.parent)) == [".generated.lock", "generated"]  # beside the folder itself
+
+
 def generated_tree(tmp_path):
     """A copy of the committed tree, and the fresh files of its c folder."""
     out = tmp_path / "generated"

@@ -259,17 +259,21 @@ def _recover(out: Path, say: Callable[[str], None]) -> None:
         raise TreeError(f"{staging}: {_kind(status.st_mode)} that quadgen generate did not make, where it stages "
                         f"the files of {out}; move it away")
     journal = staging / _JOURNAL
-    if _lstat(journal) is not None:
-        try:
-            plan = json.loads(journal.read_text())
-        except ValueError:
-            raise TreeError(f"{journal}: unreadable, so the write it records cannot be completed; "
-                            f"restore {out} (e.g. with git), remove {staging}, and generate again") from None
-        _apply(out, staging, plan)
-        say(f"completed the write to {out} that a stopped quadgen generate had begun")
-    else:
+    if _lstat(journal) is None:
+        _remove_staging(staging)
         say(f"removed {staging}, left by a quadgen generate that was stopped before it changed {out}")
+        return
+    try:
+        plan = json.loads(journal.read_text())
+        for relative, _ in plan["delete"] + plan["replace"]:
+            if relative != MANIFEST:
+                _checked(relative)
+    except (ValueError, KeyError, TypeError):
+        raise TreeError(f"{journal}: unreadable, so the write it records cannot be completed; "
+                        f"restore {out} (e.g. with git), remove {staging}, and generate again") from None
+    _apply(out, staging, plan)
     _remove_staging(staging)
+    say(f"completed the write to {out} that a stopped quadgen generate had begun")
 
 
 def _remove_staging(staging: Path) -> None:
