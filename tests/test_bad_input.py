@@ -68,7 +68,7 @@ def test_gimbal_lock_refused_by_f_a_b_and_step_with_the_same_message(everyone):
                  lambda m: m.step(x, HOVER, 0.01, P)):
         texts = messages(everyone, call, SingularStateError)
         assert len(set(texts)) == 1, texts
-        assert "|cos_theta2| = 6.12323e-17 < min_regularity = 1e-06" in texts[0] and "gimbal lock" in texts[0]
+        assert "|cos_theta2| = 6.12323e-17 is below min_regularity = 1e-06" in texts[0] and "gimbal lock" in texts[0]
     batch = np.zeros((3, 12))
     batch[1, 7] = -math.pi / 2
     texts = messages(everyone, lambda m: m.f(batch, HOVER, P), SingularStateError)
@@ -118,7 +118,7 @@ def test_rollout_from_a_locked_state_stops_at_step_0(everyone):
     x0[7] = math.pi / 2 - 3e-7
     texts = messages(everyone, lambda m: m.rollout(x0, np.zeros((5, 4)), 0.01, P), SingularStateError)
     assert len(set(texts)) == 1
-    assert texts[0].startswith("rollout: |cos_theta2| = 3e-07 < min_regularity = 1e-06 at step 0 (")
+    assert texts[0].startswith("rollout: |cos_theta2| = 3e-07 is below min_regularity = 1e-06 at step 0 (")
 
 
 def test_memory_errors_name_the_argument_or_the_result(everyone):

@@ -416,7 +416,17 @@ typedef struct {
     int dense;             /* A, B: write dense matrices, or the nonzeros alone */
     size_t singular;       /* out: the first point too near the singularity, or SIZE_MAX */
     double margin;         /* out: its regularity */
+    int (*look)(void *);   /* of a watched batch (watch not NULL): nonzero when it must stop */
+    void *watch;           /* look's argument */
 } qg_batch;
+
+/* A watched batch looks whether to stop (a signal handler raised) every QG_LOOK_EVERY tiles, or
+ * steps of a tile in a rollout: microseconds of work apart, a predictable branch in between. */
+#define QG_LOOK_EVERY 64
+QG_INLINE int qg_stop(qg_batch *b, size_t *work)
+{
+    return b->watch != NULL && ++*work % QG_LOOK_EVERY == 0 && b->look(b->watch);
+}
 
 /* Whether an angle of x's tile that f, A and B take the sine and cosine of is too large. */
 QG_INLINE int qg_large_angles(double x[][TILE], int lanes)
@@ -468,7 +478,9 @@ QG_INLINE void qg_f_run(qg_batch *b, size_t begin, size_t end, const int lanes)
      * points overwrites this tile by tile. */
     qg_gather(4, b->u, 0, 1, u, lanes);
     qg_gather(8, b->p, 0, 1, p, lanes);
+    size_t work = 0;
     for (size_t i = begin; i < end; i += TILE) {
+        if (qg_stop(b, &work)) return;
         const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
@@ -496,7 +508,9 @@ QG_INLINE void qg_AB_run(qg_batch *b, size_t begin, size_t end, const int lanes)
      * points overwrites this tile by tile. */
     qg_gather(4, b->u, 0, 1, u, lanes);
     qg_gather(8, b->p, 0, 1, p, lanes);
+    size_t work = 0;
     for (size_t i = begin; i < end; i += TILE) {
+        if (qg_stop(b, &work)) return;
         const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
@@ -550,7 +564,9 @@ QG_INLINE void qg_step_run(qg_batch *b, size_t begin, size_t end, const int lane
      * points overwrites this tile by tile. */
     qg_gather(4, b->u, 0, 1, u, lanes);
     qg_gather(8, b->p, 0, 1, p, lanes);
+    size_t work = 0;
     for (size_t i = begin; i < end; i += TILE) {
+        if (qg_stop(b, &work)) return;
         const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
         if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
@@ -579,6 +595,7 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
     double x[12][TILE], u[4][TILE], p[8][TILE], next[12][TILE];
     double k1[13][TILE];
     double margin[1][TILE], previous[1][TILE];
+    size_t work = 0;
     for (size_t i = begin; i < end; i += TILE) {
         const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         size_t regular[TILE];
@@ -587,6 +604,7 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
         qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
         qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
         for (size_t t = 0;; ++t) {
+            if (qg_stop(b, &work)) return;  /* the caller discards a stopped rollout */
             if (b->min_regularity > 0.0) {
                 qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
                 for (int k = 0; k < lanes; ++k) {

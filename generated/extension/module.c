@@ -17,8 +17,10 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <signal.h>
 #include <stdint.h>
 #include <string.h>
+#include <time.h>
 
 #include "quadrotor.h"
 #include "kernels.h"
@@ -44,6 +46,43 @@ static void name_the_error(const char *name)
     Py_XDECREF(type);
     Py_XDECREF(value);
     Py_XDECREF(traceback);
+}
+
+/* Whether every value of an 8-byte integer array `given` is exactly its float64 in a->array (the
+ * cast NumPy calls safe rounds beyond 2**53); else a ValueError naming the first, in C order,
+ * that is not. */
+static int exactly_converted(const argument *a, PyArrayObject *given)
+{
+    const int is_signed = PyArray_ISSIGNED(given);
+    PyArrayObject *integers = (PyArrayObject *)PyArray_FROM_OTF((PyObject *)given, is_signed ? NPY_INT64 : NPY_UINT64,
+                                                                NPY_ARRAY_IN_ARRAY);
+    if (integers == NULL) {
+        name_the_error(a->name);
+        return 0;
+    }
+    const double *values = (const double *)PyArray_DATA(a->array);
+    const int64_t *signed_values = PyArray_DATA(integers);
+    const uint64_t *unsigned_values = PyArray_DATA(integers);
+    const npy_intp count = PyArray_SIZE(integers);
+    npy_intp i = 0;
+    /* a float64 at or beyond 2**63 (2**64) is no int64 (uint64), and converting it back would be undefined */
+    if (is_signed) {
+        while (i < count && values[i] < 0x1p63 && (int64_t)values[i] == signed_values[i]) ++i;
+    } else {
+        while (i < count && values[i] < 0x1p64 && (uint64_t)values[i] == unsigned_values[i]) ++i;
+    }
+    if (i < count) {
+        PyObject *given_value = is_signed ? PyLong_FromLongLong(signed_values[i]) : PyLong_FromUnsignedLongLong(unsigned_values[i]);
+        PyObject *nearest = PyFloat_FromDouble(values[i]);
+        if (given_value != NULL && nearest != NULL) {
+            PyErr_Format(PyExc_ValueError, "%s: cannot be converted to float64 values without rounding: %S would become %R",
+                         a->name, given_value, nearest);
+        }
+        Py_XDECREF(given_value);
+        Py_XDECREF(nearest);
+    }
+    Py_DECREF(integers);
+    return i == count;
 }
 
 /* Convert `object` to a C-contiguous float64 array of `leading` + 1 or `leading` dimensions
@@ -88,12 +127,15 @@ static int take(argument *a, PyObject *object, int leading)
         return 1;
     }
     a->array = (PyArrayObject *)PyArray_FROM_OTF((PyObject *)given, NPY_DOUBLE, NPY_ARRAY_IN_ARRAY);
-    Py_DECREF(given);
     if (a->array == NULL) {
+        Py_DECREF(given);
         name_the_error(a->name);
         return 0;
     }
-    return 1;
+    const int exact = !PyArray_ISINTEGER(given) || PyArray_ITEMSIZE(given) < 8 || exactly_converted(a, given);
+    Py_DECREF(given);
+    if (!exact) Py_CLEAR(a->array);
+    return exact;
 }
 
 /* The common batch size of the arguments, or -1 when every one is a single point. */
@@ -128,13 +170,48 @@ static int check_count(const char *function, const char *signature, Py_ssize_t n
     return 0;
 }
 
-static int take_dt(PyObject *object, double *dt)
+/* A real number as float() takes one, but no text: a float, an int, anything with __float__ or
+ * __index__. TypeError naming the argument for anything else, OverflowError beyond float64's
+ * range, ValueError for an integer float64 would round (beyond 2**53); an error raised by the
+ * object's own __float__ passes as it is. quadgen.arrays.as_real is the same rule in Python. */
+static int take_real(const char *name, PyObject *object, double *value)
 {
-    *dt = PyFloat_AsDouble(object);
-    if (*dt == -1.0 && PyErr_Occurred()) {
-        PyErr_Format(PyExc_TypeError, "dt: expected a real number, got %.100s", Py_TYPE(object)->tp_name);
+    *value = PyFloat_AsDouble(object);
+    if (*value == -1.0 && PyErr_Occurred()) {
+        if (PyErr_ExceptionMatches(PyExc_TypeError)) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_TypeError, "%s: expected a real number, got %.100s", name, Py_TYPE(object)->tp_name);
+        } else if (PyErr_ExceptionMatches(PyExc_OverflowError)) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_OverflowError, "%s: too large for a float64, got %.100s", name, Py_TYPE(object)->tp_name);
+        }
         return 0;
     }
+    if (fabs(*value) >= 9007199254740992.0 && PyIndex_Check(object)) {
+        PyObject *given = PyNumber_Index(object);
+        if (given == NULL) {
+            if (!PyErr_ExceptionMatches(PyExc_TypeError)) return 0;
+            PyErr_Clear();  /* no integer after all (a float array's __index__ refuses) */
+            return 1;
+        }
+        PyObject *rounded = PyLong_FromDouble(*value);
+        const int same = rounded == NULL ? -1 : PyObject_RichCompareBool(given, rounded, Py_EQ);
+        if (same == 0) {
+            PyObject *nearest = PyFloat_FromDouble(*value);
+            PyErr_Format(PyExc_ValueError, "%s: cannot be converted to a float64 without rounding: %S would become %R",
+                         name, given, nearest);
+            Py_XDECREF(nearest);
+        }
+        Py_DECREF(given);
+        Py_XDECREF(rounded);
+        if (same != 1) return 0;
+    }
+    return 1;
+}
+
+static int take_dt(PyObject *object, double *dt)
+{
+    if (!take_real("dt", object, dt)) return 0;
     if (!isfinite(*dt)) {
         PyErr_Format(PyExc_ValueError, "dt: must be finite, got %R", object);
         return 0;
@@ -208,8 +285,7 @@ static int valid_parameters(const argument *p)
 
 static int take_min_regularity(PyObject *object, double *min_regularity)
 {
-    *min_regularity = PyFloat_AsDouble(object);
-    if (*min_regularity == -1.0 && PyErr_Occurred()) return 0;
+    if (!take_real("min_regularity", object, min_regularity)) return 0;
     if (!(*min_regularity >= 0.0)) {
         PyErr_Format(PyExc_ValueError, "min_regularity: must be >= 0, got %R", object);
         return 0;
@@ -233,7 +309,7 @@ static void raise_singular(const char *function, npy_intp point, npy_intp step, 
     PyObject *message = crossed
         ? PyUnicode_FromFormat("%s:%U %s changed sign from %s to %s%U, crossing the singularity (%s)", function, where,
                                "cos_theta2", before_text, value_text, when, "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4")
-        : PyUnicode_FromFormat("%s:%U |%s| = %s < min_regularity = %s%U (%s)", function, where,
+        : PyUnicode_FromFormat("%s:%U |%s| = %s is below min_regularity = %s%U (%s)", function, where,
                                "cos_theta2", value_text, limit_text, when, "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4");
     PyObject *point_object = point < 0 ? Py_NewRef(Py_None) : PyLong_FromSsize_t(point);
     PyObject *step_object = step < 0 ? Py_NewRef(Py_None) : PyLong_FromSsize_t(step);
@@ -281,18 +357,23 @@ static void *run_job(void *job)
 
 /* A pool of worker threads, started when first needed and kept: starting threads for every
  * call would cost more than a batch of 1e5 points takes. One batch uses the pool at a time; a
- * batch that finds it busy (another Python thread's) runs in its own thread alone. */
-static pthread_mutex_t pool_busy = PTHREAD_MUTEX_INITIALIZER;  /* held by the batch using the pool */
-static pthread_mutex_t pool_mutex = PTHREAD_MUTEX_INITIALIZER; /* guards the fields below */
+ * batch that finds it in use (another Python thread's) runs in its own thread alone. Every field,
+ * the in-use mark too, is guarded by pool_mutex, which no thread holds for more than a few
+ * instructions (never while computing or waiting for the GIL): so the fork handlers can take it
+ * and leave the child a consistent pool. */
+static pthread_mutex_t pool_mutex = PTHREAD_MUTEX_INITIALIZER;
 static pthread_cond_t pool_wake = PTHREAD_COND_INITIALIZER, pool_done = PTHREAD_COND_INITIALIZER;
 static qg_job *pool_jobs;
 static size_t pool_workers, pool_count, pool_remaining;
 static unsigned long pool_generation;
+static int pool_in_use;
+static unsigned long pool_forks;          /* how many forks made this process (counted in the child) */
+static unsigned long main_thread;         /* the thread Python runs signal handlers in */
 
 static void *pool_worker(void *arg)
 {
     const size_t index = (size_t)(uintptr_t)arg; /* runs job `index` (from 1) of each batch */
-    unsigned long seen = 0;
+    unsigned long seen = 0;  /* batches before it was started had fewer jobs than `index` */
     pthread_mutex_lock(&pool_mutex);
     for (;;) {
         while (pool_generation == seen) pthread_cond_wait(&pool_wake, &pool_mutex);
@@ -308,37 +389,105 @@ static void *pool_worker(void *arg)
     return NULL;
 }
 
-/* After a fork the child has none of the parent's workers. */
-static void pool_after_fork(void)
+/* fork(): the parent's pool is taken for the moment of the fork, so that no field is half
+ * written; the child has none of the parent's threads (nor the batches they ran), so its pool
+ * starts afresh, with its own workers when it first needs them. */
+static void pool_before_fork(void) { pthread_mutex_lock(&pool_mutex); }
+static void pool_after_fork_in_parent(void) { pthread_mutex_unlock(&pool_mutex); }
+static void pool_after_fork_in_child(void)
 {
-    pool_workers = 0;
-    pthread_mutex_init(&pool_busy, NULL);
     pthread_mutex_init(&pool_mutex, NULL);
     pthread_cond_init(&pool_wake, NULL);
     pthread_cond_init(&pool_done, NULL);
+    pool_jobs = NULL;
+    pool_workers = pool_count = pool_remaining = 0;
+    pool_generation = 0;
+    pool_in_use = 0;
+    ++pool_forks;
+    main_thread = PyThread_get_thread_ident();  /* Python's main thread in the child: the one that forked */
 }
 
+/* Workers block every signal, so that signals go to Python's threads, which handle them. */
 static size_t pool_grow(size_t workers)
 {
+    sigset_t all, mask;
+    sigfillset(&all);
+    pthread_sigmask(SIG_BLOCK, &all, &mask);
     while (pool_workers < workers) {
         pthread_t id;
         if (pthread_create(&id, NULL, pool_worker, (void *)(uintptr_t)(pool_workers + 1)) != 0) break;
         pthread_detach(id);
         ++pool_workers;
     }
+    pthread_sigmask(SIG_SETMASK, &mask, NULL);
     return pool_workers;
 }
 
-/* Run `work` over [0, n), in threads of at least `grain` points each; merges the first singular point. */
-static void run_parallel(qg_work work, qg_batch *batch, size_t n, size_t grain)
+/* The pool for this batch, if no other batch has it; `forks` as the batch took it. */
+static int pool_take(unsigned long *forks)
 {
+    pthread_mutex_lock(&pool_mutex);
+    const int taken = !pool_in_use;
+    pool_in_use = 1;
+    *forks = pool_forks;
+    pthread_mutex_unlock(&pool_mutex);
+    return taken;
+}
+
+/* A batch's watch while its caller, Python's main thread, runs without the GIL: every
+ * QG_LOOK_SECONDS the caller takes the GIL for a moment and runs the signal handlers that are
+ * due (PyErr_CheckSignals); when one raises (Ctrl-C: KeyboardInterrupt), every thread of the
+ * batch stops at its next look (qg_stop), and the call raises it. */
+#define QG_LOOK_SECONDS 0.05
+typedef struct {
+    PyThreadState *state;  /* the caller's, while it runs without the GIL */
+    double next;           /* when the caller looks next, in seconds of CLOCK_MONOTONIC */
+    int stop;              /* a handler raised: stop (read and written atomically) */
+} qg_watch;
+
+static double monotonic_seconds(void)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)now.tv_sec + 1e-9 * (double)now.tv_nsec;
+}
+
+/* The caller's look: the signal handlers, when it is time. */
+static int look_for_signals(void *watch)
+{
+    qg_watch *w = watch;
+    if (__atomic_load_n(&w->stop, __ATOMIC_RELAXED)) return 1;
+    if (monotonic_seconds() < w->next) return 0;
+    PyEval_RestoreThread(w->state);
+    const int raised = PyErr_CheckSignals() < 0;  /* the exception stays pending in the thread state */
+    w->state = PyEval_SaveThread();
+    w->next = monotonic_seconds() + QG_LOOK_SECONDS;
+    if (raised) __atomic_store_n(&w->stop, 1, __ATOMIC_RELAXED);
+    return raised;
+}
+
+/* A worker's look: whether the caller said stop. */
+static int look_for_stop(void *watch)
+{
+    return __atomic_load_n(&((qg_watch *)watch)->stop, __ATOMIC_RELAXED);
+}
+
+enum { QG_DONE, QG_STOPPED, QG_FORKED };
+
+/* Run `work` over [0, n), in threads of at least `grain` points each; merges the first singular
+ * point. QG_STOPPED when a signal handler raised, QG_FORKED when a signal handler forked while
+ * the pool's workers computed (in the child, which has none of them; the result is incomplete). */
+static int run_parallel(qg_work work, qg_batch *batch, size_t n, size_t grain)
+{
+    qg_watch *watch = batch->watch;
     batch->singular = SIZE_MAX;
     size_t threads = n < 2 * grain ? 1 : thread_count();
     if (threads > QG_MAX_THREADS) threads = QG_MAX_THREADS;
     if (threads > n / grain) threads = n / grain;
-    if (threads <= 1 || pthread_mutex_trylock(&pool_busy) != 0) {
+    unsigned long forks;
+    if (threads <= 1 || !pool_take(&forks)) {
         work(batch, 0, n);
-        return;
+        return watch != NULL && look_for_stop(watch) ? QG_STOPPED : QG_DONE;
     }
     const size_t workers = pool_grow(threads - 1);
     if (workers + 1 < threads) threads = workers + 1;
@@ -350,6 +499,7 @@ static void run_parallel(qg_work work, qg_batch *batch, size_t n, size_t grain)
         jobs[count].batch = *batch;
         jobs[count].begin = begin;
         jobs[count].end = begin + chunk < n ? begin + chunk : n;
+        if (count > 0) jobs[count].batch.look = look_for_stop;
     }
     pthread_mutex_lock(&pool_mutex);
     pool_jobs = jobs;
@@ -360,15 +510,54 @@ static void run_parallel(qg_work work, qg_batch *batch, size_t n, size_t grain)
     pthread_mutex_unlock(&pool_mutex);
     run_job(&jobs[0]);
     pthread_mutex_lock(&pool_mutex);
-    while (pool_remaining > 0) pthread_cond_wait(&pool_done, &pool_mutex);
+    while (pool_remaining > 0 && pool_forks == forks) {
+        if (watch == NULL) {
+            pthread_cond_wait(&pool_done, &pool_mutex);
+            continue;
+        }
+        /* still looking for signals while the workers finish */
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_nsec += (long)(QG_LOOK_SECONDS * 1e9);
+        if (until.tv_nsec >= 1000000000L) {
+            until.tv_nsec -= 1000000000L;
+            ++until.tv_sec;
+        }
+        pthread_cond_timedwait(&pool_done, &pool_mutex, &until);
+        pthread_mutex_unlock(&pool_mutex);
+        look_for_signals(watch);
+        pthread_mutex_lock(&pool_mutex);
+    }
+    const int forked = pool_forks != forks;
+    if (!forked) pool_in_use = 0;
     pthread_mutex_unlock(&pool_mutex);
-    pthread_mutex_unlock(&pool_busy);
+    if (forked) return QG_FORKED;
     for (size_t t = 0; t < count; ++t) {
         if (jobs[t].batch.singular < batch->singular) {
             batch->singular = jobs[t].batch.singular;
             batch->margin = jobs[t].batch.margin;
         }
     }
+    return watch != NULL && look_for_stop(watch) ? QG_STOPPED : QG_DONE;
+}
+
+/* run_parallel for `function`, the GIL released when `release`, watched for signals when the
+ * caller is Python's main thread (the only one Python runs their handlers in); 0 with the
+ * exception set when a signal handler raised or forked. */
+static int run_batch(const char *function, qg_work work, qg_batch *batch, size_t n, size_t grain, int release)
+{
+    qg_watch watch = {NULL, 0.0, 0};
+    batch->look = look_for_signals;
+    batch->watch = release && PyThread_get_thread_ident() == main_thread ? &watch : NULL;
+    if (batch->watch != NULL) watch.next = monotonic_seconds() + QG_LOOK_SECONDS;
+    if (release) watch.state = PyEval_SaveThread();
+    const int done = run_parallel(work, batch, n, grain);
+    if (release) PyEval_RestoreThread(watch.state);
+    if (done == QG_FORKED) {
+        PyErr_Format(PyExc_RuntimeError, "%s: a signal handler forked the process during this call; the child "
+                     "lacks the threads that computed part of it", function);
+    }
+    return done == QG_DONE;
 }
 
 PyDoc_STRVAR(doc_threads, "threads(n=None)\n--\n\nSet how many threads a large batch may use (0: every CPU); returns the number in effect.");
@@ -448,6 +637,39 @@ static int out_item(PyObject *given, int count, int r, PyObject **item)
     return 1;
 }
 
+/* Whether two C-contiguous arrays share memory: a few pointer comparisons. */
+static int overlap(PyArrayObject *a, PyArrayObject *b)
+{
+    const uintptr_t a0 = (uintptr_t)PyArray_DATA(a), b0 = (uintptr_t)PyArray_DATA(b);
+    return a0 < b0 + (uintptr_t)PyArray_NBYTES(b) && b0 < a0 + (uintptr_t)PyArray_NBYTES(a);
+}
+
+/* Whether the caller's `out` shares memory with an input (of `count`, for a batch of n) in a way
+ * the kernels would not compute as into a fresh array. Exactly the input (the same memory, the
+ * same points: step(x, ..., out=x)) they compute in place, each tile of points read before its
+ * own results are written; any other overlap is computed into a new array, then copied to out. */
+static int out_needs_a_copy(PyArrayObject *out, const argument *in, int count, npy_intp n)
+{
+    for (int i = 0; i < count; ++i) {
+        if (!overlap(out, in[i].array)) continue;
+        const int same = PyArray_DATA(out) == PyArray_DATA(in[i].array)
+                         && PyArray_NBYTES(out) == PyArray_NBYTES(in[i].array) && in[i].n == n;
+        if (!same) return 1;
+    }
+    return 0;
+}
+
+/* The results computed in new arrays `out` (see out_needs_a_copy) into the caller's, in order. */
+static void copy_results(PyArrayObject **out, PyArrayObject **callers, int count)
+{
+    for (int r = 0; r < count; ++r) {
+        if (callers[r] == NULL) continue;
+        memcpy(PyArray_DATA(callers[r]), PyArray_DATA(out[r]), (size_t)PyArray_NBYTES(out[r]));
+        Py_SETREF(out[r], callers[r]);
+        callers[r] = NULL;
+    }
+}
+
 /* f, A, B, their nonzeros and linearize: (x, u, p[, min_regularity[, out]]) through a tile
  * kernel, in threads; `count` results (a tuple of them when 2). */
 static PyObject *call_kernel(const char *name, const char *signature, qg_work work, size_t grain,
@@ -458,7 +680,7 @@ static PyObject *call_kernel(const char *name, const char *signature, qg_work wo
         {"u", 4, NULL, -1},
         {"p", 8, NULL, -1},
     };
-    PyArrayObject *out[2] = {NULL, NULL};
+    PyArrayObject *out[2] = {NULL, NULL}, *callers[2] = {NULL, NULL};
     PyObject *returned = NULL;
     npy_intp n;
     double min_regularity = 0.0;
@@ -474,24 +696,34 @@ static PyObject *call_kernel(const char *name, const char *signature, qg_work wo
         out[r] = take_out(name, given, n, results[r].rank, results[r].tail);
         if (out[r] == NULL) goto done;
     }
+    /* two results in one array: computed apart, then copied in order, as if each were assigned */
+    const int outs_overlap = count == 2 && nargs > 4 && args[4] != Py_None && overlap(out[0], out[1]);
+    for (int r = 0; r < count; ++r) {
+        if (nargs > 4 && args[4] != Py_None && (outs_overlap || out_needs_a_copy(out[r], in, 3, n))) {
+            callers[r] = out[r];
+            out[r] = new_output(name, n, results[r].rank, results[r].tail);
+            if (out[r] == NULL) goto done;
+        }
+    }
     {
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], 4), stride(&in[2], 8), 0, 0.0,
-                          min_regularity, {NULL, NULL}, NULL, dense, SIZE_MAX, 0.0};
+                          min_regularity, {NULL, NULL}, NULL, dense, SIZE_MAX, 0.0, NULL, NULL};
         for (int r = 0; r < count; ++r) batch.out[results[r].slot] = (double *)PyArray_DATA(out[r]);
-        PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
-        run_parallel(work, &batch, n < 0 ? 1 : (size_t)n, grain);
-        if (state != NULL) PyEval_RestoreThread(state);
+        if (!run_batch(name, work, &batch, n < 0 ? 1 : (size_t)n, grain, n >= QG_KEEP_GIL_BELOW)) goto done;
         if (batch.singular != SIZE_MAX) {
             raise_singular(name, in[0].n < 0 ? -1 : (npy_intp)batch.singular, -1, batch.margin, min_regularity, 0, 0.0, NULL);
             goto done;
         }
     }
+    copy_results(out, callers, count);
     returned = count == 1 ? (PyObject *)out[0] : PyTuple_Pack(2, (PyObject *)out[0], (PyObject *)out[1]);
     if (count == 1) out[0] = NULL;
 done:
-    Py_XDECREF(out[0]);
-    Py_XDECREF(out[1]);
+    for (int r = 0; r < 2; ++r) {
+        Py_XDECREF(out[r]);
+        Py_XDECREF(callers[r]);
+    }
     release(in, 3);
     return returned;
 }
@@ -745,7 +977,7 @@ static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
         {"p", 8, NULL, -1},
     };
     static const npy_intp tail[] = {12};
-    PyArrayObject *out = NULL;
+    PyArrayObject *out = NULL, *caller = NULL;
     npy_intp n;
     double dt, min_regularity = 0.0;
     if (!check_count("step", "(x, u, dt, p, min_regularity=0, out=None)", nargs, 4, 6)) return NULL;
@@ -754,19 +986,28 @@ static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     if ((nargs > 4 && !take_min_regularity(args[4], &min_regularity)) || !valid_parameters(&in[2])) goto done;
     out = take_out("step", nargs > 5 ? args[5] : NULL, n, 1, tail);
     if (out == NULL) goto done;
+    if (nargs > 5 && args[5] != Py_None && out_needs_a_copy(out, in, 3, n)) {
+        caller = out;
+        out = new_output("step", n, 1, tail);
+        if (out == NULL) goto done;
+    }
     {
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], 4), stride(&in[2], 8), 0, dt,
-                          min_regularity, {(double *)PyArray_DATA(out), NULL}, NULL, 0, SIZE_MAX, 0.0};
-        PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
-        run_parallel(qg_step_work, &batch, n < 0 ? 1 : (size_t)n, 4096);
-        if (state != NULL) PyEval_RestoreThread(state);
+                          min_regularity, {(double *)PyArray_DATA(out), NULL}, NULL, 0, SIZE_MAX, 0.0, NULL, NULL};
+        if (!run_batch("step", qg_step_work, &batch, n < 0 ? 1 : (size_t)n, 4096, n >= QG_KEEP_GIL_BELOW)) {
+            Py_CLEAR(out);
+            goto done;
+        }
         if (batch.singular != SIZE_MAX) {
             raise_singular("step", in[0].n < 0 ? -1 : (npy_intp)batch.singular, -1, batch.margin, min_regularity, 0, 0.0, NULL);
             Py_CLEAR(out);
+            goto done;
         }
     }
+    copy_results(&out, &caller, 1);
 done:
+    Py_XDECREF(caller);
     release(in, 3);
     return (PyObject *)out;
 }
@@ -803,10 +1044,13 @@ static PyObject *py_rollout(PyObject *self, PyObject *const *args, Py_ssize_t na
         }
         qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
                           stride(&in[1], (size_t)steps * 4), stride(&in[2], 8),
-                          (size_t)steps, dt, min_regularity, {(double *)PyArray_DATA(out), NULL}, regular_states, 0, SIZE_MAX, 0.0};
-        PyThreadState *state = (size_t)vehicles * (size_t)steps >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
-        run_parallel(qg_rollout_work, &batch, vehicles, steps > 0 ? 4096 / (size_t)steps + TILE : 4096);
-        if (state != NULL) PyEval_RestoreThread(state);
+                          (size_t)steps, dt, min_regularity, {(double *)PyArray_DATA(out), NULL}, regular_states, 0, SIZE_MAX, 0.0,
+                          NULL, NULL};
+        if (!run_batch("rollout", qg_rollout_work, &batch, vehicles, steps > 0 ? 4096 / (size_t)steps + TILE : 4096,
+                       (size_t)vehicles * (size_t)steps >= QG_KEEP_GIL_BELOW)) {
+            Py_CLEAR(out);
+            goto done;
+        }
         for (size_t i = 0; i < vehicles; ++i) {
             const size_t k = regular_states[i];
             if (k > (size_t)steps) continue;
@@ -857,7 +1101,20 @@ PyMODINIT_FUNC PyInit__ext(void)
 {
     import_array();
     count_cpus();
-    pthread_atfork(NULL, NULL, pool_after_fork);
+    static int registered = 0;  /* a second prepare handler would wait for the lock the first took */
+    if (!registered) {
+        if (pthread_atfork(pool_before_fork, pool_after_fork_in_parent, pool_after_fork_in_child) != 0) return PyErr_NoMemory();
+        registered = 1;
+    }
+    PyObject *threading = PyImport_ImportModule("threading");
+    PyObject *main = threading == NULL ? NULL : PyObject_CallMethod(threading, "main_thread", NULL);
+    PyObject *ident = main == NULL ? NULL : PyObject_GetAttrString(main, "ident");
+    Py_XDECREF(threading);
+    Py_XDECREF(main);
+    if (ident == NULL) return NULL;
+    main_thread = PyLong_AsUnsignedLong(ident);
+    Py_DECREF(ident);
+    if (PyErr_Occurred()) return NULL;
     PyObject *errors = PyImport_ImportModule("quadgen.errors");
     if (errors == NULL) return NULL;
     ParamsError = PyObject_GetAttrString(errors, "ParamsError");

@@ -8,6 +8,7 @@ TypeError naming the argument. Batched arguments must agree on N; single points 
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
 
@@ -28,7 +29,22 @@ def as_points(name: str, value, width: int, leading: int = 1) -> tuple[np.ndarra
         converted = np.ascontiguousarray(array, dtype=np.float64)
     except MemoryError as error:
         raise MemoryError(f"{name}: cannot be converted to float64 values: {error}") from None
+    if array.dtype.kind in "iu" and array.dtype.itemsize == 8:
+        _refuse_rounded(name, array, converted)
     return converted, (array.shape[0] if array.ndim == leading + 1 else -1)
+
+
+def _refuse_rounded(name: str, integers: np.ndarray, converted: np.ndarray) -> None:
+    """A ValueError naming the first value (in C order) of an int64 or uint64 array that its
+    float64 rounds: NumPy calls the cast safe, but beyond 2**53 it is not exact."""
+    beyond = converted >= (2.0**63 if integers.dtype.kind == "i" else 2.0**64)  # no int64 (uint64) at all
+    with np.errstate(invalid="ignore"):
+        back = np.where(beyond, 0.0, converted).astype(integers.dtype)
+    rounded = beyond | (back != integers)
+    if rounded.any():
+        index = tuple(np.argwhere(rounded)[0])
+        raise ValueError(f"{name}: cannot be converted to float64 values without rounding: "
+                         f"{int(integers[index])} would become {float(converted[index])!r}")
 
 
 def batch_size(taken: list[tuple[str, np.ndarray, int]]) -> int:
@@ -50,13 +66,32 @@ def type_name(value) -> str:
     return kind.__qualname__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__qualname__}"
 
 
-def as_dt(value) -> float:
-    if isinstance(value, (str, bytes)):
-        raise TypeError(f"dt: expected a real number, got {type_name(value)}")
+def as_real(name: str, value) -> float:
+    """A real number as float() takes one, but no text: a float, an int, anything with __float__
+    or __index__ (the extension's PyFloat_AsDouble). TypeError naming the argument for anything
+    else, OverflowError beyond float64's range, ValueError for an integer float64 would round
+    (beyond 2**53); an error raised by the object's own __float__ passes as it is."""
+    kind = type(value)
+    if not (hasattr(kind, "__float__") or hasattr(kind, "__index__")):
+        raise TypeError(f"{name}: expected a real number, got {type_name(value)}")
     try:
-        dt = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"dt: expected a real number, got {type_name(value)}") from None
+        number = float(value)
+    except TypeError:
+        raise TypeError(f"{name}: expected a real number, got {type_name(value)}") from None
+    except OverflowError:
+        raise OverflowError(f"{name}: too large for a float64, got {type_name(value)}") from None
+    if abs(number) >= 2.0**53 and hasattr(kind, "__index__"):
+        try:
+            integer = operator.index(value)
+        except TypeError:  # no integer after all (a float array's __index__ refuses)
+            return number
+        if integer != int(number):
+            raise ValueError(f"{name}: cannot be converted to a float64 without rounding: {integer} would become {number!r}")
+    return number
+
+
+def as_dt(value) -> float:
+    dt = as_real("dt", value)
     if not math.isfinite(dt):
         raise ValueError(f"dt: must be finite, got {value!r}")
     return dt

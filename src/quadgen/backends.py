@@ -21,7 +21,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from quadgen.arrays import as_dt, as_points, batch_size, type_name
+from quadgen.arrays import as_dt, as_points, as_real, batch_size, type_name
 from quadgen.errors import ParamsError, SingularStateError
 
 Backend = Mapping[str, Callable]
@@ -95,7 +95,7 @@ class _Rules:
         if previous is not None:
             message = f"{function}:{where} {output} changed sign from {previous:.6g} to {value:.6g}{when}, crossing the singularity ({doc})"
         else:
-            message = f"{function}:{where} |{output}| = {value:.6g} < min_regularity = {min_regularity:.6g}{when} ({doc})"
+            message = f"{function}:{where} |{output}| = {value:.6g} is below min_regularity = {min_regularity:.6g}{when} ({doc})"
         return SingularStateError(message, point, step, value, states)
 
 
@@ -141,7 +141,7 @@ def _into(out, result):
 
 
 def _min_regularity(value) -> float:
-    limit = float(value)
+    limit = as_real("min_regularity", value)
     if not limit >= 0:
         raise ValueError(f"min_regularity: must be >= 0, got {value!r}")
     return limit
