@@ -27,7 +27,8 @@ test: $(STAMP) extension
 	$(BIN)/python -m pytest
 
 # The extension built with AddressSanitizer into build/asan (a copy of the package beside it), and
-# the fuzz test run against it with libasan preloaded. QUADGEN_FUZZ_EXAMPLES sets its size.
+# the fuzz test and the runtime, fork, out-overlap and Ctrl-C tests run against it with libasan
+# preloaded. QUADGEN_FUZZ_EXAMPLES sets the fuzz test's size.
 ASAN_DIR := build/asan
 asan-test: $(STAMP)
 	rm -rf $(ASAN_DIR) && mkdir -p $(ASAN_DIR)
@@ -39,7 +40,8 @@ asan-test: $(STAMP)
 	    -o $(ASAN_DIR)/quadgen/_ext$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
 	    QUADGEN_ASAN=1 QUADGEN_FUZZ_EXAMPLES=$${QUADGEN_FUZZ_EXAMPLES:-3000} PYTHONPATH=$(ASAN_DIR):. \
-	    $(BIN)/python -m pytest -p no:cacheprovider tests/test_fuzz.py tests/test_runtime.py tests/test_bad_input.py
+	    $(BIN)/python -m pytest -p no:cacheprovider tests/test_fuzz.py tests/test_runtime.py tests/test_bad_input.py \
+	        tests/test_fork.py tests/test_out_overlap.py tests/test_interrupt.py
 
 # The benchmark (bench/run.py): a Markdown table of ns per state, every competitor side by side.
 bench: $(STAMP) extension

@@ -129,3 +129,72 @@ def test_memory_errors_name_the_argument_or_the_result(everyone):
     for model in everyone[:2]:  # CasADi would build the 2**24-step function before allocating
         with pytest.raises(MemoryError, match="rollout: not enough memory for a result"):
             model.rollout(np.zeros((2**20, 12)), np.zeros((2**24, 4)), 0.01, P)
+
+
+class FloatRaises:
+    """A number whose own conversion fails: its error is the caller's to see, as float() shows it."""
+
+    def __float__(self):
+        raise RuntimeError("no float today")
+
+
+ROUNDED = "cannot be converted to a float64 without rounding: 9007199254740993 would become 9007199254740992.0"
+
+
+@pytest.mark.parametrize("dt, error, message", [
+    (10**400, OverflowError, "dt: too large for a float64, got int"),
+    (2**53 + 1, ValueError, f"dt: {ROUNDED}"),
+    (np.int64(2**53 + 1), ValueError, f"dt: {ROUNDED}"),
+    (FloatRaises(), RuntimeError, "no float today"),
+    (b"0.1", TypeError, "dt: expected a real number, got bytes"),
+], ids=["10**400", "2**53+1", "int64 2**53+1", "__float__ raises", "bytes"])
+def test_dt_is_taken_alike_everywhere(everyone, dt, error, message):
+    texts = messages(everyone, lambda m: m.step(np.zeros(12), HOVER, dt, P), error)
+    assert texts == [message] * len(everyone)
+
+
+@pytest.mark.parametrize("dt", [2**53, np.int64(2**60), np.array(1e20), np.float32(0.01)])
+def test_numbers_float64_holds_exactly_are_taken_as_dt(everyone, dt):
+    x = np.linspace(0.1, 1.2, 12)
+    for model in everyone:
+        np.testing.assert_array_equal(model.step(x, HOVER, dt, P), model.step(x, HOVER, float(dt), P))
+
+
+@pytest.mark.parametrize("limit, error, message", [
+    (10**400, OverflowError, "min_regularity: too large for a float64, got int"),
+    ("0.5", TypeError, "min_regularity: expected a real number, got str"),
+    (FloatRaises(), RuntimeError, "no float today"),
+    (-1, ValueError, "min_regularity: must be >= 0, got -1"),
+])
+def test_min_regularity_is_taken_alike_everywhere(limit, error, message):
+    texts = []
+    for backend in (quadgen.backends.extension(), quadgen.backends.numpy(), quadgen.backends.casadi()):
+        with pytest.raises(error) as caught:
+            backend["f"](np.zeros(12), HOVER, P.array, limit)
+        texts.append(str(caught.value))
+    assert texts == [message] * 3
+
+
+def test_integer_arrays_float64_would_round_are_refused_naming_the_value(everyone):
+    x = np.zeros((3, 12), dtype=np.int64)
+    x[1, 2] = 2**53 + 1  # q3 of point 1: the first that float64 rounds, in C order
+    x[2, 0] = 2**62 + 1
+    texts = messages(everyone, lambda m: m.f(x, HOVER, P), ValueError)
+    assert texts == ["x: cannot be converted to float64 values without rounding: 9007199254740993 would become "
+                     "9007199254740992.0"] * 3
+    texts = messages(everyone, lambda m: m.f(np.zeros(12), np.full(4, 2**64 - 1, dtype=np.uint64), P), ValueError)
+    assert texts == ["u: cannot be converted to float64 values without rounding: 18446744073709551615 would become "
+                     "1.8446744073709552e+19"] * 3
+    schedule = [[0, 0, 0, 2**53 + 1]] * 3  # a list of Python ints: NumPy makes it int64
+    texts = messages(everyone, lambda m: m.rollout(np.zeros(12), schedule, 0.01, P), ValueError)
+    assert texts == ["U: cannot be converted to float64 values without rounding: 9007199254740993 would become "
+                     "9007199254740992.0"] * 3
+
+
+def test_integer_arrays_float64_holds_exactly_are_taken(everyone):
+    x = np.zeros(12, dtype=np.int64)
+    x[:3] = [2**60, -2**63, 2**53]  # beyond 2**53, but powers of two: exact
+    exact = np.array([0, 0, 0, 2**63], dtype=np.uint64)
+    for model in everyone:
+        np.testing.assert_array_equal(model.f(x, HOVER, P), model.f(x.astype(float), HOVER, P))
+        np.testing.assert_array_equal(model.f(np.zeros(12), exact, P), model.f(np.zeros(12), exact.astype(float), P))
