@@ -15,7 +15,7 @@ import time
 import pytest
 
 CHILD = """
-import json, os, sys, time
+import json, os, sys, time, tracemalloc
 import numpy as np
 import quadgen
 
@@ -29,11 +29,6 @@ before = model.step(X, U, 0.01, P), model.rollout(X[:30], U[:20], 0.01, P)
 
 def threads():
     return len(os.listdir("/proc/self/task"))
-
-
-def resident_mb():
-    with open("/proc/self/statm") as statm:
-        return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
 def seconds_per(call, count):
@@ -52,8 +47,10 @@ else:  # step on a huge batch: the pool's workers too
     states = np.zeros((int(min(5 / per, 6e7)), 12))  # pages of zeros: read, they take no memory
     long_call = lambda: model.step(states, hover, 0.01, P)
 
-baseline = None
-for attempt in range(3):
+tracemalloc.start()  # NumPy's arrays and the extension's PyMem buffers report to it
+held = tracemalloc.get_traced_memory()[0]
+threads_before = None
+for _ in range(3):
     print("start", flush=True)
     try:
         long_call()
@@ -61,16 +58,16 @@ for attempt in range(3):
         sys.exit(1)
     except KeyboardInterrupt:
         print("interrupted", flush=True)
-    if baseline is None:
-        baseline = threads(), resident_mb()
+    threads_before = threads_before or threads()
+leaked = tracemalloc.get_traced_memory()[0] - held
 cpu = time.process_time()
 time.sleep(0.5)
 after = model.step(X, U, 0.01, P), model.rollout(X[:30], U[:20], 0.01, P)
 reference = quadgen.load("numpy")
 print(json.dumps({
     "cpu_seconds_while_idle": time.process_time() - cpu,
-    "threads": [baseline[0], threads()],
-    "resident_mb": [baseline[1], resident_mb()],
+    "threads": [threads_before, threads()],
+    "leaked_mb": leaked / 2**20,
     "same_as_before": all(np.array_equal(a, b) for a, b in zip(before, after)),
     "numpy_agrees": bool(np.allclose(after[0], reference.step(X, U, 0.01, P), rtol=1e-12, atol=1e-12)),
 }), flush=True)
@@ -118,5 +115,5 @@ def test_ctrl_c_stops_a_long_call_at_once(call):
     assert max(delays) < 1.5, delays
     assert result["cpu_seconds_while_idle"] < 0.2, result  # no thread still computing
     assert result["threads"][1] == result["threads"][0], result  # the pool's workers, no more
-    assert result["resident_mb"][1] < result["resident_mb"][0] + 50, result  # the results were freed
+    assert result["leaked_mb"] < 1, result  # the results of the stopped calls were freed
     assert result["same_as_before"] and result["numpy_agrees"], result
