@@ -7,7 +7,8 @@
  * The Python extension quadgen._ext over the C library quadrotor.h: every function takes NumPy
  * arrays (or anything NumPy converts to float64 without loss), one point (w,) or a batch (N, w),
  * broadcasts single points against batches, returns a new array, and releases the GIL while the
- * C library loops.
+ * C library loops. A long batch called from the main thread still runs Python's signal handlers
+ * now and then (Ctrl-C stops it); the thread pool survives fork().
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
