@@ -271,3 +271,9 @@ def test_a_wrong_argument_count_names_the_signature_and_the_range():
             backend["rollout"](x, u[None], 0.01)
         with pytest.raises(TypeError, match=re.escape("hover_input(p) takes 1 argument, got 2")):
             backend["hover_input"](P.array, P.array)
+
+
+@pytest.mark.parametrize("given, error", [("0.5", TypeError), (-1.0, ValueError), (10**400, OverflowError)])
+def test_load_takes_min_regularity_by_the_functions_rule(given, error):
+    with pytest.raises(error, match="min_regularity"):
+        quadgen.load("numpy", min_regularity=given)

@@ -141,7 +141,8 @@ def _into(out, result):
     return out
 
 
-def _min_regularity(value) -> float:
+def min_regularity(value) -> float:
+    """The guard distance to the singularity: a real number ≥ 0 (the same rule as dt's for its type)."""
     limit = as_real("min_regularity", value)
     if not limit >= 0:
         raise ValueError(f"min_regularity: must be >= 0, got {value!r}")
@@ -171,7 +172,7 @@ def _checked(name, signature, rules: _Rules, evaluate, results: int = 1):
         taken = [(g, *as_points(g, a, rules.widths[g])) for g, a in zip(groups, args)]
         n = batch_size(taken)
         arrays = dict((g, a) for g, a, _ in taken)
-        limit = _min_regularity(args[len(groups)]) if len(args) > len(groups) else 0.0
+        limit = min_regularity(args[len(groups)]) if len(args) > len(groups) else 0.0
         if "p" in arrays:
             rules.check_parameters(arrays["p"])
         given = _out_items(args[len(groups) + 1] if len(args) > len(groups) + 1 else None, results)
@@ -200,7 +201,7 @@ def _dynamics(rules: _Rules, f_step, f_rollout):
         dt = as_dt(args[2])
         taken.append(("p", *as_points("p", args[3], rules.widths["p"])))
         n = batch_size(taken)
-        limit = _min_regularity(args[4]) if len(args) > 4 else 0.0
+        limit = min_regularity(args[4]) if len(args) > 4 else 0.0
         rules.check_parameters(taken[2][1])
         return n, [a for _, a, _ in taken], dt, limit
 

@@ -56,9 +56,7 @@ class Dynamics:
     def __init__(self, backend: str, min_regularity: float = MIN_REGULARITY):
         if backend not in backends.BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(backends.BACKENDS)}")
-        if not float(min_regularity) >= 0:
-            raise ValueError(f"min_regularity: must be >= 0, got {min_regularity!r}")
-        self.backend, self.min_regularity = backend, float(min_regularity)
+        self.backend, self.min_regularity = backend, backends.min_regularity(min_regularity)
         self._functions = _made(backend)
         self._f = self._functions["f"]
         names = backends.names()
