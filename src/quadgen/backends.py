@@ -277,6 +277,8 @@ def numpy() -> Backend:
     def rollout(n, x0, U, p, dt):
         steps = U.shape[-2]
         X = np.empty(np.broadcast_shapes(x0.shape[:-1], U.shape[:-2], p.shape[:-1]) + (steps + 1, x0.shape[-1]))
+        if X.size == 0:  # no vehicles: nothing to step through T steps
+            return X
         X[..., 0, :] = x0
         for t in range(steps):
             X[..., t + 1, :] = module.step(X[..., t, :], U[..., t, :], dt, p)
@@ -321,6 +323,8 @@ def casadi() -> Backend:
 
     def rollout(n, x0, U, p, dt):
         steps = U.shape[-2]
+        if n == 0:  # no vehicles: no T-step function to build, nothing to evaluate
+            return np.empty((0, steps + 1, rules.widths["x"]))
         schedule = np.hstack(list(U.transpose(0, 2, 1))) if U.ndim == 3 else U.T  # vehicles side by side
         shape = (rules.widths["x"], steps + 1)
         X = evaluate(rollout_of(steps), shape, n, [*columns(x0), schedule, dt, *columns(p)])

@@ -128,10 +128,12 @@ def cmd_generate(args: argparse.Namespace) -> int:
 def cmd_params(args: argparse.Namespace) -> int:
     """Read a preset or a parameter file, validate it, and print it."""
     from quadgen.params import NAMES, UNITS, Params
+    from quadgen.userfiles import printable
 
     source = args.source
     params = Params.from_toml(source) if source.endswith(".toml") or os.sep in source else Params.preset(source)
-    print(f"{params.name}: {params.source}" if params.source else params.name)
+    title = printable(params.name)  # the file's text, escaped for the terminal
+    print(f"{title}: {printable(params.source)}" if params.source else title)
     for name in NAMES:
         print(f"  {name:<4} = {getattr(params, name)!r:<14} {UNITS[name]}")
     print(f"  rotor speed in [{params.sigma_min!r}, {params.sigma_max!r}] rad/s")
@@ -153,6 +155,7 @@ def cmd_build(args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Fly a scenario file; write its trajectory (CSV), a figure (PNG) and, with --animate, a GIF."""
     from quadgen import simulate
+    from quadgen.userfiles import printable
 
     try:
         scenario = simulate.load(args.scenario)
@@ -162,9 +165,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"quadgen: {error}", file=sys.stderr)
         return 2
     for path in written:
-        print(f"  wrote {path}")
+        print(f"  wrote {printable(path)}")
     if stopped:
-        print(f"quadgen: {args.scenario}: the rollout stopped: {stopped}", file=sys.stderr)
+        print(f"quadgen: {printable(args.scenario)}: the rollout stopped: {stopped}", file=sys.stderr)
         return 1
     return 0
 

@@ -8,6 +8,7 @@ kept beside p, for sliders and clipping; it is not an input of the model.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 from importlib import resources
@@ -16,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from quadgen.errors import ParamsError
+from quadgen.userfiles import printable, read_toml, shown
 
 NAMES = ("m", "g", "l", "k_f", "k_m", "J1", "J2", "J3")
 UNITS = dict(m="kg", g="m/s^2", l="m", k_f="N/(rad/s)^2", k_m="N*m/(rad/s)^2", J1="kg*m^2", J2="kg*m^2", J3="kg*m^2")
@@ -24,11 +26,20 @@ STANDARD_GRAVITY = 9.80665
 
 def _number(value, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParamsError(f"{where}: expected a number, got {type(value).__name__} {value!r}")
-    value = float(value)
+        raise ParamsError(f"{where}: expected a number, got {type(value).__name__} {shown(value)}")
+    value = _float(value, f"{where}: expected a finite number")
     if not math.isfinite(value):
         raise ParamsError(f"{where}: expected a finite number, got {value}")
     return value
+
+
+def _float(value, expected: str) -> float:
+    """float(value), or a ParamsError `expected, got …` for an integer beyond float64 (float()
+    overflows on those)."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise ParamsError(f"{expected}, got an integer too large for a float (about 1e{int(math.log10(abs(value)))})") from None
 
 
 def check_values(values, where: str = "p") -> None:
@@ -62,18 +73,22 @@ class Params:
     source: str = ""
 
     def __post_init__(self) -> None:
-        where = f"Params {self.name!r}"
+        for field in ("name", "source"):
+            value = getattr(self, field)
+            if not isinstance(value, str):
+                raise TypeError(f"Params: {field} must be a str, got {type(value).__name__} {shown(value)}")
+        where = f"Params {shown(self.name)}"
         for field in (*NAMES, "sigma_min", "sigma_max"):
             value = getattr(self, field)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise ParamsError(f"{where}: {field} must be a number, got {type(value).__name__} {value!r}")
-            object.__setattr__(self, field, float(value))
+                raise ParamsError(f"{where}: {field} must be a number, got {type(value).__name__} {shown(value)}")
+            object.__setattr__(self, field, _float(value, f"{where}: {field} must be finite"))
         check_values([getattr(self, n) for n in NAMES], where)
         if not 0 <= self.sigma_min < self.sigma_max:
             raise ParamsError(f"{where}: need 0 ≤ sigma_min < sigma_max, got [{self.sigma_min}, {self.sigma_max}]")
-        array = np.array([getattr(self, n) for n in NAMES], dtype=np.float64)
-        array.flags.writeable = False
-        object.__setattr__(self, "_array", array)
+        # Memory no one can write: NumPy refuses to set the writeable flag of an array over bytes.
+        values = np.array([getattr(self, n) for n in NAMES], dtype=np.float64).tobytes()
+        object.__setattr__(self, "_array", np.frombuffer(values, dtype=np.float64))
 
     @property
     def array(self) -> np.ndarray:
@@ -81,7 +96,22 @@ class Params:
         return self._array
 
     def __array__(self, dtype=None, copy=None):
-        return self._array if dtype is None else self._array.astype(dtype)
+        if copy or (dtype is not None and np.dtype(dtype) != np.float64):
+            if copy is False:
+                raise ValueError(f"Params: p is float64; converting it to {np.dtype(dtype)} needs a copy")
+            return self._array.astype(np.float64 if dtype is None else dtype)  # a new, writeable array
+        return self._array
+
+    # Every copy is made by the constructor, from the fields, so it is as valid and as read-only as
+    # the original; copy and deepcopy of an immutable value are the value itself.
+    def __reduce__(self):
+        return functools.partial(Params, **{f.name: getattr(self, f.name) for f in dataclasses.fields(self)}), ()
+
+    def __copy__(self) -> "Params":
+        return self
+
+    def __deepcopy__(self, memo) -> "Params":
+        return self
 
     def replace(self, **changes) -> "Params":
         return dataclasses.replace(self, **changes)
@@ -96,34 +126,25 @@ class Params:
         if name not in cls.presets():
             raise ParamsError(f"no preset {name!r}; presets: {', '.join(cls.presets())}")
         resource = resources.files("quadgen.presets") / f"{name}.toml"
-        return cls._from_text(resource.read_text(encoding="utf-8"), f"preset {name}")
+        return cls._from_table(tomllib.loads(resource.read_text(encoding="utf-8")), f"preset {name}")
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "Params":
         """Read a parameter file: `[params]` with all of m, g, l, k_f, k_m, J1, J2, J3 (numbers, SI
         units), optional `[rotor_speed]` min and max in rad/s, optional `name` and `source`."""
-        path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as error:
-            raise ParamsError(f"{path}: cannot read: {error.strerror}") from None
-        return cls._from_text(text, str(path))
+        return cls._from_table(read_toml(path, ParamsError), printable(path))
 
     @classmethod
-    def _from_text(cls, text: str, where: str) -> "Params":
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as error:
-            raise ParamsError(f"{where}: not valid TOML: {error}") from None
+    def _from_table(cls, data: dict, where: str) -> "Params":
         unknown = set(data) - {"name", "source", "params", "rotor_speed"}
         if unknown:
-            raise ParamsError(f"{where}: unknown key {sorted(unknown)[0]!r} (expected name, source, [params], [rotor_speed])")
+            raise ParamsError(f"{where}: unknown key {shown(sorted(unknown)[0])} (expected name, source, [params], [rotor_speed])")
         table = data.get("params")
         if not isinstance(table, dict):
             raise ParamsError(f"{where}: missing table [params] with {', '.join(NAMES)}")
         extra, missing = set(table) - set(NAMES), [n for n in NAMES if n not in table]
         if extra:
-            raise ParamsError(f"{where}: unknown key 'params.{sorted(extra)[0]}' (expected {', '.join(NAMES)})")
+            raise ParamsError(f"{where}: unknown key {shown('params.' + sorted(extra)[0])} (expected {', '.join(NAMES)})")
         if missing:
             raise ParamsError(f"{where}: missing key 'params.{missing[0]}' ({UNITS[missing[0]]})")
         values = {n: _number(table[n], f"{where}: key 'params.{n}'") for n in NAMES}
@@ -141,4 +162,5 @@ class Params:
         try:
             return cls(**values)
         except ParamsError as error:
-            raise ParamsError(f"{where}: {str(error).split(': ', 1)[1]}") from None
+            reason = str(error).removeprefix(f"Params {shown(values.get('name', cls.name))}: ")
+            raise ParamsError(f"{where}: {reason}") from None

@@ -17,15 +17,17 @@ A scenario (TOML) holds the start state, the parameters and a schedule of rotor 
     # sigma = [σ1, σ2, σ3, σ4]  #   rotor speeds in rad/s
     # u = [u1, u2, u3, u4]      #   inputs: torques (N·m) and thrust (N)
 
-Every malformed file gets a one-line ScenarioError naming the file and the key.
+Every malformed file gets a one-line ScenarioError naming the file and the key; so does a
+scenario longer than memory holds, and a folder that cannot take the files written.
 Figures and animations need matplotlib (`pip install 'quadgen[plot]'`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
+import os
 import shutil
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -33,16 +35,24 @@ import numpy as np
 from quadgen.errors import ParamsError, SingularStateError
 from quadgen.params import NAMES as PARAM_NAMES
 from quadgen.params import Params, _number
+from quadgen.userfiles import printable, read_toml, shown
 
 STATE_NAMES = ("q1", "q2", "q3", "v1", "v2", "v3", "theta1", "theta2", "theta3", "w1", "w2", "w3")
 COMMANDS = ("hover", "sigma", "sigma_hover_factor", "u")
 TOP_LEVEL = ("name", "description", "dt", "duration", "params", "start", "schedule")
 # Steps of a schedule entry's start within this fraction of dt of a step count start on that step.
 SNAP = 1e-9
+# What a flight holds in memory per step: its input (4 float64), its state (12) and its time (1).
+BYTES_PER_STEP = 8 * (4 + 12 + 1)
+# Step times k dt are exact counts only below 2**53.
+MAX_STEPS = 2**53
+# Rows of the CSV formatted at a time.
+ROWS = 4096
 
 
 class ScenarioError(ValueError):
-    """A scenario file that cannot be flown; the message names the file and the key."""
+    """A scenario file that cannot be flown, or its results written; the message names the file
+    (and the key)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,46 +69,71 @@ class Scenario:
         """U, (steps, 4): the input held over each step, from the schedule entry in force at its start."""
         hover_u = model.hover_input(self.params)
         hover_sigma = model.rotor_speeds_from_inputs(hover_u, self.params)
-        U = np.empty((self.steps, 4))
-        for k in range(self.steps):
-            _, kind, values = [entry for entry in self.schedule if entry[0] <= (k + SNAP) * self.dt][-1]
+
+        def held(kind, values):
             if kind == "hover":
-                U[k] = hover_u
-            elif kind == "u":
-                U[k] = values
-            else:
-                sigma = np.multiply(values, hover_sigma) if kind == "sigma_hover_factor" else np.array(values)
-                U[k] = model.inputs_from_rotor_speeds(sigma, self.params)
-        return U
+                return hover_u
+            if kind == "u":
+                return np.array(values)
+            sigma = np.multiply(values, hover_sigma) if kind == "sigma_hover_factor" else np.array(values)
+            return model.inputs_from_rotor_speeds(sigma, self.params)
+
+        rows = np.array([held(kind, values) for _, kind, values in self.schedule])
+        # The entry in force at step k is the last with at <= (k + SNAP) dt; the entries are in order of at.
+        starts = np.array([at for at, _, _ in self.schedule])
+        entry = np.searchsorted(starts, (np.arange(self.steps) + SNAP) * self.dt, side="right") - 1
+        return rows[entry]
 
 
 def load(path: str | Path) -> Scenario:
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise ScenarioError(f"{path}: cannot read: {error.strerror}") from None
-    except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"{path}: not valid TOML: {error}") from None
-    where = lambda key: f"{path}: key {key!r}"  # noqa: E731
+    file = printable(path)
+    data = read_toml(path, ScenarioError)
+    where = lambda key: f"{file}: key {shown(key)}"  # noqa: E731
     unknown = sorted(set(data) - set(TOP_LEVEL))
     if unknown:
         raise ScenarioError(f"{where(unknown[0])}: unknown (expected {', '.join(TOP_LEVEL)})")
     for key in ("dt", "duration", "schedule"):
         if key not in data:
-            raise ScenarioError(f"{path}: missing key {key!r}")
+            raise ScenarioError(f"{file}: missing key {key!r}")
     dt, duration = (_positive(data[key], where(key)) for key in ("dt", "duration"))
-    steps = round(duration / dt)
-    if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
-        raise ScenarioError(f"{where('duration')}: must be a whole number of steps of dt = {dt} s, got {duration} s")
+    steps = _steps(dt, duration, where("duration"))
     texts = {}
     for key in ("name", "description"):
         if not isinstance(data.get(key, ""), str):
-            raise ScenarioError(f"{where(key)}: expected a string, got {data[key]!r}")
+            raise ScenarioError(f"{where(key)}: expected a string, got {shown(data[key])}")
         texts[key] = data.get(key, "")
-    params = _params(data.get("params", "crazyflie"), path)
+    params = _params(data.get("params", "crazyflie"), path, file)
     return Scenario(texts["name"] or path.stem, texts["description"], dt, steps, params,
-                    _start(data.get("start", {}), path), _schedule(data["schedule"], path, duration))
+                    _start(data.get("start", {}), file), _schedule(data["schedule"], file, duration))
+
+
+def _steps(dt: float, duration: float, where: str) -> int:
+    """The number of steps of dt in the duration: a whole number, and one that memory holds."""
+    count = duration / dt
+    if not count < MAX_STEPS:
+        raise ScenarioError(f"{where}: {duration} s is {count:.6g} steps of dt = {dt} s, more than 2**53, "
+                            f"beyond which step times are not exact")
+    steps = round(count)
+    if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
+        raise ScenarioError(f"{where}: must be a whole number of steps of dt = {dt} s, got {duration} s")
+    needed, memory = BYTES_PER_STEP * (steps + 1), _memory()
+    if needed > memory:
+        raise ScenarioError(f"{where}: {steps:,} steps of dt = {dt} s need {_size(needed)} for the inputs, states "
+                            f"and times, more than this machine's memory ({_size(memory)})")
+    return steps
+
+
+def _memory() -> int:
+    """The machine's physical memory in bytes; where the system does not say, no limit."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        return MAX_STEPS * BYTES_PER_STEP
+
+
+def _size(count: int) -> str:
+    return f"{count:,} bytes ({count / 2**30:.3g} GiB)"
 
 
 def _positive(value, where: str) -> float:
@@ -111,7 +146,7 @@ def _positive(value, where: str) -> float:
     return number
 
 
-def _params(value, path: Path) -> Params:
+def _params(value, path: Path, file: str) -> Params:
     try:
         if isinstance(value, str):
             if value.endswith(".toml"):
@@ -121,32 +156,32 @@ def _params(value, path: Path) -> Params:
             unknown, missing = sorted(set(value) - set(PARAM_NAMES)), [n for n in PARAM_NAMES if n not in value]
             if unknown or missing:
                 key = f"params.{(unknown or missing)[0]}"
-                raise ScenarioError(f"{path}: key {key!r}: {'unknown' if unknown else 'missing'} (expected {', '.join(PARAM_NAMES)})")
-            return Params(**{n: _number(value[n], f"{path}: key 'params.{n}'") for n in PARAM_NAMES}, name=path.stem)
+                raise ScenarioError(f"{file}: key {shown(key)}: {'unknown' if unknown else 'missing'} (expected {', '.join(PARAM_NAMES)})")
+            return Params(**{n: _number(value[n], f"{file}: key 'params.{n}'") for n in PARAM_NAMES}, name=path.stem)
     except ParamsError as error:
         message = str(error)
-        raise ScenarioError(message if message.startswith(str(path)) else f"{path}: key 'params': {message}") from None
-    raise ScenarioError(f"{path}: key 'params': expected a preset name, a .toml file or a table, got {value!r}")
+        raise ScenarioError(message if message.startswith(file) else f"{file}: key 'params': {message}") from None
+    raise ScenarioError(f"{file}: key 'params': expected a preset name, a .toml file or a table, got {shown(value)}")
 
 
-def _start(table, path: Path) -> np.ndarray:
+def _start(table, file: str) -> np.ndarray:
     if not isinstance(table, dict):
-        raise ScenarioError(f"{path}: key 'start': expected a table of {', '.join(STATE_NAMES)}")
+        raise ScenarioError(f"{file}: key 'start': expected a table of {', '.join(STATE_NAMES)}")
     unknown = sorted(set(table) - set(STATE_NAMES))
     if unknown:
-        raise ScenarioError(f"{path}: key 'start.{unknown[0]}': unknown (expected {', '.join(STATE_NAMES)})")
+        raise ScenarioError(f"{file}: key {shown('start.' + unknown[0])}: unknown (expected {', '.join(STATE_NAMES)})")
     try:
-        return np.array([_number(table.get(n, 0.0), f"{path}: key 'start.{n}'") for n in STATE_NAMES])
+        return np.array([_number(table.get(n, 0.0), f"{file}: key 'start.{n}'") for n in STATE_NAMES])
     except ParamsError as error:
         raise ScenarioError(str(error)) from None
 
 
-def _schedule(entries, path: Path, duration: float):
+def _schedule(entries, file: str, duration: float):
     if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
-        raise ScenarioError(f"{path}: key 'schedule': expected one or more [[schedule]] tables")
+        raise ScenarioError(f"{file}: key 'schedule': expected one or more [[schedule]] tables")
     schedule = []
     for i, entry in enumerate(entries):
-        where = lambda key: f"{path}: key 'schedule[{i}].{key}'"  # noqa: E731
+        where = lambda key: f"{file}: key {shown(f'schedule[{i}].{key}')}"  # noqa: E731
         unknown = sorted(set(entry) - {"at", *COMMANDS})
         if unknown:
             raise ScenarioError(f"{where(unknown[0])}: unknown (expected at and one of {', '.join(COMMANDS)})")
@@ -162,7 +197,7 @@ def _schedule(entries, path: Path, duration: float):
                                 f"before the duration ({duration} s), got {at}")
         kinds = [k for k in COMMANDS if k in entry]
         if len(kinds) != 1:
-            raise ScenarioError(f"{path}: key 'schedule[{i}]': needs exactly one of {', '.join(COMMANDS)}, got {kinds or 'none'}")
+            raise ScenarioError(f"{file}: key 'schedule[{i}]': needs exactly one of {', '.join(COMMANDS)}, got {kinds or 'none'}")
         kind = kinds[0]
         if kind == "hover":
             if entry["hover"] is not True:
@@ -171,7 +206,7 @@ def _schedule(entries, path: Path, duration: float):
             continue
         values = entry[kind]
         if not isinstance(values, list) or len(values) != 4:
-            raise ScenarioError(f"{where(kind)}: expected 4 numbers, got {values!r}")
+            raise ScenarioError(f"{where(kind)}: expected 4 numbers, got {shown(values)}")
         try:
             numbers = tuple(_number(v, where(kind)) for v in values)
         except ParamsError as error:
@@ -200,11 +235,14 @@ def fly(scenario: Scenario, backend: str = "extension"):
 
 def write_csv(path: Path, t, X, U) -> None:
     """t, the 12 states, and the input held from that row's time to the next (NaN on the last row)."""
-    inputs = np.vstack([U, np.full((1, 4), np.nan)])
     with path.open("w", encoding="utf-8") as out:
         out.write(",".join(("t", *STATE_NAMES, "u1", "u2", "u3", "u4")) + "\n")
-        for row in np.column_stack([t, X, inputs]):
-            out.write(",".join(repr(float(v)) for v in row) + "\n")
+        for start in range(0, len(t), ROWS):  # a few rows at a time: no copy of the whole flight
+            rows = slice(start, start + ROWS)
+            inputs = np.full((len(t[rows]), 4), np.nan)
+            inputs[: len(U[rows])] = U[rows]
+            for row in np.column_stack([t[rows], X[rows], inputs]):
+                out.write(",".join(repr(float(v)) for v in row) + "\n")
 
 
 def _pyplot():
@@ -222,7 +260,8 @@ def write_figure(path: Path, scenario: Scenario, t, X) -> None:
     """Position, Euler angles and body rates over time, and the path in 3D (altitude −q3 up)."""
     plt = _pyplot()
     figure = plt.figure(figsize=(12, 8), layout="constrained")
-    figure.suptitle(f"{scenario.name} ({scenario.params.name}, dt = {scenario.dt} s)")
+    # Names are the file's text: escaped, and not read as TeX ($…$ that does not parse would raise).
+    figure.suptitle(f"{printable(scenario.name)} ({printable(scenario.params.name)}, dt = {scenario.dt} s)", parse_math=False)
     for k, (title, unit, columns) in enumerate((("position q", "m", (0, 1, 2)), ("Euler angles θ", "rad", (6, 7, 8)),
                                                  ("body rates w", "rad/s", (9, 10, 11)))):
         axes = figure.add_subplot(2, 2, k + 1)
@@ -280,7 +319,7 @@ def write_animation(path: Path, scenario: Scenario, t, X, fps: int = 20, frames:
         axes.set(xlim=(centre[0] - reach, centre[0] + reach), ylim=(centre[1] - reach, centre[1] + reach),
                  zlim=(centre[2] - reach, centre[2] + reach), xlabel="q1", ylabel="q2", zlabel="−q3")
         axes.set_box_aspect((1, 1, 1))
-        axes.set_title(f"{scenario.name}: t = {t[n]:.3f} s")
+        axes.set_title(f"{printable(scenario.name)}: t = {t[n]:.3f} s", parse_math=False)
 
     movie = animation.FuncAnimation(figure, draw, frames=shown, interval=1000 / fps)
     written = [path.with_suffix(".gif")]
@@ -297,19 +336,38 @@ def run(scenario_path: str | Path, out: str | Path = ".", animate: bool = False,
     Returns the files written and, if the rollout stopped at gimbal lock, why."""
     scenario_path = Path(scenario_path)
     scenario = load(scenario_path)
-    t, X, U, error = fly(scenario, backend)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    _folder(out)
+    try:
+        t, X, U, error = fly(scenario, backend)
+    except MemoryError:
+        raise ScenarioError(f"{printable(scenario_path)}: not enough memory to fly {scenario.steps:,} steps: they need "
+                            f"{_size(BYTES_PER_STEP * (scenario.steps + 1))} for the inputs, states and times") from None
     stem = out / scenario_path.stem
     written = [stem.with_suffix(".csv"), stem.with_suffix(".png")]
-    write_csv(written[0], t, X, U)
-    write_figure(written[1], scenario, t, X)
-    if animate:
-        written += write_animation(stem, scenario, t, X)
+    try:
+        write_csv(written[0], t, X, U)
+        write_figure(written[1], scenario, t, X)
+        if animate:
+            written += write_animation(stem, scenario, t, X)
+    except OSError as failure:
+        raise ScenarioError(f"{printable(failure.filename or out)}: cannot write: {failure.strerror or failure}") from None
     return written, (str(error) if error else None)
 
 
+def _folder(out: Path) -> None:
+    """`out` a folder, made if missing, before anything is flown."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ScenarioError(f"{printable(out)}: not a folder, cannot hold the files written") from None
+    except OSError as failure:
+        raise ScenarioError(f"{printable(failure.filename or out)}: cannot make the folder: {failure.strerror}") from None
+
+
 def describe(scenario: Scenario) -> str:
-    return (f"{scenario.name}: {scenario.steps} steps of {scenario.dt} s "
-            f"({scenario.steps * scenario.dt:g} s), {scenario.params.name}" + (f" — {scenario.description}" if scenario.description else ""))
+    """One line for a terminal; the file's texts escaped (`\x1b`, `\x00`), never sent raw."""
+    return (f"{printable(scenario.name)}: {scenario.steps} steps of {scenario.dt} s "
+            f"({scenario.steps * scenario.dt:g} s), {printable(scenario.params.name)}"
+            + (f" — {printable(scenario.description)}" if scenario.description else ""))
 
