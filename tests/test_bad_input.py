@@ -129,3 +129,16 @@ def test_memory_errors_name_the_argument_or_the_result(everyone):
     for model in everyone[:2]:  # CasADi would build the 2**24-step function before allocating
         with pytest.raises(MemoryError, match="rollout: not enough memory for a result"):
             model.rollout(np.zeros((2**20, 12)), np.zeros((2**24, 4)), 0.01, P)
+
+
+@pytest.mark.parametrize("empty", ["x0", "U", "p"])
+def test_a_rollout_of_zero_vehicles_is_empty_at_once_in_every_backend(everyone, empty):
+    """(0, T + 1, 12) whichever argument has no vehicles: the NumPy backend used to step through
+    all T steps, CasADi to build a T-step function (or fail to concatenate no schedules)."""
+    steps = 5000
+    x0 = np.zeros((0, 12)) if empty == "x0" else np.zeros(12)
+    U = np.zeros((0, steps, 4)) if empty == "U" else np.tile(HOVER, (steps, 1))
+    p = np.zeros((0, 8)) if empty == "p" else P
+    for model in everyone:
+        X = model.rollout(x0, U, 0.01, p)
+        assert (X.shape, X.dtype) == ((0, steps + 1, 12), np.float64), model.backend

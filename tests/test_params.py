@@ -1,11 +1,17 @@
 """Parameter sets: presets with sources, TOML files, validation."""
 
+import copy
+import dataclasses
 import math
+import pickle
+import struct
 
 import numpy as np
 import pytest
 
+import quadgen
 from quadgen import Params, ParamsError
+from quadgen.params import NAMES
 
 
 def test_presets_are_the_cited_airframes():
@@ -94,3 +100,82 @@ def test_malformed_files_get_one_line_errors_naming_file_and_key(tmp_path, chang
 def test_unknown_preset_lists_the_known_ones():
     with pytest.raises(ParamsError, match="no preset 'cf3'; presets: crazyflie, hummingbird"):
         Params.preset("cf3")
+
+
+COPIES = {
+    "pickle": lambda p: pickle.loads(pickle.dumps(p)),
+    "pickle protocol 0": lambda p: pickle.loads(pickle.dumps(p, protocol=0)),
+    "copy": copy.copy,
+    "deepcopy": copy.deepcopy,
+    "deepcopy inside a list": lambda p: copy.deepcopy([p])[0],
+    "replace": lambda p: p.replace(),
+}
+
+
+@pytest.mark.parametrize("how", COPIES)
+def test_every_copy_is_as_read_only_as_the_original(how):
+    p = Params.preset("crazyflie")
+    q = COPIES[how](p)
+    assert q == p and hash(q) == hash(p) and type(q) is Params
+    for params in (p, q):
+        with pytest.raises(ValueError, match="read-only"):
+            params.array[0] = 0.5
+        with pytest.raises(ValueError):  # nor can the flag be turned back on
+            params.array.flags.writeable = True
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            params.m = 0.5
+        np.testing.assert_array_equal(params.array, [getattr(params, name) for name in NAMES])
+    # The model reads the array, the user the fields: they say the same, independently computed.
+    assert quadgen.load("numpy").hover_input(q)[3] == q.m * q.g == 0.027 * 9.80665
+
+
+def test_a_pickle_goes_through_validation():
+    """A pickle names the fields; the constructor checks them as it checks a call."""
+    p = Params.preset("crazyflie")
+    tampered = pickle.dumps(p).replace(b"G" + struct.pack(">d", p.m), b"G" + struct.pack(">d", -p.m))  # BINFLOAT
+    assert tampered != pickle.dumps(p)
+    with pytest.raises(ParamsError, match="m must be > 0"):
+        pickle.loads(tampered)
+
+
+def test_numpy_copies_are_new_writeable_arrays_and_views_are_not():
+    p = Params.preset("crazyflie")
+    copied = np.array(p)
+    copied[0] = 0.5
+    assert p.m == p.array[0] == 0.027
+    assert np.asarray(p) is p.array and not np.asarray(p).flags.writeable
+    assert np.asarray(p, dtype=np.float32).dtype == np.float32
+
+
+@pytest.mark.parametrize("field, value", [("name", 123), ("name", None), ("source", b"paper"), ("source", ["a"])])
+def test_name_and_source_must_be_strings(field, value):
+    values = dict(m=1.0, l=0.2, k_f=1e-6, k_m=1e-8, J1=0.1, J2=0.2, J3=0.3)
+    with pytest.raises(TypeError, match=f"^Params: {field} must be a str, got {type(value).__name__} "):
+        Params(**values, **{field: value})
+    with pytest.raises(TypeError, match=f"{field} must be a str"):
+        Params.preset("crazyflie").replace(**{field: value})
+
+
+@pytest.mark.parametrize("value, shown", [(10**400, "about 1e400"), (-(10**5000), "about 1e5000")], ids=["1e400", "-1e5000"])
+def test_an_integer_beyond_float64_is_a_one_line_params_error(value, shown):
+    values = dict(m=1.0, l=0.2, k_f=1e-6, k_m=1e-8, J1=0.1, J2=0.2, J3=0.3)
+    with pytest.raises(ParamsError) as caught:
+        Params(**{**values, "J2": value})
+    assert str(caught.value) == f"Params 'custom': J2 must be finite, got an integer too large for a float ({shown})"
+
+
+def test_huge_and_hostile_values_are_shown_short_and_escaped():
+    values = dict(m=1.0, l=0.2, k_f=1e-6, k_m=1e-8, J1=0.1, J2=0.2, J3=0.3)
+    with pytest.raises(ParamsError) as caught:
+        Params(**{**values, "m": "\x1b[2J" + "x" * 10**6}, name="a\x00b")
+    message = str(caught.value)
+    assert message.startswith(r"Params 'a\x00b': m must be a number, got str '\x1b[2Jxxx")
+    assert len(message) < 200 and "\x1b" not in message and "\x00" not in message
+
+
+def test_a_name_with_a_colon_keeps_the_file_error_whole(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text(GOOD.replace('name = "test"', 'name = "a: b"').replace("J1 = 0.1", "J1 = -0.1"))
+    with pytest.raises(ParamsError) as caught:
+        Params.from_toml(path)
+    assert str(caught.value) == f"{path}: J1 must be > 0 (kg*m^2), got -0.1"

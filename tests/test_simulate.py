@@ -4,6 +4,7 @@ The reference trajectory is flown here from the example's own numbers (read with
 quadgen.load().rollout; the CSV must hold it.
 """
 
+import os
 import subprocess
 import sys
 import tomllib
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 
 import quadgen
+from quadgen import simulate
 from quadgen.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -150,3 +152,146 @@ def test_a_rollout_into_gimbal_lock_writes_what_it_flew_and_exits_1(tmp_path, ca
     assert "the rollout stopped" in capsys.readouterr().err
     _, table = read_csv(tmp_path / "flip.csv")
     assert 1 < len(table) < 51 and np.isfinite(table[:, 1:13]).all()
+
+
+HOVER = "[[schedule]]\nat = 0.0\nhover = true\n"
+
+
+def test_a_schedule_of_many_entries_is_the_straightforward_one(tmp_path, monkeypatch):
+    """Entries at irregular times, some between two step starts (never in force), some at step
+    starts as decimals that floating point puts a hair after them (0.33 > 11 * 0.03): each step
+    holds the last entry at or before its start (within SNAP dt), as a scan over all entries
+    finds it."""
+    dt, steps = 0.03, 600
+    rng = np.random.default_rng(7)
+    starts = dt * np.arange(1, steps, 3)
+    times = np.unique(np.concatenate([[0.0], starts, np.round(starts + dt, 10), rng.uniform(0, steps * dt, 400)]))
+    near = lambda centre, spread: (centre * rng.uniform(1 - spread, 1 + spread, 4)).tolist()  # noqa: E731
+    entries = []
+    for i, at in enumerate(times):
+        kind = ("hover", "u", "sigma_hover_factor", "sigma")[i % 4]
+        value = {"hover": "true", "u": [*rng.uniform(-1e-8, 1e-8, 3).tolist(), 0.265], "sigma_hover_factor": near(1.0, 1e-6),
+                 "sigma": near(1516.0, 1e-6)}[kind]
+        entries.append(f"[[schedule]]\nat = {float(at)!r}\n{kind} = {str(value).lower()}\n")
+    path = tmp_path / "many.toml"
+    path.write_text(f"dt = {dt}\nduration = {steps * dt}\n" + "".join(entries))
+    data = tomllib.loads(path.read_text())
+    model = quadgen.load()
+    p = quadgen.Params.preset("crazyflie")
+    hover = model.hover_input(p)
+    expected = []
+    for k in range(steps):
+        entry = [e for e in data["schedule"] if e["at"] <= (k + 1e-9) * dt][-1]
+        if entry.get("hover"):
+            expected.append(hover)
+        elif "u" in entry:
+            expected.append(np.array(entry["u"]))
+        elif "sigma" in entry:
+            expected.append(model.inputs_from_rotor_speeds(np.array(entry["sigma"]), p))
+        else:
+            sigma = np.multiply(entry["sigma_hover_factor"], model.rotor_speeds_from_inputs(hover, p))
+            expected.append(model.inputs_from_rotor_speeds(sigma, p))
+    scenario = simulate.load(path)
+    assert len(scenario.schedule) == len(times) > steps // 2
+    np.testing.assert_array_equal(scenario.inputs(model), np.array(expected))
+    # Written a few rows at a time, the CSV is the whole flight.
+    monkeypatch.setattr(simulate, "ROWS", 7)
+    assert simulate.run(path, tmp_path / "out")[1] is None
+    _, table = read_csv(tmp_path / "out" / "many.csv")
+    assert table.shape == (steps + 1, 17)
+    np.testing.assert_array_equal(table[:-1, 13:], np.array(expected))
+    np.testing.assert_array_equal(table[:, 1:13], model.rollout(np.zeros(12), np.array(expected), dt, p))
+    assert np.isnan(table[-1, 13:]).all()
+
+
+def one_line(capsys, status, *words):
+    error = capsys.readouterr().err
+    assert status == 2 and error.startswith("quadgen: ") and error.count("\n") == 1, error
+    assert all(word in error for word in words), error
+    return error
+
+
+def test_more_steps_than_floats_count_is_one_line(tmp_path, capsys):
+    scenario = tmp_path / "long.toml"
+    for dt, duration in (("1e-300", "1e300"), ("1.0", "1e300")):
+        scenario.write_text(f"dt = {dt}\nduration = {duration}\n{HOVER}")
+        one_line(capsys, main(["simulate", str(scenario), "--out", str(tmp_path / "out")]),
+                 f"{scenario}: key 'duration': {float(duration)} s in steps of dt = {float(dt)} s is more than 2**53 steps")
+    assert not (tmp_path / "out").exists()
+
+
+def memory():
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+@pytest.mark.parametrize("steps", [10**9, 10**13])
+def test_more_steps_than_memory_holds_are_counted_before_allocating(steps, tmp_path, capsys):
+    needed = simulate.BYTES_PER_STEP * (steps + 1)
+    if needed <= memory():
+        pytest.skip(f"this machine holds {needed} bytes")
+    scenario = tmp_path / "long.toml"
+    scenario.write_text(f"dt = {1 / steps!r}\nduration = 1.0\n{HOVER}")
+    one_line(capsys, main(["simulate", str(scenario), "--out", str(tmp_path / "out")]),
+             f"{scenario}: key 'duration': {steps:,} steps of dt = {1 / steps} s need {needed:,} bytes",
+             "for the inputs, states and times, more than this machine's")
+
+
+def test_memory_that_runs_out_while_flying_is_one_line_with_steps_and_bytes(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(simulate, "_memory", lambda: 2**70)  # a system that says it has more than it gives
+    steps = 2**45  # 256 TiB of step times alone: more than any address space
+    scenario = tmp_path / "long.toml"
+    scenario.write_text(f"dt = {2.0**-45!r}\nduration = 1.0\n{HOVER}")
+    one_line(capsys, main(["simulate", str(scenario), "--out", str(tmp_path / "out")]),
+             f"{scenario}: not enough memory to fly {steps:,} steps: they need {simulate.BYTES_PER_STEP * (steps + 1):,} bytes")
+
+
+SHORT = f"dt = 0.01\nduration = 0.05\n{HOVER}"
+
+
+@pytest.mark.parametrize("where, expected", [
+    ("file", "{out}: not a folder, cannot hold the files written"),
+    ("device", "/dev/null: not a folder, cannot hold the files written"),
+    ("below a file", "{out}: cannot make the folder: Not a directory"),
+    ("csv is a folder", "{out}/short.csv: cannot write: Is a directory"),
+])
+def test_an_out_that_cannot_take_the_files_is_one_line(where, expected, tmp_path, capsys):
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(SHORT)
+    out = {"file": tmp_path / "a file", "device": Path("/dev/null"), "below a file": tmp_path / "a file" / "out",
+           "csv is a folder": tmp_path / "out"}[where]
+    (tmp_path / "a file").write_text("mine")
+    (tmp_path / "out" / "short.csv").mkdir(parents=True)
+    one_line(capsys, main(["simulate", str(scenario), "--out", str(out)]), expected.format(out=out))
+    assert (tmp_path / "a file").read_text() == "mine"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into any folder")
+def test_an_out_folder_without_permission_is_one_line(tmp_path, capsys):
+    scenario = tmp_path / "short.toml"
+    scenario.write_text(SHORT)
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    one_line(capsys, main(["simulate", str(scenario), "--out", str(locked)]), f"{locked}/short.csv: cannot write: Permission denied")
+
+
+def test_names_from_the_file_are_printed_escaped(tmp_path, capsys):
+    """ANSI escapes, NUL, newlines and bidi controls in the name and description reach the
+    terminal written out; TeX that does not parse reaches the figure as plain text."""
+    scenario = tmp_path / "named.toml"
+    scenario.write_text('name = "\\u001b[2J\\u001b]0;owned\\u0007 $\\\\frac{$ \\u0000"\n'
+                        'description = "two\\nlines \\u202eright to left"\n' + SHORT)
+    assert main(["simulate", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    printed = capsys.readouterr()
+    first = printed.out.splitlines()[0]
+    assert first == r"\x1b[2J\x1b]0;owned\x07 $\frac{$ \x00: 5 steps of 0.01 s (0.05 s), crazyflie — two\nlines \u202eright to left"
+    assert not any(c in printed.out + printed.err for c in "\x1b\x00\x07\u202e")
+    assert (tmp_path / "out" / "named.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_a_stopped_rollout_names_the_scenario_escaped(tmp_path, capsys):
+    scenario = tmp_path / "flip\x1b[2J.toml"
+    scenario.write_text('dt = 0.01\nduration = 0.5\n[start]\ntheta2 = 1.5\nw2 = 20.0\n' + HOVER)
+    assert main(["simulate", str(scenario), "--out", str(tmp_path)]) == 1
+    printed = capsys.readouterr()
+    assert "\x1b" not in printed.out + printed.err
+    assert f"quadgen: {tmp_path}/flip\\x1b[2J.toml: the rollout stopped" in printed.err

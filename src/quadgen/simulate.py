@@ -112,7 +112,7 @@ def _steps(dt: float, duration: float, where: str) -> int:
     """The number of steps of dt in the duration: a whole number, and one that memory holds."""
     count = duration / dt
     if not count < MAX_STEPS:
-        raise ScenarioError(f"{where}: {duration} s is {count:.6g} steps of dt = {dt} s, more than 2**53, "
+        raise ScenarioError(f"{where}: {duration} s in steps of dt = {dt} s is more than 2**53 steps, "
                             f"beyond which step times are not exact")
     steps = round(count)
     if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
@@ -120,7 +120,7 @@ def _steps(dt: float, duration: float, where: str) -> int:
     needed, memory = BYTES_PER_STEP * (steps + 1), _memory()
     if needed > memory:
         raise ScenarioError(f"{where}: {steps:,} steps of dt = {dt} s need {_size(needed)} for the inputs, states "
-                            f"and times, more than this machine's memory ({_size(memory)})")
+                            f"and times, more than this machine's {memory / 2**30:.3g} GiB of memory")
     return steps
 
 

@@ -63,8 +63,10 @@ def read_toml(path: str | Path, error: type[Exception]) -> dict:
         return tomllib.loads(text)
     except RecursionError:
         raise error(f"{where}: not valid TOML: arrays or tables nested too deeply") from None
-    except ValueError as failure:  # TOMLDecodeError; also an integer beyond int()'s 4300 digits
+    except tomllib.TOMLDecodeError as failure:
         raise error(f"{where}: not valid TOML: {' '.join(str(failure).split())}") from None
+    except ValueError as failure:  # an integer beyond int()'s 4300 digits; the rest is advice to Python programmers
+        raise error(f"{where}: not valid TOML: {str(failure).split(';')[0]}") from None
 
 
 def _read(path, where: str, error) -> bytes:
