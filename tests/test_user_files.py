@@ -4,7 +4,7 @@ and never a hang (see docs/bad-input.md)."""
 
 import contextlib
 import os
-import signal
+import threading
 
 import pytest
 
@@ -58,24 +58,32 @@ KINDS = {"params": (PARAMS, check_params, "params"), "scenario": (SCENARIO, chec
 
 
 @contextlib.contextmanager
-def within(seconds):
-    """Fail, rather than hang, if the body blocks (a FIFO's open waits for a writer forever)."""
-    def expire(*_):
-        raise TimeoutError(f"still blocked after {seconds} s")
+def unblocked(fifo, seconds=10):
+    """A reader that still waits on `fifo` after `seconds` gets a writer, and so an end of file:
+    a test of a reader that blocks then fails instead of hanging. (An alarm would not do: the
+    signal may go to a worker thread and leave the blocked open() uninterrupted.)"""
+    done, rescued = threading.Event(), []
 
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
+    def rescue():
+        while not done.wait(seconds):
+            with contextlib.suppress(OSError):  # ENXIO: no reader waits
+                os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
+                rescued.append(fifo)
+
+    watchdog = threading.Thread(target=rescue, daemon=True)
+    watchdog.start()
     try:
         yield
     finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
+        done.set()
+        watchdog.join()
+    assert not rescued, f"blocked reading {fifo} for {seconds} s"
 
 
-def one_line_from_both(kind, path, expected, capsys, tmp_path):
+def one_line_from_both(kind, path, expected, capsys, tmp_path, fifo=None):
     """The Python API's error and the CLI's, each one line naming the file; returns the API's."""
     _, check, command = KINDS[kind]
-    with within(20):
+    with unblocked(fifo) if fifo else contextlib.nullcontext():
         message = check(path)
         status = main([command, str(path), *(["--out", str(tmp_path / "out")] if command == "simulate" else [])])
     assert message.startswith(f"{path}: ") and expected in message and "\n" not in message, message
@@ -104,7 +112,7 @@ def test_the_byte_offset_and_line_of_bad_utf8_are_named(tmp_path):
 def test_a_fifo_is_refused_without_blocking(kind, tmp_path, capsys):
     fifo = tmp_path / "fifo.toml"
     os.mkfifo(fifo)
-    one_line_from_both(kind, fifo, "not a regular file (a FIFO)", capsys, tmp_path)
+    one_line_from_both(kind, fifo, "not a regular file (a FIFO)", capsys, tmp_path, fifo=fifo)
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -132,7 +140,7 @@ def test_a_parameter_file_named_by_a_scenario_is_read_the_same_way(tmp_path, cap
     for name, expected in (("fifo.toml", "not a regular file (a FIFO)"), ("latin.toml", "not UTF-8 text: byte 0xe9")):
         scenario = tmp_path / "s.toml"
         scenario.write_text(SCENARIO.replace('"crazyflie"', f'"{name}"'))
-        message = one_line_from_both("scenario", scenario, expected, capsys, tmp_path)
+        message = one_line_from_both("scenario", scenario, expected, capsys, tmp_path, fifo=tmp_path / "fifo.toml")
         assert message.startswith(f"{scenario}: key 'params': {tmp_path / name}: "), message
 
 
