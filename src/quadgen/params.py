@@ -105,7 +105,7 @@ class Params:
     # Every copy is made by the constructor, from the fields, so it is as valid and as read-only as
     # the original; copy and deepcopy of an immutable value are the value itself.
     def __reduce__(self):
-        return functools.partial(Params, **{f.name: getattr(self, f.name) for f in dataclasses.fields(self)}), ()
+        return functools.partial(type(self), **{f.name: getattr(self, f.name) for f in dataclasses.fields(self)}), ()
 
     def __copy__(self) -> "Params":
         return self

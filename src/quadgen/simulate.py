@@ -25,7 +25,6 @@ Figures and animations need matplotlib (`pip install 'quadgen[plot]'`).
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import shutil
 from pathlib import Path
