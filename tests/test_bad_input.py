@@ -198,3 +198,16 @@ def test_integer_arrays_float64_holds_exactly_are_taken(everyone):
     for model in everyone:
         np.testing.assert_array_equal(model.f(x, HOVER, P), model.f(x.astype(float), HOVER, P))
         np.testing.assert_array_equal(model.f(np.zeros(12), exact, P), model.f(np.zeros(12), exact.astype(float), P))
+
+
+@pytest.mark.parametrize("empty", ["x0", "U", "p"])
+def test_a_rollout_of_zero_vehicles_is_empty_at_once_in_every_backend(everyone, empty):
+    """(0, T + 1, 12) whichever argument has no vehicles: the NumPy backend used to step through
+    all T steps, CasADi to build a T-step function (or fail to concatenate no schedules)."""
+    steps = 5000
+    x0 = np.zeros((0, 12)) if empty == "x0" else np.zeros(12)
+    U = np.zeros((0, steps, 4)) if empty == "U" else np.tile(HOVER, (steps, 1))
+    p = np.zeros((0, 8)) if empty == "p" else P
+    for model in everyone:
+        X = model.rollout(x0, U, 0.01, p)
+        assert (X.shape, X.dtype) == ((0, steps + 1, 12), np.float64), model.backend
