@@ -284,4 +284,7 @@ def derive() -> Model:
         results=steps.results,
         description=CONVENTIONS,
         regularity="regularity",
+        # Within 1e-6 rad of θ2 = ±90° S(θ) is ~1e6 times its size at hover: refuse, or stop there.
+        min_regularity=1e-6,
+        rounding=1e-12,
     )

@@ -115,6 +115,9 @@ class Model:
     description: Markdown on the model's frames and conventions, for people (the report).
     regularity: the name of a function of x alone whose entries vanish where the model is singular
         (a quadrotor's cos θ2, gimbal lock); targets stop or refuse to evaluate near it.
+    min_regularity: how near: the default of every target, below which |regularity| is too near
+        the singularity for the numbers to mean anything.
+    rounding: relative size below which a negative domain entry (a σ²) is rounding, taken as 0.
     """
 
     name: str
@@ -124,6 +127,8 @@ class Model:
     results: Mapping[str, Result] = field(default_factory=dict)
     description: str = ""
     regularity: str | None = None
+    min_regularity: float = 1e-6
+    rounding: float = 1e-12
 
     def __post_init__(self) -> None:
         for required in ("x", "u", "p"):
