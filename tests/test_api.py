@@ -12,19 +12,20 @@ import pytest
 
 import quadgen
 from quadgen import Params
-from quadgen.backends import generated
+from quadgen.backends import metadata
+from quadgen.codegen import RUNTIME_BACKENDS
 
 ROOT = Path(__file__).resolve().parents[1]
-BACKENDS = ("extension", "numpy", "casadi")
+BACKENDS = RUNTIME_BACKENDS  # every target that has a runtime backend
 P = Params.preset("crazyflie")
-SIGNATURES = generated("numpy").SIGNATURES
+SIGNATURES = metadata().SIGNATURES
 # The API's own functions beyond the generated ones: name -> (arguments, shape at one point).
 BEYOND = {
     "step": (("x", "u", "dt", "p"), (12,)),
     "rollout": (("x", "U", "dt", "p"), (11, 12)),
     "linearize": (("x", "u", "p"), ((12, 12), (12, 4))),
-    "A_nonzeros": (("x", "u", "p"), (len(generated("numpy").SPARSITY["A"][0]),)),
-    "B_nonzeros": (("x", "u", "p"), (len(generated("numpy").SPARSITY["B"][0]),)),
+    "A_nonzeros": (("x", "u", "p"), (len(metadata().SPARSITY["A"][0]),)),
+    "B_nonzeros": (("x", "u", "p"), (len(metadata().SPARSITY["B"][0]),)),
 }
 
 

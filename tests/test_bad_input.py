@@ -7,8 +7,9 @@ import pytest
 
 import quadgen
 from quadgen import ParamsError, SingularStateError
+from quadgen.codegen import RUNTIME_BACKENDS
 
-BACKENDS = ("extension", "numpy", "casadi")
+BACKENDS = RUNTIME_BACKENDS  # every target that has a runtime backend
 P = quadgen.Params.preset("crazyflie")
 HOVER = np.array([0.0, 0.0, 0.0, P.m * P.g])
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import quadgen
+from quadgen.codegen import RUNTIME_BACKENDS
 
-BACKENDS = ("extension", "numpy", "casadi")
+BACKENDS = RUNTIME_BACKENDS  # every target that has a runtime backend
 P = quadgen.Params.preset("crazyflie")
 N = 37  # four whole tiles and a short one
 WIDTH = {"x": 12, "u": 4, "p": 8}

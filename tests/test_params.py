@@ -179,3 +179,11 @@ def test_a_name_with_a_colon_keeps_the_file_error_whole(tmp_path):
     with pytest.raises(ParamsError) as caught:
         Params.from_toml(path)
     assert str(caught.value) == f"{path}: J1 must be > 0 (kg*m^2), got -0.1"
+
+
+def test_params_fields_are_the_models_parameters_in_order():
+    from dataclasses import fields
+
+    from quadgen.backends import metadata
+
+    assert tuple(f.name for f in fields(Params))[:8] == metadata().NAMES["p"]

@@ -9,8 +9,9 @@ import pytest
 
 import quadgen
 from quadgen import InfeasibleRotorCommand, Params
+from quadgen.codegen import RUNTIME_BACKENDS
 
-BACKENDS = ("extension", "numpy", "casadi")
+BACKENDS = RUNTIME_BACKENDS  # every target that has a runtime backend
 P = Params.preset("crazyflie")
 
 

@@ -5,6 +5,8 @@ from gimbal lock (|cos θ2| ≥ 0.05); the singular zone is tested on its own be
 must equal point-by-point ones, and per-point parameters must equal a loop over them.
 """
 
+from importlib import import_module
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings
@@ -12,8 +14,9 @@ from hypothesis import HealthCheck, Phase, given, settings
 import quadgen
 from reference import assert_close, evaluate, step
 from strategies import points
+from quadgen.codegen import RUNTIME_BACKENDS
 
-BACKENDS = ("extension", "numpy", "casadi")
+BACKENDS = RUNTIME_BACKENDS  # every target that has a runtime backend
 COUNT = 20
 # One example is a whole batch of points: large by design.
 BATCHES = [HealthCheck.large_base_example, HealthCheck.too_slow, HealthCheck.filter_too_much]
@@ -107,3 +110,14 @@ def test_backends_agree_with_each_other_to_the_last_bits():
         values = [getattr(m, name)(X, U, p) for m in results]
         for other in values[1:]:
             np.testing.assert_allclose(other, values[0], rtol=1e-13, atol=1e-13 * np.abs(values[0]).max())
+
+
+def test_the_target_table_drives_the_cli_the_runtime_and_the_tests():
+    from quadgen import backends, cli, codegen
+
+    assert cli.TARGETS == tuple(t.name for t in codegen.TABLE)  # report last, as the CLI renders it
+    assert set(RUNTIME_BACKENDS) == set(backends.BACKENDS)
+    for target in codegen.TABLE:
+        if target.module is not None:
+            assert callable(import_module(f"quadgen.codegen.{target.module}").files), target.name
+        assert target.about and "\n" not in target.about

@@ -13,42 +13,6 @@ Matrices come row-major in the last two axes.
 
 import numpy
 
-NAMES = {
-    "x": ("q1", "q2", "q3", "v1", "v2", "v3", "theta1", "theta2", "theta3", "w1", "w2", "w3"),
-    "u": ("u1", "u2", "u3", "u4"),
-    "p": ("m", "g", "l", "k_f", "k_m", "J1", "J2", "J3"),
-    "sigma": ("sigma1", "sigma2", "sigma3", "sigma4"),
-}
-# What each parameter admits at run time, checked by every backend.
-PARAMETER_RULES = (
-    ("m", "kg", "positive"),
-    ("g", "m/s^2", "nonnegative"),
-    ("l", "m", "positive"),
-    ("k_f", "N/(rad/s)^2", "positive"),
-    ("k_m", "N*m/(rad/s)^2", "positive"),
-    ("J1", "kg*m^2", "positive"),
-    ("J2", "kg*m^2", "positive"),
-    ("J3", "kg*m^2", "positive"),
-)
-# The function whose entries vanish where the model is singular: (name, output, what it means).
-REGULARITY = ("regularity", "cos_theta2", "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4")
-# (rows, columns) of the entries of each matrix that are not identically zero.
-SPARSITY = {
-    "A": ((0, 1, 2, 3, 3, 3, 4, 4, 4, 5, 5, 6, 6, 6, 6, 7, 7, 7, 8, 8, 8, 8, 8, 9, 9, 10, 10, 11, 11, ), (3, 4, 5, 6, 7, 8, 6, 7, 8, 7, 8, 7, 8, 10, 11, 8, 10, 11, 7, 8, 9, 10, 11, 10, 11, 9, 11, 9, 10, )),
-    "B": ((3, 4, 5, 9, 10, 11, ), (3, 3, 3, 0, 1, 2, )),
-}
-# Each function's argument groups and the shape of its result at one point.
-SIGNATURES = {
-    "f": (("x", "u", "p"), (12,)),
-    "A": (("x", "u", "p"), (12, 12)),
-    "B": (("x", "u", "p"), (12, 4)),
-    "inputs_from_rotor_speeds": (("sigma", "p"), (4,)),
-    "rotor_speed_squares_from_inputs": (("u", "p"), (4,)),
-    "rotor_speeds_from_inputs": (("u", "p"), (4,)),
-    "hover_input": (("p",), (4,)),
-    "regularity": (("x",), (1,)),
-}
-
 
 def f(x, u, p):
     """state derivative ẋ = f(x, u, p), notes 1.4. Returns xdot, shape (..., 12). 53 operations after CSE."""

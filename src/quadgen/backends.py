@@ -28,39 +28,41 @@ from quadgen.errors import ParamsError, SingularStateError
 Backend = Mapping[str, Callable]
 
 
-def _model_name() -> str:
-    return import_module("quadgen._numpy").MODEL
+def metadata():
+    """The generated model's metadata (`quadgen._metadata`): names, rules, signatures, sparsity."""
+    return import_module(f"quadgen._metadata.{import_module('quadgen._metadata').MODEL}")
 
 
 def generated(target: str):
     """The generated Python module of `target` ("numpy" or "casadi")."""
-    return import_module(f"quadgen._{target}.{_model_name()}")
+    return import_module(f"quadgen._{target}.{import_module('quadgen._metadata').MODEL}")
 
 
 def names() -> Mapping[str, tuple[str, ...]]:
-    return generated("numpy").NAMES
+    return metadata().NAMES
 
 
 def sparsity() -> Mapping[str, tuple[tuple[int, ...], tuple[int, ...]]]:
     """(rows, columns) of the entries of each matrix function that are not identically zero."""
-    return generated("numpy").SPARSITY
+    return metadata().SPARSITY
 
 
 def extension() -> Backend:
     module = import_module("quadgen._ext")
-    names = (*generated("numpy").SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros", "linearize",
+    names = (*metadata().SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros", "linearize",
              "linearize_nonzeros")
     return {name: getattr(module, name) for name in names if hasattr(module, name)}
 
 
 class _Rules:
-    """The run-time rules of one generated Python module: argument widths, parameters, singularity."""
+    """The model's run-time rules, from its metadata: argument widths, parameters, singularity;
+    `regularity` evaluates the singularity's function in the backend at hand."""
 
-    def __init__(self, module, regularity: Callable | None):
-        self.widths = {g: len(v) for g, v in module.NAMES.items()}
-        self.parameters = module.PARAMETER_RULES
+    def __init__(self, meta, regularity: Callable | None):
+        self.widths = {g: len(v) for g, v in meta.NAMES.items()}
+        self.parameters = meta.PARAMETER_RULES
         self.regularity = regularity
-        self.singularity = module.REGULARITY
+        self.singularity = meta.REGULARITY
 
     def check_parameters(self, p: np.ndarray) -> None:
         points = p.reshape(-1, len(self.parameters))
@@ -240,16 +242,16 @@ def _dynamics(rules: _Rules, f_step, f_rollout):
     return step, rollout
 
 
-def _linearize(module, rules: _Rules, evaluate) -> Backend:
+def _linearize(meta, rules: _Rules, evaluate) -> Backend:
     """A_nonzeros, B_nonzeros, and linearize and linearize_nonzeros ((A, B) from one call), from
     `evaluate(name, n, arrays)` of each matrix function (the extension computes them in one pass)."""
     names = ("A", "B")
-    groups = module.SIGNATURES["A"][0]
-    dense = tuple(module.SIGNATURES[name][1] for name in names)
-    packed = tuple((len(module.SPARSITY[name][0]),) for name in names)
+    groups = meta.SIGNATURES["A"][0]
+    dense = tuple(meta.SIGNATURES[name][1] for name in names)
+    packed = tuple((len(meta.SPARSITY[name][0]),) for name in names)
 
     def nonzeros_of(name, n, arrays):
-        rows, cols = module.SPARSITY[name]
+        rows, cols = meta.SPARSITY[name]
         return evaluate(name, n, arrays)[..., rows, cols]
 
     def both(n, arrays):
@@ -267,14 +269,14 @@ def _linearize(module, rules: _Rules, evaluate) -> Backend:
 
 
 def numpy() -> Backend:
-    module = generated("numpy")
-    rules = _Rules(module, getattr(module, module.REGULARITY[0]) if module.REGULARITY else None)
+    module, meta = generated("numpy"), metadata()
+    rules = _Rules(meta, getattr(module, meta.REGULARITY[0]) if meta.REGULARITY else None)
     backend = {
         name: _checked(name, signature, rules, lambda n, arrays, fn=getattr(module, name): fn(*arrays))
-        for name, signature in module.SIGNATURES.items()
+        for name, signature in meta.SIGNATURES.items()
     }
 
-    backend.update(_linearize(module, rules, lambda name, n, arrays: getattr(module, name)(*arrays)))
+    backend.update(_linearize(meta, rules, lambda name, n, arrays: getattr(module, name)(*arrays)))
 
     def rollout(n, x0, U, p, dt):
         steps = U.shape[-2]
@@ -291,7 +293,7 @@ def numpy() -> Backend:
 
 
 def casadi() -> Backend:
-    module = generated("casadi")
+    module, meta = generated("casadi"), metadata()
     functions = module.functions()
 
     def columns(*arrays):
@@ -308,19 +310,19 @@ def casadi() -> Backend:
         return result.reshape(shape[0], n, -1).transpose(1, 0, 2).reshape(n, *shape)
 
     def regularity(X):
-        name = module.REGULARITY[0]
+        name = meta.REGULARITY[0]
         flat = X.reshape(-1, X.shape[-1])
-        margins = evaluate(functions[name], module.SIGNATURES[name][1], len(flat), columns(flat))
+        margins = evaluate(functions[name], meta.SIGNATURES[name][1], len(flat), columns(flat))
         return margins.reshape(*X.shape[:-1], margins.shape[-1])
 
-    rules = _Rules(module, regularity if module.REGULARITY else None)
+    rules = _Rules(meta, regularity if meta.REGULARITY else None)
     backend = {
         name: _checked(name, signature, rules, lambda n, arrays, F=functions[name], shape=signature[1]:
                        evaluate(F, shape, n, columns(*arrays)))
-        for name, signature in module.SIGNATURES.items()
+        for name, signature in meta.SIGNATURES.items()
     }
-    backend.update(_linearize(module, rules, lambda name, n, arrays: evaluate(
-        functions[name], module.SIGNATURES[name][1], n, columns(*arrays))))
+    backend.update(_linearize(meta, rules, lambda name, n, arrays: evaluate(
+        functions[name], meta.SIGNATURES[name][1], n, columns(*arrays))))
     rollout_of = functools.lru_cache(maxsize=8)(module.rollout)
 
     def rollout(n, x0, U, p, dt):
@@ -359,4 +361,4 @@ def raw_functions(backend: str) -> Mapping[str, Callable]:
     module = generated(backend)
     if backend == "casadi":
         return MappingProxyType(module.functions())
-    return MappingProxyType({name: getattr(module, name) for name in (*module.SIGNATURES, "step")})
+    return MappingProxyType({name: getattr(module, name) for name in (*metadata().SIGNATURES, "step")})

@@ -23,13 +23,14 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from quadgen.codegen import TABLE
 from quadgen.codegen import TARGETS as CODE_TARGETS
 from quadgen.errors import ParamsError
 
 DEFAULT_MODEL = "derivation.quadrotor:derive"
 DEFAULT_NOTES = "derivation.notes"
 DEFAULT_IDENTITIES = "derivation.identities"
-TARGETS = ("report", *CODE_TARGETS)
+TARGETS = tuple(target.name for target in TABLE)
 # What `generate` and `check` import beyond the runtime: the `generate` extra.
 GENERATE_EXTRA = ("sympy", "jinja2", "antlr4")
 
@@ -318,7 +319,8 @@ def parser() -> argparse.ArgumentParser:
     check.set_defaults(run=cmd_check)
     generate = with_sources(commands.add_parser("generate", help="derive, check, and write generated/"))
     generate.add_argument("--out", default="generated", help="output folder (default: generated)")
-    generate.add_argument("--targets", default=",".join(TARGETS), help=f"comma-separated, of {', '.join(TARGETS)}")
+    generate.add_argument("--targets", default=",".join(TARGETS), help="comma-separated, of: " + "; ".join(
+        f"{target.name} ({target.about})" for target in TABLE))
     generate.set_defaults(run=cmd_generate)
     commands.add_parser("build", help="compile the extension in place from generated/").set_defaults(run=cmd_build)
     params = commands.add_parser("params", help="validate and print a preset or a parameter file (TOML)")

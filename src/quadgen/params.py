@@ -16,11 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
+from quadgen.backends import metadata
 from quadgen.errors import ParamsError
 from quadgen.userfiles import printable, read_toml, shown
 
-NAMES = ("m", "g", "l", "k_f", "k_m", "J1", "J2", "J3")
-UNITS = dict(m="kg", g="m/s^2", l="m", k_f="N/(rad/s)^2", k_m="N*m/(rad/s)^2", J1="kg*m^2", J2="kg*m^2", J3="kg*m^2")
+# The parameters, their units and what each admits, as the model says (its generated metadata).
+RULES = metadata().PARAMETER_RULES
+NAMES = tuple(name for name, _, _ in RULES)
+UNITS = {name: unit for name, unit, _ in RULES}
 STANDARD_GRAVITY = 9.80665
 
 
@@ -43,13 +46,14 @@ def _float(value, expected: str) -> float:
 
 
 def check_values(values, where: str = "p") -> None:
-    """Every parameter physically valid: all positive, except g which may be 0 (free fall in orbit)."""
-    for name, value in zip(NAMES, values):
+    """Every parameter physically valid, by what the model says each admits: finite, and positive
+    or ≥ 0 (g may be 0: free fall in orbit)."""
+    for (name, unit, admits), value in zip(RULES, values):
         if not math.isfinite(value):
             raise ParamsError(f"{where}: {name} must be finite, got {value}")
-        if value < 0 or (value == 0 and name != "g"):
-            bound = "≥ 0" if name == "g" else "> 0"
-            raise ParamsError(f"{where}: {name} must be {bound} ({UNITS[name]}), got {value}")
+        if (admits == "positive" and not value > 0) or (admits == "nonnegative" and not value >= 0):
+            bound = "> 0" if admits == "positive" else "≥ 0"
+            raise ParamsError(f"{where}: {name} must be {bound} ({unit}), got {value}")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

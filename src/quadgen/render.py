@@ -30,6 +30,7 @@ def environment():
         autoescape=False,
     )
     env.filters["latex"] = sympy.latex
+    env.filters["pyfloat"] = lambda value: repr(float(value))  # exact, whatever the locale
     return env
 
 

@@ -25,10 +25,12 @@ from quadgen.errors import InfeasibleRotorCommand
 from quadgen.params import Params
 
 
-ROUNDING = 1e-12
-# Nearer than this to gimbal lock (|cos θ2| < 1e-6, within 1e-6 rad of θ2 = ±90°), f, A, B and
-# step refuse to evaluate and a rollout stops: the Euler-rate map S grows like 1/cos θ2 there.
-MIN_REGULARITY = 1e-6
+METADATA = backends.metadata()
+# A negative σ² within this fraction of its point's largest is rounding, taken as 0 (the model's).
+ROUNDING = METADATA.ROUNDING
+# Nearer than this to gimbal lock (|cos θ2| below it), f, A, B and step refuse to evaluate and a
+# rollout stops: the Euler-rate map S grows like 1/cos θ2 there (the model's default).
+MIN_REGULARITY = METADATA.MIN_REGULARITY
 
 
 def _made(backend: str):
@@ -49,6 +51,11 @@ def _p(p):
 class Dynamics:
     """The quadrotor model over one backend, with the API's names and shapes.
 
+    Every function of the model's signatures (f, A, B, the mixer and its inverse, hover_input,
+    regularity) is a method, made from the generated metadata when this module loads; the
+    methods written below add what a signature cannot say (step, rollout, linearize, the
+    nonzeros, and the feasibility check of rotor_speeds_from_inputs).
+
     min_regularity: how near gimbal lock (|cos θ2|) f, A, B and step evaluate and a rollout goes
     before raising SingularStateError; 0 turns the guard off.
     """
@@ -58,7 +65,6 @@ class Dynamics:
             raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(backends.BACKENDS)}")
         self.backend, self.min_regularity = backend, backends.min_regularity(min_regularity)
         self._functions = _made(backend)
-        self._f = self._functions["f"]
         names = backends.names()
         self.sparsity = backends.sparsity()
         self.state_names, self.input_names = names["x"], names["u"]
@@ -73,19 +79,6 @@ class Dynamics:
 
     def __repr__(self) -> str:
         return f"quadgen.load({self.backend!r}, min_regularity={self.min_regularity!r})"
-
-    def f(self, x, u, p, out=None):
-        """ẋ = f(x, u, p), notes 1.4. `out`: a float64 array of the result's shape to write into."""
-        # Inlined _p and a bound function: at one point this call's own cost is a third of f's.
-        return self._f(x, u, p._array if p.__class__ is Params else p, self.min_regularity, out)
-
-    def A(self, x, u, p, out=None):
-        """A = ∂f/∂x at (x, u, p), notes 1.5. `out`: a float64 array of the result's shape to write into."""
-        return self._functions["A"](x, u, _p(p), self.min_regularity, out)
-
-    def B(self, x, u, p, out=None):
-        """B = ∂f/∂u at (x, u, p), notes 1.5. `out`: a float64 array of the result's shape to write into."""
-        return self._functions["B"](x, u, _p(p), self.min_regularity, out)
 
     def step(self, x, u, dt, p, out=None):
         """One classical Runge-Kutta (RK4) step of size dt, u held constant; `out` may be x."""
@@ -120,14 +113,6 @@ class Dynamics:
         vehicle and the step, and carries the states (NaN after that one) as `.states`."""
         return self._functions["rollout"](x0, U, dt, _p(p), self.min_regularity)
 
-    def inputs_from_rotor_speeds(self, sigma, p):
-        """u = W σ², the mixer of notes 1.3."""
-        return self._functions["inputs_from_rotor_speeds"](sigma, _p(p))
-
-    def rotor_speed_squares_from_inputs(self, u, p):
-        """σ² = W⁻¹ u (notes 1.3); negative entries are commands no rotor can produce."""
-        return self._functions["rotor_speed_squares_from_inputs"](u, _p(p))
-
     def rotor_speeds_from_inputs(self, u, p, clip: bool = False):
         """σ = √(W⁻¹u). Raises InfeasibleRotorCommand naming the rotors and by how much some
         σi² < 0 (beyond rounding: 1e-12 of the point's largest σ²); with clip=True returns the
@@ -146,14 +131,6 @@ class Dynamics:
             sigma = np.clip(sigma, p.sigma_min, p.sigma_max)
         return sigma
 
-    def hover_input(self, p):
-        """u* = (0, 0, 0, m g), which holds hover at any position and yaw (notes 1.5)."""
-        return self._functions["hover_input"](_p(p))
-
-    def regularity(self, x):
-        """cos θ2 = −det E (notes 1.4): how far x is from gimbal lock, where it is 0."""
-        return self._functions["regularity"](x)
-
 
 def _describe(squares: np.ndarray, infeasible: np.ndarray) -> str:
     points = np.argwhere(infeasible)
@@ -163,6 +140,38 @@ def _describe(squares: np.ndarray, infeasible: np.ndarray) -> str:
         shown.append(f"{where}rotor {index[-1] + 1} needs σ² = {squares[tuple(index)]:.6g} (rad/s)² < 0")
     more = f" and {len(points) - 4} more" if len(points) > 4 else ""
     return "infeasible rotor command: " + "; ".join(shown) + more
+
+
+def _facade(name: str, groups: tuple[str, ...], doc: str, output: str, guarded: bool):
+    """The method `name` of Dynamics, from the model's signature: the group names as parameters,
+    a `Params` taken as its array, and for functions of x guarded by the singularity the model's
+    min_regularity and an `out=`. Written as source, like dataclasses' __init__, so that its
+    parameters have their names (keywords, help()) and a call costs one lookup."""
+    parameters = ", ".join(groups) + (", out=None" if guarded else "")
+    arguments = ", ".join("(p._array if p.__class__ is Params else p)" if g == "p" else g for g in groups)
+    tail = ", self.min_regularity, out" if guarded else ""
+    source = f"def {name}(self, {parameters}):\n    return self._functions[{name!r}]({arguments}{tail})\n"
+    namespace = {"Params": Params}
+    exec(source, namespace)  # noqa: S102 - names from the generated metadata, checked identifiers
+    method = namespace[name]
+    method.__qualname__ = f"Dynamics.{name}"
+    method.__doc__ = f"{doc}. Returns {output}" + (
+        "; `out`: a float64 array of the result's shape to write into." if guarded else ".")
+    return method
+
+
+def _build_facade() -> None:
+    """Every function of the model's signatures a method of Dynamics, unless Dynamics gives it
+    more behaviour of its own (rotor_speeds_from_inputs checks feasibility)."""
+    singular = METADATA.REGULARITY[0] if METADATA.REGULARITY else None
+    for name, (groups, _) in METADATA.SIGNATURES.items():
+        if name not in vars(Dynamics):
+            doc, output = METADATA.DOCS[name]
+            guarded = "x" in groups and name != singular
+            setattr(Dynamics, name, _facade(name, groups, doc, output, guarded))
+
+
+_build_facade()
 
 
 def load(backend: str = "extension", min_regularity: float = MIN_REGULARITY) -> Dynamics:

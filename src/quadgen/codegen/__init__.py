@@ -1,16 +1,70 @@
-"""Code generators, one module per target, each `files(model, code) -> {relative path: text}`.
+"""Code generators: the table of targets, each one declaration.
 
-`code` holds every function of the model after its one CSE pass (`straight_lines`), shared by all
-targets. A target owns the folder of `generated/` named after it; `quadgen generate` replaces
-exactly the folders of the targets it renders.
+A target owns the folder of `generated/` named after it; its module (`quadgen.codegen.<module>`)
+has `files(model, code) -> {relative path: text}`, where `code` holds every function of the model
+after its one CSE pass (`straight_lines`), shared by all targets. `quadgen generate` replaces
+exactly the folders of the targets it renders. Adding a target: docs/adding-a-target.md.
+
+Importing this package needs no SymPy: the CLI lists the targets in its help.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from importlib import import_module
 
-# Importing this package needs no SymPy (the CLI lists the targets in its help).
-TARGETS = ("c", "extension", "numpy", "casadi", "javascript", "explorer")
+
+@dataclass(frozen=True)
+class Target:
+    """One generated target.
+
+    name: its folder of `generated/` and its name on the command line.
+    about: one line for `quadgen --help` and the docs.
+    module: the module under `quadgen.codegen` whose `files(model, code)` renders it; None for the
+        report, which the CLI renders after the check (it shows the verdicts).
+    reserved: names its generated code defines or calls beside the model's own, which no name of
+        a model may take (`names.validate` refuses a model that uses one).
+    backend: the `quadgen.load()` backend that runs it, if any.
+    """
+
+    name: str
+    about: str
+    module: str | None
+    reserved: frozenset[str] = frozenset()
+    backend: str | None = None
+
+
+def _words(text: str) -> frozenset[str]:
+    return frozenset(text.split())
+
+
+# Every generated function body uses these, whatever the language.
+SHARED_NAMES = _words("out n i j t k1 k2 k3 k4 stage steps dt min_regularity margin previous values count data "
+                      "stride regular singular step rollout x0 U sin cos tan sqrt pow exp log")
+
+TABLE = (
+    Target("metadata", "the model's names, units, rules and signatures, which every runtime backend reads",
+           "metadata", _words("NAMES UNITS DOCS SIGNATURES PARAMETER_RULES REGULARITY SPARSITY MIN_REGULARITY "
+                              "ROUNDING MODEL")),
+    Target("c", "C99 library, libm only: for firmware and C programs", "c",
+           _words("fabs isfinite NAN violations")),
+    Target("extension", "the CPython extension quadgen._ext over batched kernels", "extension",
+           _words("self args nargs tail in_ argument release take"), backend="extension"),
+    Target("numpy", "pure-Python vectorized NumPy", "numpy", _words("numpy np math"), backend="numpy"),
+    Target("casadi", "casadi.Function objects for Opti, nlpsol and integrator", "casadi",
+           _words("casadi ca symbols made functions"), backend="casadi"),
+    Target("javascript", "the model as one script for browsers and Node", "javascript",
+           _words("zeros rk4 derivative y yi infeasible invalidParameter rounding name unit admits bound value "
+                  "states crossed state minRegularity root factory module exports globalThis Math Number Array "
+                  "Error SingularStateError")),
+    Target("explorer", "the dynamics explorer page of notes 1.6", "explorer"),
+    Target("report", "the derivation report beside the notes", None),
+)
+TARGETS = tuple(target.name for target in TABLE if target.module is not None)
+BY_NAME = {target.name: target for target in TABLE}
+RESERVED = SHARED_NAMES.union(*(target.reserved for target in TABLE))
+# The `quadgen.load()` backends, in the table's order: what the cross-backend tests run through.
+RUNTIME_BACKENDS = tuple(target.backend for target in TABLE if target.backend is not None)
 
 
 def straight_lines(model) -> dict:
@@ -21,4 +75,4 @@ def straight_lines(model) -> dict:
 
 
 def files(target: str, model, code: dict | None = None) -> dict[str, str]:
-    return import_module(f"quadgen.codegen.{target}").files(model, code or straight_lines(model))
+    return import_module(f"quadgen.codegen.{BY_NAME[target].module}").files(model, code or straight_lines(model))

@@ -13,6 +13,8 @@ from __future__ import annotations
 import keyword
 import re
 
+# Names the generated code defines or calls besides the model's own: each target declares its own.
+from quadgen.codegen import RESERVED
 from quadgen.model import Model
 
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
@@ -28,17 +30,6 @@ JS_RESERVED = frozenset("""
     for function if implements import in instanceof interface let new null package private protected public return
     static super switch this throw true try typeof var void while with yield arguments eval undefined NaN Infinity
 """.split())
-# Names the generated code defines or calls besides the model's own.
-GENERATED = frozenset("""
-    out n i j t k1 k2 k3 k4 stage steps dt min_regularity margin previous values count data stride regular
-    singular violations self args nargs tail in_ argument release take math numpy casadi np ca symbols made
-    NAMES SIGNATURES PARAMETER_RULES REGULARITY MODEL sin cos tan sqrt pow fabs exp log isfinite NAN
-    step rollout functions x0 U
-    zeros rk4 derivative y yi infeasible invalidParameter rounding name unit admits bound value states crossed
-    state minRegularity root factory module exports globalThis Math Number Array Error UNITS ROUNDING
-    MIN_REGULARITY SingularStateError
-""".split())
-
 
 class InvalidModel(ValueError):
     """A model whose names or texts cannot go into generated code safely; the message says which."""
@@ -63,22 +54,22 @@ def _text(kind: str, text: str) -> None:
 
 def validate(model: Model) -> None:
     """Raise InvalidModel naming the first name or text that cannot go into generated code."""
-    _name("model name", model.name, GENERATED)
+    _name("model name", model.name, RESERVED)
     _text(f"model {model.name}: source", model.source)
     groups = set(model.groups)
     seen: dict[str, str] = {}
     for group, variables in model.groups.items():
-        _name("variable group", group, GENERATED)
+        _name("variable group", group, RESERVED)
         for v in variables:
-            _name(f"{group} variable", v.name, GENERATED | groups)
+            _name(f"{group} variable", v.name, RESERVED | groups)
             _text(f"{group} variable {v.name}: unit", v.unit)
             _text(f"{group} variable {v.name}: description", v.description)
             if v.name in seen:
                 raise InvalidModel(f"{group} variable {v.name!r} is also a variable of {seen[v.name]}")
             seen[v.name] = group
     for function in model.functions:
-        _name("function", function.name, GENERATED | groups | set(seen))
-        _name(f"function {function.name}: output", function.output, GENERATED)
+        _name("function", function.name, RESERVED | groups | set(seen))
+        _name(f"function {function.name}: output", function.output, RESERVED)
         _text(f"function {function.name}: doc", function.doc)
         for group in function.args:
             if group not in groups:

@@ -1,0 +1,28 @@
+"""The metadata target: what the model is, as plain Python data, for every runtime backend.
+
+Names, units and descriptions of each variable group, what each parameter admits, the
+singularity (its function, its default guard, the domain's rounding), each function's signature,
+doc and sparsity. The extension, NumPy and CasADi backends, `quadgen.Params` and the runtime API
+read it (as `quadgen._metadata`), so that no backend's facts come from another target.
+"""
+
+from __future__ import annotations
+
+from quadgen.codegen.common import StraightLine, header_lines
+from quadgen.model import Model
+from quadgen.render import render
+
+TEMPLATES = (("__init__.py", "__init__.py.jinja"), ("{model}.py", "model.py.jinja"))
+
+
+def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
+    functions = [{"name": fn.name, "args": fn.args, "shape": code[fn.name].function.expr.shape, "doc": fn.doc,
+                  "output": fn.output, "nonzeros": [divmod(i, code[fn.name].cols) for i, _ in code[fn.name].nonzeros()]}
+                 for fn in model.functions]
+    context = {"model": model, "functions": functions, "regularity": model.function(model.regularity) if model.regularity else None}
+    return {
+        f"metadata/{name.format(model=model.name)}": render(f"metadata/{template}",
+                                                             header=header_lines(model, f"templates/metadata/{template}"),
+                                                             **context)
+        for name, template in TEMPLATES
+    }
