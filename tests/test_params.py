@@ -44,7 +44,7 @@ def test_array_is_in_the_notes_order_and_read_only():
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("m", 0.0, "m must be > 0"), ("J2", -1.0, "J2 must be > 0"), ("g", -9.8, "g must be ≥ 0"),
+    ("m", 0.0, "m must be > 0"), ("J2", -1.0, "J2 must be > 0"), ("g", -9.8, "g must be >= 0"),
     ("l", math.nan, "l must be finite"), ("k_f", "1e-6", "k_f must be a number"), ("k_m", True, "k_m must be a number"),
 ])
 def test_invalid_values_name_the_field(field, value, message):

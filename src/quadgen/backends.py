@@ -54,6 +54,22 @@ def extension() -> Backend:
     return {name: getattr(module, name) for name in names if hasattr(module, name)}
 
 
+# What each rule of a parameter admits, as its messages say it (beside being finite).
+BOUNDS = {"positive": "> 0", "nonnegative": ">= 0"}
+
+
+def inadmissible(points: np.ndarray, rules) -> tuple[int, int] | None:
+    """(point, parameter) of the first value of `points` (N, n) that its rule (name, unit,
+    admits) refuses, in C order: not finite, or not > 0 where positive, not ≥ 0 where nonnegative."""
+    bad = ~np.isfinite(points)
+    for j, (_, _, admits) in enumerate(rules):
+        bad[:, j] |= {"positive": ~(points[:, j] > 0), "nonnegative": ~(points[:, j] >= 0)}.get(admits, False)
+    if not bad.any():
+        return None
+    i, j = np.argwhere(bad)[0]
+    return int(i), int(j)
+
+
 class _Rules:
     """The model's run-time rules, from its metadata: argument widths, parameters, singularity;
     `regularity` evaluates the singularity's function in the backend at hand."""
@@ -66,15 +82,12 @@ class _Rules:
 
     def check_parameters(self, p: np.ndarray) -> None:
         points = p.reshape(-1, len(self.parameters))
-        bad = ~np.isfinite(points)
-        for j, (_, _, admits) in enumerate(self.parameters):
-            bad[:, j] |= {"positive": ~(points[:, j] > 0), "nonnegative": ~(points[:, j] >= 0)}.get(admits, False)
-        if bad.any():
-            i, j = np.argwhere(bad)[0]
+        hit = inadmissible(points, self.parameters)
+        if hit is not None:
+            i, j = hit
             name, unit, admits = self.parameters[j]
-            bound = {"positive": "> 0", "nonnegative": ">= 0"}.get(admits, "finite")
             where = f" (point {i})" if p.ndim == 2 else ""
-            raise ParamsError(f"p: {name} must be {bound} ({unit}), got {float(points[i, j])!r}{where}")
+            raise ParamsError(f"p: {name} must be {BOUNDS.get(admits, 'finite')} ({unit}), got {float(points[i, j])!r}{where}")
 
     def singular(self, function: str, x: np.ndarray, min_regularity: float):
         """The SingularStateError for the first point of x too near the singularity, or None."""

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from quadgen.backends import metadata
+from quadgen.backends import BOUNDS, inadmissible, metadata
 from quadgen.errors import ParamsError
 from quadgen.userfiles import printable, read_toml, shown
 
@@ -46,14 +46,15 @@ def _float(value, expected: str) -> float:
 
 
 def check_values(values, where: str = "p") -> None:
-    """Every parameter physically valid, by what the model says each admits: finite, and positive
-    or ≥ 0 (g may be 0: free fall in orbit)."""
-    for (name, unit, admits), value in zip(RULES, values):
+    """Every parameter physically valid, by what the model says each admits (the backends' rule):
+    finite, and positive or ≥ 0 (g may be 0: free fall in orbit)."""
+    hit = inadmissible(np.array([values], dtype=np.float64), RULES)
+    if hit is not None:
+        name, unit, admits = RULES[hit[1]]
+        value = float(values[hit[1]])
         if not math.isfinite(value):
             raise ParamsError(f"{where}: {name} must be finite, got {value}")
-        if (admits == "positive" and not value > 0) or (admits == "nonnegative" and not value >= 0):
-            bound = "> 0" if admits == "positive" else "≥ 0"
-            raise ParamsError(f"{where}: {name} must be {bound} ({unit}), got {value}")
+        raise ParamsError(f"{where}: {name} must be {BOUNDS[admits]} ({unit}), got {value}")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
