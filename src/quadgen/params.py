@@ -10,12 +10,11 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import tomllib
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from quadgen.presets import names as preset_names, table as preset_table
 from quadgen.errors import ParamsError
 from quadgen.userfiles import printable, read_toml, shown
 
@@ -118,15 +117,14 @@ class Params:
 
     @classmethod
     def presets(cls) -> tuple[str, ...]:
-        return tuple(sorted(p.name[:-5] for p in resources.files("quadgen.presets").iterdir() if p.name.endswith(".toml")))
+        return preset_names()
 
     @classmethod
     def preset(cls, name: str) -> "Params":
         """A shipped airframe, its sources cited in its TOML file: `crazyflie`, `hummingbird`."""
         if name not in cls.presets():
             raise ParamsError(f"no preset {name!r}; presets: {', '.join(cls.presets())}")
-        resource = resources.files("quadgen.presets") / f"{name}.toml"
-        return cls._from_table(tomllib.loads(resource.read_text(encoding="utf-8")), f"preset {name}")
+        return cls._from_table(preset_table(name), f"preset {name}")
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "Params":
