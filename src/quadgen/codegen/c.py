@@ -7,22 +7,14 @@ the Python API stores them, (n, width), with a stride per argument (0 broadcasts
 from __future__ import annotations
 
 from sympy.printing.c import C99CodePrinter
-from sympy.printing.precedence import precedence
 
-from quadgen.codegen.common import ExactFloats, StraightLine, function_context, header_lines
+from quadgen.codegen.common import ExactFloats, SmallPowers, StraightLine, function_context, header_lines
 from quadgen.model import Model
 from quadgen.render import render
 
 
-class CPrinter(ExactFloats, C99CodePrinter):
-    """C99 with small integer powers as products (exact, and what a reader expects)."""
-
-    def _print_Pow(self, expr):
-        base, exponent = expr.args
-        if exponent.is_Integer and 2 <= abs(exponent) <= 3:
-            product = "*".join([self.parenthesize(base, precedence(expr))] * abs(int(exponent)))
-            return product if exponent > 0 else f"1.0/({product})"
-        return super()._print_Pow(expr)
+class CPrinter(SmallPowers, ExactFloats, C99CodePrinter):
+    """C99 with small integer powers as products, floats printed exactly."""
 
 
 def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy.printing.precedence import precedence
 
 from quadgen.model import Function, Model
 
@@ -98,6 +99,21 @@ class ExactFloats:
         if not math.isfinite(value):
             raise ValueError(f"cannot print the non-finite constant {expr} into generated code")
         return repr(value)
+
+
+class SmallPowers:
+    """Printer mixin for C-like languages: x², x³ as products and x⁻², x⁻³ as the reciprocal of the
+    product (exact, and what a reader expects); any other power as the language's printer has it
+    (1/x, sqrt, pow). `ONE` is the numerator of a reciprocal as the language's code writes it."""
+
+    ONE = "1.0"
+
+    def _print_Pow(self, expr):
+        base, exponent = expr.args
+        if exponent.is_Integer and 2 <= abs(exponent) <= 3:
+            product = "*".join([self.parenthesize(base, precedence(expr))] * abs(int(exponent)))
+            return product if exponent > 0 else f"{self.ONE}/({product})"
+        return super()._print_Pow(expr)
 
 
 def function_context(code: StraightLine, printer) -> dict:

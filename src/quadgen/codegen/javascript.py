@@ -8,9 +8,8 @@ JavaScript printer; step is the same RK4 formula as the C library's, so that a b
 from __future__ import annotations
 
 from sympy.printing.jscode import JavascriptCodePrinter
-from sympy.printing.precedence import precedence
 
-from quadgen.codegen.common import ExactFloats, StraightLine, header_lines
+from quadgen.codegen.common import ExactFloats, SmallPowers, StraightLine, header_lines
 from quadgen.codegen.python import context
 from quadgen.model import Model
 from quadgen.render import render
@@ -18,17 +17,10 @@ from quadgen.render import render
 TEMPLATE = "javascript/model.js.jinja"
 
 
-class JavaScriptPrinter(ExactFloats, JavascriptCodePrinter):
-    """JavaScript with small integer powers as products and reciprocals as divisions, as in C."""
+class JavaScriptPrinter(SmallPowers, ExactFloats, JavascriptCodePrinter):
+    """JavaScript with small integer powers as products, as in C (SymPy's printer writes 1/x itself)."""
 
-    def _print_Pow(self, expr):
-        base, exponent = expr.args
-        if exponent.is_Integer and 2 <= abs(exponent) <= 3:
-            product = "*".join([self.parenthesize(base, precedence(expr))] * abs(int(exponent)))
-            return product if exponent > 0 else f"1/({product})"
-        if exponent.is_Integer and exponent == -1:
-            return f"1/{self.parenthesize(base, precedence(expr))}"
-        return super()._print_Pow(expr)
+    ONE = "1"
 
 
 def script(model: Model, code: dict[str, StraightLine] | None = None) -> str:
