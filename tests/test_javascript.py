@@ -4,6 +4,7 @@ The script is the committed generated/javascript/quadrotor.js; quadgen.load() is
 reference (itself checked against the derivation in 40 digits by test_targets).
 """
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -14,17 +15,20 @@ import pytest
 
 import quadgen
 from quadgen.cli import main
+from quadgen.codegen import javascript, straight_lines
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "generated" / "javascript" / "quadrotor.js"
 NODE = shutil.which("node")
 pytestmark = pytest.mark.skipif(NODE is None, reason="needs Node.js (`node`) to run the generated JavaScript")
 
-# Reads {"script": path, "calls": [[function, args...], ...]} on stdin, prints the results.
+# Reads {"script": path, "calls": [[function, args...], ...]} on stdin, prints the results (a
+# constant's value for a name that is no function).
 RUNNER = """
 const input = JSON.parse(require("fs").readFileSync(0, "utf8"));
 const model = require(input.script);
 const results = input.calls.map(([name, ...args]) => {
+    if (typeof model[name] !== "function") return model[name];
     try { return model[name](...args); } catch (error) { return {error: error.name, message: error.message, step: error.step}; }
 });
 process.stdout.write(JSON.stringify(results));
@@ -103,6 +107,36 @@ def test_rollout_stops_at_gimbal_lock_like_the_runtime():
     assert error["error"] == "SingularStateError" and error["step"] == expected.value.step
 
 
+def test_the_singularity_and_rounding_are_the_models(tmp_path, model):
+    """MIN_REGULARITY and ROUNDING come from the model; singular() and rollout stop where the
+    runtime stops with the same min_regularity."""
+    assert node([["MIN_REGULARITY"], ["ROUNDING"]]) == [model.min_regularity, model.rounding]
+    looser = dataclasses.replace(model, min_regularity=0.25, rounding=1e-3)
+    script = tmp_path / "looser.js"
+    script.write_text(javascript.script(looser, straight_lines(looser)))
+    x0 = [0.0] * 12
+    x0[7], x0[10] = 1.0, 2.0  # pitching up towards θ2 = 90°, cos θ2 from 0.54 down
+    U = [[0, 0, 0, 0.26]] * 50
+    p = quadgen.Params.preset("crazyflie").array.tolist()
+    tilted = [0.0] * 7 + [np.arccos(0.2)] + [0.0] * 4
+    constants = node([["MIN_REGULARITY"], ["ROUNDING"]], script=script)
+    error, singular, infeasible = node([["rollout", x0, U, 0.01, p], ["singular", tilted], ["infeasible", [1.0, -1e-4]]],
+                                       script=script)
+    assert constants == [0.25, 1e-3] and singular is True and infeasible == []
+    with pytest.raises(quadgen.SingularStateError) as expected:
+        quadgen.load(min_regularity=0.25).rollout(np.array(x0), np.array(U), 0.01, np.array(p))
+    assert error["error"] == "SingularStateError" and error["step"] == expected.value.step > 1
+    assert node([["singular", tilted], ["infeasible", [1.0, -1e-4]]]) == [False, [1]]  # the model's own values
+
+
+def test_singular_is_the_runtimes_rule_step_by_step():
+    """Near the singularity, or a step across it; off with minRegularity 0."""
+    at = lambda cos: [0.0] * 7 + [float(np.arccos(cos))] + [0.0] * 4  # noqa: E731
+    calls = [["singular", at(1e-7)], ["singular", at(1e-5)], ["singular", at(1e-7), None, 0],
+             ["singular", at(-1e-3), at(1e-3)], ["singular", at(1e-3), at(2e-3)], ["singular", at(-1e-3), at(1e-3), 0]]
+    assert node(calls) == [True, False, False, True, False, False]
+
+
 def test_infeasible_rotor_commands_are_those_the_runtime_refuses():
     model = quadgen.load()
     p = quadgen.Params.preset("hummingbird")
@@ -120,7 +154,8 @@ def test_infeasible_rotor_commands_are_those_the_runtime_refuses():
 
 
 def test_float_constants_are_printed_to_read_back_exactly(tmp_path):
-    assert main(["generate", "--model", "tests.hostile:float_constant", "--out", str(tmp_path),
+    # The constant changes the exported f, which the model's identities refuse: this is about printing.
+    assert main(["generate", "--model", "tests.hostile:float_constant", "--identities", "", "--out", str(tmp_path),
                  "--targets", "javascript"]) == 0
     text = (tmp_path / "javascript" / "quadrotor.js").read_text()
     assert repr(1 / 3) in text and "0.333333333333333*" not in text

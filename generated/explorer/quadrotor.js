@@ -46,10 +46,13 @@
         ["J3", "kg*m^2", "positive"],
     ];
     // A negative entry of a vector that should be >= 0 (a rotor's σ²) within this fraction of the
-    // vector's largest magnitude is rounding, taken as 0; as quadgen's runtime does.
+    // vector's largest magnitude is rounding, taken as 0: the model's rounding, as quadgen's runtime's.
     const ROUNDING = 1e-12;
-    // Nearer than this to the singularity a rollout stops, as quadgen.load().rollout does.
-    const MIN_REGULARITY = 1e-6;
+    // Nearer than this to the singularity a state is singular: the model's min_regularity, the
+    // default of quadgen.load().rollout too.
+    const MIN_REGULARITY = 1e-06;
+    // The function whose entries vanish where the model is singular: its name, its output, what it means.
+    const REGULARITY = { name: "regularity", output: "cos_theta2", doc: "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4" };
 
     function zeros(rows, cols) {
         return cols === undefined ? new Array(rows).fill(0) : Array.from({ length: rows }, () => new Array(cols).fill(0));
@@ -324,9 +327,17 @@
         }
     }
 
-    /** Whether a state is at least minRegularity from the singularity (cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4). */
-    function regular(x, minRegularity) {
-        return regularity(x).every((margin) => !(Math.abs(margin) < minRegularity));
+    /**
+     * Whether the state x is too near the singularity for its numbers to mean anything: an entry of
+     * its cos_theta2 within minRegularity of 0, or, after a step from the state `previous`,
+     * of the other sign than there (a step across it). minRegularity 0 turns the check off.
+     * The singularity: cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4.
+     * quadgen.load().rollout's rule; rollout and the explorer call this, the one place it is written.
+     */
+    function singular(x, previous = null, minRegularity = MIN_REGULARITY) {
+        if (!(minRegularity > 0)) return false;
+        const margins = regularity(x), before = previous === null ? null : regularity(previous);
+        return margins.some((margin, j) => Math.abs(margin) < minRegularity || (before !== null && margin * before[j] < 0));
     }
 
     /**
@@ -338,11 +349,9 @@
     function rollout(x0, U, dt, p, minRegularity = MIN_REGULARITY) {
         const states = [x0.slice()];
         for (let t = 0; t <= U.length; ++t) {
-            const x = states[t];
-            const crossed = t > 0 && regularity(x).some((margin, j) => margin * regularity(states[t - 1])[j] < 0);
-            if (minRegularity > 0 && (!regular(x, minRegularity) || crossed)) {
+            if (singular(states[t], t > 0 ? states[t - 1] : null, minRegularity)) {
                 while (states.length < U.length + 1) states.push(new Array(x0.length).fill(NaN));
-                throw new SingularStateError("rollout: the state at step " + t + " is within " + minRegularity + " of the singularity (cos_theta2 = " + regularity(x) + ")", t, states);
+                throw new SingularStateError("rollout: the state at step " + t + " is within " + minRegularity + " of the singularity (cos_theta2 = " + regularity(states[t]) + ")", t, states);
             }
             if (t === U.length) break;
             states.push(step(states[t], U[t], dt, p));
@@ -371,7 +380,7 @@
     }
 
     return {
-        NAMES, UNITS, PARAMETER_RULES, ROUNDING, MIN_REGULARITY, SingularStateError,
+        NAMES, UNITS, PARAMETER_RULES, ROUNDING, MIN_REGULARITY, REGULARITY, SingularStateError,
         f,
         A,
         B,
@@ -380,6 +389,6 @@
         rotor_speeds_from_inputs,
         hover_input,
         regularity,
-        rk4, step, rollout, infeasible, invalidParameter,
+        rk4, step, singular, rollout, infeasible, invalidParameter,
     };
 });

@@ -7,6 +7,7 @@ JavaScript printer; step is the same RK4 formula as the C library's, so that a b
 
 from __future__ import annotations
 
+import sympy as sp
 from sympy.printing.jscode import JavascriptCodePrinter
 
 from quadgen.codegen.common import ExactFloats, SmallPowers, StraightLine, header_lines
@@ -25,7 +26,9 @@ class JavaScriptPrinter(SmallPowers, ExactFloats, JavascriptCodePrinter):
 
 def script(model: Model, code: dict[str, StraightLine] | None = None) -> str:
     """The model's script; the explorer carries a copy beside its page."""
-    return render(TEMPLATE, header=header_lines(model, f"templates/{TEMPLATE}"), **context(model, JavaScriptPrinter(), code))
+    printer = JavaScriptPrinter()
+    return render(TEMPLATE, header=header_lines(model, f"templates/{TEMPLATE}"), **context(model, printer, code),
+                  min_regularity=printer.doprint(sp.Float(model.min_regularity)), rounding=printer.doprint(sp.Float(model.rounding)))
 
 
 def files(model: Model, code: dict[str, StraightLine] | None = None) -> dict[str, str]:
