@@ -5,7 +5,9 @@ derivation elsewhere); the ghost's from A and B of the same extension, integrate
 """
 
 import io
+import json
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -16,13 +18,14 @@ import pytest
 import quadgen
 
 ROOT = Path(__file__).resolve().parents[1]
-PAGE = ROOT / "generated" / "explorer" / "index.html"
+FOLDER = ROOT / "generated" / "explorer"
+PAGE = FOLDER / "index.html"
+APPLICATION = ROOT / "templates" / "explorer" / "static" / "explorer.js"
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
         "--disable-sync", "--no-first-run"]
-
-pytestmark = pytest.mark.skipif(not CHROMIUM.exists(), reason="browser tests need Debian's chromium at /usr/bin/chromium "
-                                                              "(apt-get install chromium)")
+NODE = shutil.which("node")
+needs_node = pytest.mark.skipif(NODE is None, reason="needs Node.js (`node`) to check the explorer's scripts")
 
 
 def close(actual, expected, tolerance=1e-12):
@@ -34,6 +37,8 @@ def close(actual, expected, tolerance=1e-12):
 
 @pytest.fixture(scope="module")
 def browser():
+    if not CHROMIUM.exists():
+        pytest.skip("browser tests need Debian's chromium at /usr/bin/chromium (apt-get install chromium)")
     sync_api = pytest.importorskip("playwright.sync_api", reason="needs the playwright package (the test extra)")
     with sync_api.sync_playwright() as playwright:
         chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
@@ -76,6 +81,28 @@ def model():
 
 def shown(page, selector):
     return float(page.text_content(selector))
+
+
+@needs_node
+def test_the_application_is_an_ordinary_script_copied_as_it_is():
+    text = APPLICATION.read_text(encoding="utf-8")
+    assert "{{" not in text and "{%" not in text and "{#" not in text  # no template syntax
+    assert (FOLDER / "explorer.js").read_bytes() == APPLICATION.read_bytes()
+    for script in (APPLICATION, FOLDER / "explorer-config.js", FOLDER / "quadrotor.js"):
+        done = subprocess.run([NODE, "--check", str(script)], capture_output=True, text=True, timeout=60)
+        assert done.returncode == 0, f"{script.name}: {done.stderr}"
+
+
+@needs_node
+def test_the_config_names_the_model_and_carries_the_presets_as_params_reads_them():
+    read = "require(process.argv[1]); process.stdout.write(JSON.stringify(globalThis.explorerConfig));"
+    done = subprocess.run([NODE, "-e", read, str(FOLDER / "explorer-config.js")], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    config = json.loads(done.stdout)
+    assert config["model"] == "quadrotor" and list(config["presets"]) == list(quadgen.Params.presets())
+    for name, preset in config["presets"].items():
+        params = quadgen.Params.preset(name)
+        assert preset == {"p": params.array.tolist(), "sigma": [params.sigma_min, params.sigma_max], "source": params.source}
 
 
 def test_rotor_controls_and_step_button_fly_the_extensions_rk4(any_view, model):

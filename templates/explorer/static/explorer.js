@@ -1,18 +1,24 @@
-{% import "util.jinja" as util %}
-{{ util.js_header(header) }}
 /*
  * The dynamics explorer of notes 1.6: rotor speeds (or inputs) in, one RK4 step of the generated
  * model at a time, the vehicle drawn in 3D beside a ghost of the model linearized about hover.
  * Everything the buttons do goes through `window.explorer`, which scripts and tests use too.
+ *
+ * An ordinary script, the same for every model: the explorer target copies it as it is from
+ * templates/explorer/static/explorer.js into generated/explorer/ (edit it there, then run
+ * `make generate`). It reads the model from the two scripts the page loads before it:
+ * explorer-config.js (generated: which global holds the model, the parameter presets) and the
+ * model's own script (its names, units and functions, and its singularity and parameter rules).
  */
 (function () {
     "use strict";
 
-    const model = window.{{ model.name }};
+    const config = window.explorerConfig;
+    const model = window[config.model];
     const NAMES = model.NAMES;
     const UNITS = model.UNITS;
-    // The shipped parameter presets (src/quadgen/presets/): p in the notes' order, the rotor-speed range.
-    const PRESETS = {{ presets }};
+    // The shipped parameter presets (src/quadgen/presets/): p in the model's order, the rotor-speed range.
+    const PRESETS = config.presets;
+    const START = Object.keys(PRESETS)[0];  // the preset the page opens with: the first by name
     const HISTORY = 4000;  // states kept for the plots and the trails
     const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
     const GROUPS = [["position q", [0, 1, 2], "m"], ["velocity v", [3, 4, 5], "m/s"],
@@ -25,9 +31,9 @@
     // ---- the simulation: the vehicle, its linear ghost, the command ----
 
     const sim = {
-        preset: "crazyflie", p: PRESETS.crazyflie.p.slice(), sigmaRange: PRESETS.crazyflie.sigma.slice(),
+        preset: START, p: PRESETS[START].p.slice(), sigmaRange: PRESETS[START].sigma.slice(),
         dt: 0.01, mode: "sigma", sigma: [0, 0, 0, 0], u: [0, 0, 0, 0], squares: [0, 0, 0, 0], infeasible: [],
-        x0: new Array(12).fill(0), x: null, t: 0, steps: 0, singular: null,
+        x0: new Array(NAMES.x.length).fill(0), x: null, t: 0, steps: 0, singular: null,
         xStar: null, uStar: null, A: null, B: null, dx: null, history: [],
     };
 
@@ -37,7 +43,7 @@
 
     /** Hover at the start's position and yaw: the point the ghost is linearized about (notes 1.5). */
     function linearize() {
-        const x = new Array(12).fill(0);
+        const x = new Array(NAMES.x.length).fill(0);
         x[0] = sim.x0[0]; x[1] = sim.x0[1]; x[2] = sim.x0[2]; x[6] = sim.x0[6];
         sim.xStar = x;
         sim.uStar = model.hover_input(sim.p);
@@ -61,7 +67,7 @@
     }
 
     function reset(x0) {
-        if (x0 !== undefined) sim.x0 = vector(x0, 12, "reset: x0");
+        if (x0 !== undefined) sim.x0 = vector(x0, NAMES.x.length, "reset: x0");
         sim.x = sim.x0.slice();
         linearize();
         sim.dx = sim.x0.map((value, i) => value - sim.xStar[i]);
@@ -73,9 +79,9 @@
     function step(n = 1) {
         for (let k = 0; k < n && !sim.singular; ++k) {
             const next = model.step(sim.x, sim.u, sim.dt, sim.p);
-            const before = model.regularity(sim.x)[0], after = model.regularity(next)[0];
-            if (Math.abs(after) < model.MIN_REGULARITY || before * after < 0) {
-                sim.singular = `gimbal lock: cos θ2 = ${after.toPrecision(3)} after step ${sim.steps + 1}; the Euler angles are singular there (notes 1.4). Reset to go on.`;
+            if (model.singular(next, sim.x)) {
+                const margin = model[model.REGULARITY.name](next)[0];
+                sim.singular = `gimbal lock: cos θ2 = ${margin.toPrecision(3)} after step ${sim.steps + 1}; the Euler angles are singular there (notes 1.4). Reset to go on.`;
                 pause();
                 break;
             }
