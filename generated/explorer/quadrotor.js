@@ -336,8 +336,9 @@
      */
     function singular(x, previous = null, minRegularity = MIN_REGULARITY) {
         if (!(minRegularity > 0)) return false;
-        const margins = regularity(x), before = previous === null ? null : regularity(previous);
-        return margins.some((margin, j) => Math.abs(margin) < minRegularity || (before !== null && margin * before[j] < 0));
+        const values = regularity(x);
+        if (values.some((margin) => Math.abs(margin) < minRegularity)) return true;
+        return previous !== null && regularity(previous).some((value, j) => value * values[j] < 0);
     }
 
     /**
