@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import sympy as sp
 
+from quadgen import airframes
+from quadgen.airframes import Rotor
 from quadgen.linearize import deviation, jacobians, solve_equilibrium
 from quadgen.model import Function, Model, Steps, Variable
 
@@ -73,15 +75,22 @@ X = sp.Matrix([v.symbol for v in STATES])
 U = sp.Matrix([v.symbol for v in INPUTS])
 E3 = sp.Matrix([0, 0, 1])
 
+
+
+def rotor_position(rotor: Rotor) -> sp.Matrix:
+    """Where a rotor sits, l times its position in units of l; exact where it was given by an
+    angle (degrees from body x towards body y)."""
+    if rotor.angle is not None:
+        angle = sp.pi * sp.Rational(rotor.angle.numerator, rotor.angle.denominator) / 180
+        return l * sp.Matrix([sp.cos(angle), sp.sin(angle), 0])
+    return l * sp.Matrix([sp.nsimplify(c, rational=True) for c in rotor.position])
+
+
 # The geometry, the one physical input (notes 1.2, "plus" layout, body z down): rotor i sits at
 # ROTOR_POSITIONS[i] and spins about +body z (clockwise seen from above) where ROTOR_SPIN is +1.
-ROTOR_POSITIONS = (
-    sp.Matrix([l, 0, 0]),
-    sp.Matrix([0, l, 0]),
-    sp.Matrix([-l, 0, 0]),
-    sp.Matrix([0, -l, 0]),
-)
-ROTOR_SPIN = (+1, -1, +1, -1)
+AIRFRAME = airframes.builtin("plus")
+ROTOR_POSITIONS = tuple(rotor_position(rotor) for rotor in AIRFRAME.rotors)
+ROTOR_SPIN = tuple(rotor.spin for rotor in AIRFRAME.rotors)
 
 
 # --- 1.2 forces and torques ------------------------------------------------------------------
