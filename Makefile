@@ -27,17 +27,17 @@ check: $(STAMP)
 test: $(STAMP) extension
 	$(BIN)/python -m pytest
 
-# The extension built with AddressSanitizer into build/asan (a copy of the package beside it), and
-# the fuzz test and the runtime, fork, out-overlap and Ctrl-C tests run against it with libasan
-# preloaded. QUADGEN_FUZZ_EXAMPLES sets the fuzz test's size.
+# The extension built with AddressSanitizer into build/asan (a copy of the package beside it) from
+# setup.py's list of sources, and the fuzz test and the runtime, fork, out-overlap and Ctrl-C tests
+# run against it with libasan preloaded. QUADGEN_FUZZ_EXAMPLES sets the fuzz test's size.
 ASAN_DIR := build/asan
 asan-test: $(STAMP)
 	rm -rf $(ASAN_DIR) && mkdir -p $(ASAN_DIR)
 	cp -r src/quadgen $(ASAN_DIR)/quadgen && rm -f $(ASAN_DIR)/quadgen/_ext*.so
 	cp -r generated/numpy $(ASAN_DIR)/quadgen/_numpy && cp -r generated/casadi $(ASAN_DIR)/quadgen/_casadi
 	gcc -std=c99 -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined \
-	    -shared -fPIC -Igenerated/c $$($(BIN)/python -c 'import sysconfig, numpy; print("-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
-	    generated/extension/module.c generated/c/quadrotor.c -lm \
+	    -shared -fPIC -pthread $$($(BIN)/python -c 'import sysconfig, numpy, setup; print(*("-I" + d for d in setup.EXTENSION_INCLUDE_DIRS), "-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
+	    $$($(BIN)/python -c 'import setup; print(*setup.EXTENSION_SOURCES)') -lm \
 	    -o $(ASAN_DIR)/quadgen/_ext$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
 	    QUADGEN_ASAN=1 QUADGEN_FUZZ_EXAMPLES=$${QUADGEN_FUZZ_EXAMPLES:-3000} PYTHONPATH=$(ASAN_DIR):. \

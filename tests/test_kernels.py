@@ -1,6 +1,7 @@
 """The extension's kernels: the vectorizable sincos within 3 ulp of the correctly rounded sine
 and cosine (mpmath), and the kernels' clones and thread counts giving the same bits."""
 
+import importlib.util
 import math
 import subprocess
 from pathlib import Path
@@ -32,7 +33,7 @@ def angles() -> np.ndarray:
 def sincos(tmp_path_factory):
     binary = tmp_path_factory.mktemp("sincos") / "sincos"
     subprocess.run(["gcc", "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", "-Wno-unused-function",
-                    f"-I{ROOT / 'generated/extension'}", str(ROOT / "tests/c/sincos.c"), "-lm", "-o", str(binary)],
+                    f"-I{ROOT / 'src/quadgen/ext'}", str(ROOT / "tests/c/sincos.c"), "-lm", "-o", str(binary)],
                    check=True)
 
     def run(values):
@@ -91,17 +92,36 @@ def test_results_do_not_depend_on_the_thread_count():
         ext.threads(0)
 
 
+def extension_sources():
+    """setup.py's lists of what the extension is compiled from."""
+    spec = importlib.util.spec_from_file_location("setup", ROOT / "setup.py")
+    setup = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(setup)  # not run as __main__: the lists alone, no build
+    return setup.EXTENSION_SOURCES, setup.EXTENSION_INCLUDE_DIRS
+
+
+# The extension's code that is the same for every model is linted beyond -Wall -Wextra.
+LINT = ["-Wshadow", "-Wmissing-prototypes", "-Wstrict-prototypes", "-Wvla", "-Wcast-qual", "-Wundef", "-Wconversion"]
+
+
 @pytest.mark.parametrize("level", ["-O2", "-O3"])
 def test_the_extension_compiles_warning_free_with_strict_flags(tmp_path, level):
-    """module.c and kernels.h as setup.py compiles them, with every warning an error (not
-    -pedantic: NumPy's own API headers fail it), at both levels GCC's flow analysis differs."""
+    """Every C file of the extension as setup.py compiles it, with every warning an error (not
+    -pedantic: NumPy's own API headers fail it), at both levels GCC's flow analysis differs; the
+    static files (src/quadgen/ext) with the LINT warnings too, Python's and NumPy's headers
+    exempt."""
     import sysconfig
 
-    includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", f"-I{ROOT / 'generated/c'}"]
-    done = subprocess.run(["gcc", "-std=c99", level, "-ffp-contract=off", "-pthread", "-Wall", "-Wextra", "-Werror",
-                           *includes, "-c", str(ROOT / "generated/extension/module.c"), "-o", str(tmp_path / "m.o")],
-                          capture_output=True, text=True)
-    assert done.returncode == 0 and done.stderr == "", done.stderr[-3000:]
+    sources, include_dirs = extension_sources()
+    includes = [f"-isystem{sysconfig.get_paths()['include']}", f"-isystem{np.get_include()}",
+                *(f"-I{ROOT / d}" for d in include_dirs)]
+    assert "generated/extension/module.c" in sources and any(s.startswith("src/quadgen/ext/") for s in sources)
+    for source in sources:
+        strict = LINT if source.startswith("src/") else []
+        done = subprocess.run(["gcc", "-std=c99", level, "-ffp-contract=off", "-pthread", "-Wall", "-Wextra", "-Werror",
+                               *strict, *includes, "-c", str(ROOT / source), "-o", str(tmp_path / "m.o")],
+                              capture_output=True, text=True)
+        assert done.returncode == 0 and done.stderr == "", (source, done.stderr[-3000:])
 
 
 def test_one_point_alone_gives_the_bits_it_gets_in_a_tile():

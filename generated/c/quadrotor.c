@@ -502,15 +502,14 @@ int quadrotor_invalid_parameter(const double p[8])
     return 0;
 }
 
-/* Whether x is far enough from the singularity: every |cos_theta2| >= min_regularity,
- * and, unless `first`, none has changed sign since `previous` (the path crossed it between two
- * states). NaN passes. Updates `previous`. */
+/* Whether no entry of x's regularity is singular by quadrotor_singular, against `previous`, the
+ * margins of the state before (none when `first`). Updates `previous`. */
 static int regular(const double x[12], double min_regularity, double previous[1], int first)
 {
     double margin[1];
     quadrotor_regularity(x, margin);
     for (int j = 0; j < 1; ++j) {
-        if (fabs(margin[j]) < min_regularity || (!first && margin[j] * previous[j] < 0.0)) return 0;
+        if (quadrotor_singular(margin[j], first ? NULL : &previous[j], min_regularity)) return 0;
     }
     for (int j = 0; j < 1; ++j) previous[j] = margin[j];
     return 1;

@@ -6,6 +6,7 @@
 #ifndef QUADROTOR_H
 #define QUADROTOR_H
 
+#include <math.h>
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -57,6 +58,24 @@ extern "C" {
 #define QUADROTOR_NP 8
 #define QUADROTOR_NSIGMA 4
 
+/* The model's default min_regularity, the guard every target applies unless told otherwise:
+ * nearer the singularity than this (|cos_theta2| below it), the numbers mean nothing. */
+#define QUADROTOR_MIN_REGULARITY 1e-06
+/* Relative size below which a negative domain entry is rounding, taken as 0 (quadgen's runtime
+ * scales it by the point's largest entry). */
+#define QUADROTOR_ROUNDING 1e-12
+
+/*
+ * The singularity rule, the one every target applies to each entry m of quadrotor_regularity(x)
+ * (cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4): a state is singular where |m| < min_regularity, and a path also where m
+ * has changed sign since `previous`, the same entry of the state before (NULL for none: the step
+ * crossed the singularity). NaN is regular; min_regularity = 0 turns the rule off.
+ */
+static inline int quadrotor_singular(double margin, const double *previous, double min_regularity)
+{
+    return min_regularity > 0.0 && (fabs(margin) < min_regularity || (previous != NULL && margin * *previous < 0.0));
+}
+
 /* state derivative ẋ = f(x, u, p), notes 1.4: xdot, 12 x 1. */
 void quadrotor_f(const double x[12], const double u[4], const double p[8], double out[12]);
 void quadrotor_f_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
@@ -106,10 +125,10 @@ int quadrotor_invalid_parameter(const double p[8]);
  * `steps` RK4 steps from x0 under the inputs u[steps][4]: writes the states
  * x[steps + 1][12], starting with x0, and returns how many leading states are regular
  * (steps + 1 when all are).
- * It stops at the first state where |cos_theta2| < min_regularity, or where it has
- * changed sign since the previous state (the step crossed the singularity; cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4):
- * that state is kept and the ones after it are NaN. A NaN state does not stop it (NaN
- * propagates); min_regularity = 0 never stops.
+ * It stops at the first state that is singular by quadrotor_singular (|cos_theta2| <
+ * min_regularity, or a change of sign since the previous state): that state is kept and the ones
+ * after it are NaN. A NaN state does not stop it (NaN propagates); min_regularity = 0 never stops;
+ * QUADROTOR_MIN_REGULARITY is the model's default.
  * The batched form runs n vehicles; u_stride is steps * 4 (one schedule per
  * vehicle) or 0 (one for all). It returns how many vehicles met a singular state and, unless
  * `regular_states` is NULL, writes each vehicle's count there.

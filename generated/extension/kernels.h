@@ -4,103 +4,20 @@
  */
 
 /*
- * The batched kernels of quadgen._ext. A kernel takes TILE points at a time, transposed to
- * structure-of-arrays tiles (tile[j][k]: entry j of lane k), and loops over the lanes with
- * straight-line code and no calls, so that the compiler vectorizes across points. Each angle's
- * sine and cosine come from one branch-free qg_sincos. Kernels are compiled for x86-64-v4
- * (AVX-512), x86-64-v3 (AVX2, FMA) and the baseline, and the loader picks one at run time; without
- * FP contraction (-std=c99), every clone gives the same bits. The C library in generated/c stays
- * scalar and portable; these are for batches.
+ * The tile kernels of quadgen._ext for the quadrotor model. A kernel takes TILE points at a
+ * time, transposed to structure-of-arrays tiles (tile[j][k]: entry j of lane k), and loops over
+ * the lanes with straight-line code and no calls, so that the compiler vectorizes across points;
+ * each angle's sine and cosine come from one branch-free qg_sincos. The building blocks (tiles,
+ * qg_sincos, gather and scatter, QG_WORK) are the same for every model: src/quadgen/ext/tiles.h.
+ * Kernels are compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2, FMA) and the baseline, and the
+ * loader picks one at run time. The C library in generated/c stays scalar and portable; these are
+ * for batches.
  */
 #ifndef QUADROTOR_KERNELS_H
 #define QUADROTOR_KERNELS_H
 
-#include <math.h>
-#include <stddef.h>
-#include <stdint.h>
-
-#define TILE 8
-#define QG_INLINE static inline __attribute__((always_inline))
-#if defined(__x86_64__) && defined(__GNUC__) && defined(__has_attribute)
-#if __has_attribute(target_clones)
-#define QG_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#endif
-#endif
-#ifndef QG_CLONES
-#define QG_CLONES
-#endif
-
-/* A lane with an angle beyond this uses libm: the reduction below is exact only while
- * |a| / (π/2) < 2^20. */
-#define QG_SINCOS_LIMIT 1.0e6
-
-/*
- * sin(a) and cos(a) from one reduction, without branches. a = q π/2 + r with q the nearest
- * integer to a / (π/2) and r in [-π/4, π/4], computed with fdlibm's π/2 in three parts of 33 bits
- * (q times each is exact) and a fourth for what remains, so that r keeps its relative accuracy
- * next to multiples of π/2; then fdlibm's kernel polynomials for sin r and cos r,
- * swapped and negated by q mod 4. Within 3 ulp of the correctly rounded result for |a| ≤
- * QG_SINCOS_LIMIT (tests/test_kernels.py checks it against mpmath); NaN and ±inf give NaN.
- */
-QG_INLINE void qg_sincos(double a, double *s, double *c)
-{
-    const double shift = 0x1.8p52; /* adding and subtracting it rounds to an integer */
-    const double q = (a * 6.36619772367581382433e-01 + shift) - shift;
-    const double r = (((a - q * 1.57079632673412561417e+00) - q * 6.07710050630396597660e-11)
-        - q * 2.02226624871116645580e-21) - q * 8.47842766036889956997e-32;
-    const double z = r * r;
-    const double sin_r = r + z * r * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
-        + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08
-        + z * 1.58969099521155010221e-10)))));
-    const double hz = 0.5 * z, w = 1.0 - hz;
-    const double cos_r = w + (((1.0 - w) - hz) + z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
-        + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
-        + z * -1.13596475577881948265e-11))))));
-    const double m = q - 4.0 * (((q - 1.5) * 0.25 + shift) - shift); /* q mod 4 */
-    const int odd = (m == 1.0) | (m == 3.0);
-    const double sine = odd ? cos_r : sin_r, cosine = odd ? sin_r : cos_r;
-    *s = m >= 2.0 ? -sine : sine;
-    *c = ((m == 1.0) | (m == 2.0)) ? -cosine : cosine;
-}
-
-/* Lane k of the first `lanes` of a tile holds point min(k, count - 1): a short last tile repeats
- * its last point. A whole tile of packed points (stride = width) is a plain transpose with
- * constant bounds, which the compiler turns into vector loads and shuffles. */
-QG_INLINE void qg_gather(size_t width, const double *first, size_t stride, size_t count, double tile[][TILE], int lanes)
-{
-    if (count == TILE && stride == width) {
-        for (size_t k = 0; k < TILE; ++k) {
-            for (size_t j = 0; j < width; ++j) tile[j][k] = first[k * width + j];
-        }
-        return;
-    }
-    for (size_t k = 0; k < (size_t)lanes; ++k) {
-        const double *point = first + (k < count ? k : count - 1) * stride;
-        for (size_t j = 0; j < width; ++j) tile[j][k] = point[j];
-    }
-}
-
-QG_INLINE void qg_scatter(size_t width, double tile[][TILE], size_t count, double *first, size_t stride)
-{
-    if (count == TILE && stride == width) {
-        for (size_t k = 0; k < TILE; ++k) {
-            for (size_t j = 0; j < width; ++j) first[k * width + j] = tile[j][k];
-        }
-        return;
-    }
-    for (size_t k = 0; k < count; ++k) {
-        for (size_t j = 0; j < width; ++j) first[k * stride + j] = tile[j][k];
-    }
-}
-
-/* Whether any of the first `lanes` lanes has an angle too large for qg_sincos (or NaN, which
- * libm handles alike). */
-QG_INLINE int qg_large(double angle[TILE], int lanes)
-{
-    int large = 0;
-    for (int k = 0; k < lanes; ++k) large |= !(fabs(angle[k]) <= QG_SINCOS_LIMIT);
-    return large;
-}
+#include "quadrotor.h"
+#include "tiles.h"
 
 /* f on a tile: rows 0 to 11 hold the entries of f, then the 1 margins of the regularity. */
 QG_INLINE void qg_f_tile(double x[][TILE], double u[][TILE], double p[][TILE], double out[][TILE], int exact, int lanes)
@@ -406,41 +323,19 @@ QG_INLINE void qg_regularity_tile(double x[][TILE], double out[][TILE], int exac
     }
 }
 
-/* One batch, split between threads by points (vehicles for a rollout). */
-typedef struct {
-    const double *x, *u, *p;
-    size_t x_stride, u_stride, p_stride, steps;
-    double dt, min_regularity;
-    double *out[2];        /* the results; a kernel of two functions skips one left NULL */
-    size_t *regular_states;
-    int dense;             /* A, B: write dense matrices, or the nonzeros alone */
-    size_t singular;       /* out: the first point too near the singularity, or SIZE_MAX */
-    double margin;         /* out: its regularity */
-    int (*look)(void *);   /* of a watched batch (watch not NULL): nonzero when it must stop */
-    void *watch;           /* look's argument */
-} qg_batch;
-
-/* A watched batch looks whether to stop (a signal handler raised) every QG_LOOK_EVERY tiles, or
- * steps of a tile in a rollout: microseconds of work apart, a predictable branch in between. */
-#define QG_LOOK_EVERY 64
-QG_INLINE int qg_stop(qg_batch *b, size_t *work)
-{
-    return b->watch != NULL && ++*work % QG_LOOK_EVERY == 0 && b->look(b->watch);
-}
-
 /* Whether an angle of x's tile that f, A and B take the sine and cosine of is too large. */
 QG_INLINE int qg_large_angles(double x[][TILE], int lanes)
 {
     return qg_large(x[6], lanes) | qg_large(x[7], lanes) | qg_large(x[8], lanes);
 }
 
-/* Record the batch's first point (from `first`) whose |cos_theta2| < min_regularity, from
- * the tile's margin rows (a kernel computes them with its own outputs). */
+/* Record the batch's first point (from `first`) that is singular by quadrotor_singular, from the
+ * tile's margin rows (a kernel computes them with its own outputs). */
 QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first, size_t count)
 {
     for (size_t k = 0; k < count; ++k) {
         for (int j = 0; j < 1; ++j) {
-            if (fabs(margin[j][k]) < b->min_regularity && first + k < b->singular) {
+            if (quadrotor_singular(margin[j][k], NULL, b->min_regularity) && first + k < b->singular) {
                 b->singular = first + k;
                 b->margin = margin[j][k];
             }
@@ -448,27 +343,6 @@ QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first
     }
 }
 
-/* How many points of the tile from i are real, not repeats of the last. A batch of one point is
- * computed in one lane (each kernel body is compiled for 1 and for TILE lanes): the same
- * arithmetic, so the same bits, without the work of seven repeats. */
-#define QG_COUNT(i, end) ((end) - (i) < TILE ? (end) - (i) : TILE)
-
-/* Rows of a tile into a batch's results: packed (the nonzeros alone, `count_rows` per point), or
- * as dense matrices of `size` entries, each zeroed and then given its nonzeros at their flat
- * indices while it is in cache, so that a result is written in one pass. */
-QG_INLINE void qg_put(double rows[][TILE], size_t count_rows, const size_t *index, size_t size, int dense,
-                      size_t count, double *first)
-{
-    if (!dense) {
-        qg_scatter(count_rows, rows, count, first, count_rows);
-        return;
-    }
-    for (size_t k = 0; k < count; ++k) {
-        double *matrix = first + k * size;
-        for (size_t e = 0; e < size; ++e) matrix[e] = 0.0;
-        for (size_t j = 0; j < count_rows; ++j) matrix[index[j]] = rows[j][k];
-    }
-}
 
 QG_INLINE void qg_f_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
@@ -491,14 +365,7 @@ QG_INLINE void qg_f_run(qg_batch *b, size_t begin, size_t end, const int lanes)
     }
 }
 
-QG_CLONES static void qg_f_work(qg_batch *b, size_t begin, size_t end)
-{
-    if (end - begin == 1) {
-        qg_f_run(b, begin, end, 1);
-    } else {
-        qg_f_run(b, begin, end, TILE);
-    }
-}
+QG_WORK(f)
 
 QG_INLINE void qg_AB_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
@@ -528,14 +395,7 @@ QG_INLINE void qg_AB_run(qg_batch *b, size_t begin, size_t end, const int lanes)
     }
 }
 
-QG_CLONES static void qg_AB_work(qg_batch *b, size_t begin, size_t end)
-{
-    if (end - begin == 1) {
-        qg_AB_run(b, begin, end, 1);
-    } else {
-        qg_AB_run(b, begin, end, TILE);
-    }
-}
+QG_WORK(AB)
 
 /* RK4 on a tile, the C library's formula lane by lane: x + dt/6 (k1 + 2 k2 + 2 k3 + k4). k1, the
  * caller's, also holds the margins of x. */
@@ -577,14 +437,7 @@ QG_INLINE void qg_step_run(qg_batch *b, size_t begin, size_t end, const int lane
     }
 }
 
-QG_CLONES static void qg_step_work(qg_batch *b, size_t begin, size_t end)
-{
-    if (end - begin == 1) {
-        qg_step_run(b, begin, end, 1);
-    } else {
-        qg_step_run(b, begin, end, TILE);
-    }
-}
+QG_WORK(step)
 
 /* `steps` RK4 steps of the vehicles [begin, end): states to out (vehicle, step, entry), and per
  * vehicle how many leading states are regular, as quadrotor_rollout does it: the first state
@@ -594,7 +447,8 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
     const size_t steps = b->steps, per_vehicle = (steps + 1) * 12;
     double x[12][TILE], u[4][TILE], p[8][TILE], next[12][TILE];
     double k1[13][TILE];
-    double margin[1][TILE], previous[1][TILE];
+    /* previous is read from the second state on; zeroed so that no compiler has to prove it */
+    double margin[1][TILE], previous[1][TILE] = { {0.0} };
     size_t work = 0;
     for (size_t i = begin; i < end; i += TILE) {
         const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
@@ -609,8 +463,8 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
                 qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
                 for (int k = 0; k < lanes; ++k) {
                     for (int j = 0; j < 1; ++j) {
-                        const int crossed = t > 0 && margin[j][k] * previous[j][k] < 0.0;
-                        if (regular[k] > steps && (fabs(margin[j][k]) < b->min_regularity || crossed)) regular[k] = t;
+                        const int singular = quadrotor_singular(margin[j][k], t > 0 ? &previous[j][k] : NULL, b->min_regularity);
+                        if (regular[k] > steps && singular) regular[k] = t;
                         previous[j][k] = margin[j][k];
                     }
                 }
@@ -628,13 +482,6 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
     }
 }
 
-QG_CLONES static void qg_rollout_work(qg_batch *b, size_t begin, size_t end)
-{
-    if (end - begin == 1) {
-        qg_rollout_run(b, begin, end, 1);
-    } else {
-        qg_rollout_run(b, begin, end, TILE);
-    }
-}
+QG_WORK(rollout)
 
 #endif /* QUADROTOR_KERNELS_H */

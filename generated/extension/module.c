@@ -4,256 +4,18 @@
  */
 
 /*
- * The Python extension quadgen._ext over the C library quadrotor.h: every function takes NumPy
- * arrays (or anything NumPy converts to float64 without loss), one point (w,) or a batch (N, w),
- * broadcasts single points against batches, returns a new array, and releases the GIL while the
- * C library loops. A long batch called from the main thread still runs Python's signal handlers
- * now and then (Ctrl-C stops it); the thread pool survives fork().
+ * The Python extension quadgen._ext over the C library quadrotor.h and the tile kernels of
+ * kernels.h: what differs per model, a descriptor of the model and one of each function. Every
+ * Python function is the one entry point, qg_call (src/quadgen/ext/functions.c), with its
+ * descriptor; that code takes the arguments, runs the library or a kernel, and raises the errors.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
-#include <numpy/arrayobject.h>
-#include <math.h>
-
-#include <pthread.h>
-#include <sched.h>
-#include <signal.h>
-#include <stdint.h>
-#include <string.h>
-#include <time.h>
+#include "functions.h"
 
 #include "quadrotor.h"
 #include "kernels.h"
 
-/* One array argument: its name, the width of a point, and, once taken, its array and batch size
- * (-1 for a single point). */
-typedef struct {
-    const char *name;
-    npy_intp width;
-    PyArrayObject *array;
-    npy_intp n;
-} argument;
-
-/* Prefix the pending exception's message with the argument's name, keeping its type (a plain
- * MemoryError for NumPy's, whose constructor takes other arguments). */
-static void name_the_error(const char *name)
-{
-    PyObject *type, *value, *traceback;
-    PyErr_Fetch(&type, &value, &traceback);
-    PyErr_NormalizeException(&type, &value, &traceback);
-    PyObject *raised = PyErr_GivenExceptionMatches(type, PyExc_MemoryError) ? PyExc_MemoryError : type;
-    PyErr_Format(raised, "%s: cannot be converted to float64 values: %S", name, value);
-    Py_XDECREF(type);
-    Py_XDECREF(value);
-    Py_XDECREF(traceback);
-}
-
-/* Whether every value of an 8-byte integer array `given` is exactly its float64 in a->array (the
- * cast NumPy calls safe rounds beyond 2**53); else a ValueError naming the first, in C order,
- * that is not. */
-static int exactly_converted(const argument *a, PyArrayObject *given)
-{
-    const int is_signed = PyArray_ISSIGNED(given);
-    PyArrayObject *integers = (PyArrayObject *)PyArray_FROM_OTF((PyObject *)given, is_signed ? NPY_INT64 : NPY_UINT64,
-                                                                NPY_ARRAY_IN_ARRAY);
-    if (integers == NULL) {
-        name_the_error(a->name);
-        return 0;
-    }
-    const double *values = (const double *)PyArray_DATA(a->array);
-    const int64_t *signed_values = PyArray_DATA(integers);
-    const uint64_t *unsigned_values = PyArray_DATA(integers);
-    const npy_intp count = PyArray_SIZE(integers);
-    npy_intp i = 0;
-    /* a float64 at or beyond 2**63 (2**64) is no int64 (uint64), and converting it back would be undefined */
-    if (is_signed) {
-        while (i < count && values[i] < 0x1p63 && (int64_t)values[i] == signed_values[i]) ++i;
-    } else {
-        while (i < count && values[i] < 0x1p64 && (uint64_t)values[i] == unsigned_values[i]) ++i;
-    }
-    if (i < count) {
-        PyObject *given_value = is_signed ? PyLong_FromLongLong(signed_values[i]) : PyLong_FromUnsignedLongLong(unsigned_values[i]);
-        PyObject *nearest = PyFloat_FromDouble(values[i]);
-        if (given_value != NULL && nearest != NULL) {
-            PyErr_Format(PyExc_ValueError, "%s: cannot be converted to float64 values without rounding: %S would become %R",
-                         a->name, given_value, nearest);
-        }
-        Py_XDECREF(given_value);
-        Py_XDECREF(nearest);
-    }
-    Py_DECREF(integers);
-    return i == count;
-}
-
-/* Convert `object` to a C-contiguous float64 array of `leading` + 1 or `leading` dimensions
- * around a point of `a->width` values (`leading` = 1: (w,) or (N, w); 2: (T, w) or (N, T, w)).
- * Only safe casts are taken (no complex, strings or objects), as numpy.can_cast(..., "safe"). */
-static int take(argument *a, PyObject *object, int leading)
-{
-    /* An ndarray is taken as it is (no conversion call: at one point those cost more than f). */
-    PyArrayObject *given = PyArray_Check(object) ? (Py_INCREF(object), (PyArrayObject *)object)
-                                                 : (PyArrayObject *)PyArray_FROM_O(object);
-    if (given == NULL) {
-        name_the_error(a->name);
-        return 0;
-    }
-    PyArray_Descr *float64 = PyArray_TYPE(given) == NPY_DOUBLE ? NULL : PyArray_DescrFromType(NPY_DOUBLE);
-    const int safe = float64 == NULL || PyArray_CanCastTypeTo(PyArray_DESCR(given), float64, NPY_SAFE_CASTING);
-    Py_XDECREF(float64);
-    if (!safe) {
-        PyErr_Format(PyExc_TypeError, "%s: cannot be converted to float64 values: Cannot cast array data from "
-                     "%R to dtype('float64') according to the rule 'safe'", a->name, (PyObject *)PyArray_DESCR(given));
-        Py_DECREF(given);
-        return 0;
-    }
-    const int ndim = PyArray_NDIM(given);
-    const npy_intp *shape = PyArray_DIMS(given);
-    if (ndim < leading || ndim > leading + 1 || shape[ndim - 1] != a->width) {
-        PyObject *got = PyObject_GetAttrString((PyObject *)given, "shape");
-        if (leading == 1) {
-            PyErr_Format(PyExc_ValueError, "%s: expected shape (%zd,) or (N, %zd), got %R",
-                         a->name, (Py_ssize_t)a->width, (Py_ssize_t)a->width, got);
-        } else {
-            PyErr_Format(PyExc_ValueError, "%s: expected shape (T, %zd) or (N, T, %zd), got %R",
-                         a->name, (Py_ssize_t)a->width, (Py_ssize_t)a->width, got);
-        }
-        Py_XDECREF(got);
-        Py_DECREF(given);
-        return 0;
-    }
-    a->n = ndim == leading + 1 ? shape[0] : -1;
-    if (PyArray_TYPE(given) == NPY_DOUBLE && PyArray_ISNOTSWAPPED(given) && PyArray_ISCARRAY_RO(given)) {
-        a->array = given;  /* already what the kernels read */
-        return 1;
-    }
-    a->array = (PyArrayObject *)PyArray_FROM_OTF((PyObject *)given, NPY_DOUBLE, NPY_ARRAY_IN_ARRAY);
-    if (a->array == NULL) {
-        Py_DECREF(given);
-        name_the_error(a->name);
-        return 0;
-    }
-    const int exact = !PyArray_ISINTEGER(given) || PyArray_ITEMSIZE(given) < 8 || exactly_converted(a, given);
-    Py_DECREF(given);
-    if (!exact) Py_CLEAR(a->array);
-    return exact;
-}
-
-/* The common batch size of the arguments, or -1 when every one is a single point. */
-static int batch_size(argument *in, int count, npy_intp *n)
-{
-    int first = -1;
-    *n = -1;
-    for (int i = 0; i < count; ++i) {
-        if (in[i].n < 0) continue;
-        if (first < 0) {
-            first = i;
-            *n = in[i].n;
-        } else if (in[i].n != *n) {
-            PyErr_Format(PyExc_ValueError, "%s has %zd points but %s has %zd",
-                         in[first].name, (Py_ssize_t)*n, in[i].name, (Py_ssize_t)in[i].n);
-            return 0;
-        }
-    }
-    return 1;
-}
-
-static int check_count(const char *function, const char *signature, Py_ssize_t nargs, Py_ssize_t low, Py_ssize_t high)
-{
-    if (nargs >= low && nargs <= high) return 1;
-    if (low == high) {
-        PyErr_Format(PyExc_TypeError, "%s%s takes %zd argument%s, got %zd", function, signature, low, low == 1 ? "" : "s",
-                     nargs);
-    } else {
-        PyErr_Format(PyExc_TypeError, "%s%s takes %zd %s %zd arguments, got %zd", function, signature, low,
-                     high == low + 1 ? "or" : "to", high, nargs);
-    }
-    return 0;
-}
-
-/* A real number as float() takes one, but no text: a float, an int, anything with __float__ or
- * __index__. TypeError naming the argument for anything else, OverflowError beyond float64's
- * range, ValueError for an integer float64 would round (beyond 2**53); an error raised by the
- * object's own __float__ passes as it is. quadgen.arrays.as_real is the same rule in Python. */
-static int take_real(const char *name, PyObject *object, double *value)
-{
-    *value = PyFloat_AsDouble(object);
-    if (*value == -1.0 && PyErr_Occurred()) {
-        if (PyErr_ExceptionMatches(PyExc_TypeError)) {
-            PyErr_Clear();
-            PyErr_Format(PyExc_TypeError, "%s: expected a real number, got %.100s", name, Py_TYPE(object)->tp_name);
-        } else if (PyErr_ExceptionMatches(PyExc_OverflowError)) {
-            PyErr_Clear();
-            PyErr_Format(PyExc_OverflowError, "%s: too large for a float64, got %.100s", name, Py_TYPE(object)->tp_name);
-        }
-        return 0;
-    }
-    if (fabs(*value) >= 9007199254740992.0 && PyIndex_Check(object)) {
-        PyObject *given = PyNumber_Index(object);
-        if (given == NULL) {
-            if (!PyErr_ExceptionMatches(PyExc_TypeError)) return 0;
-            PyErr_Clear();  /* no integer after all (a float array's __index__ refuses) */
-            return 1;
-        }
-        PyObject *rounded = PyLong_FromDouble(*value);
-        const int same = rounded == NULL ? -1 : PyObject_RichCompareBool(given, rounded, Py_EQ);
-        if (same == 0) {
-            PyObject *nearest = PyFloat_FromDouble(*value);
-            PyErr_Format(PyExc_ValueError, "%s: cannot be converted to a float64 without rounding: %S would become %R",
-                         name, given, nearest);
-            Py_XDECREF(nearest);
-        }
-        Py_DECREF(given);
-        Py_XDECREF(rounded);
-        if (same != 1) return 0;
-    }
-    return 1;
-}
-
-static int take_dt(PyObject *object, double *dt)
-{
-    if (!take_real("dt", object, dt)) return 0;
-    if (!isfinite(*dt)) {
-        PyErr_Format(PyExc_ValueError, "dt: must be finite, got %R", object);
-        return 0;
-    }
-    return 1;
-}
-
-/* A batch of fewer points than this runs holding the GIL: handing the GIL over and taking it
- * back would cost more than the batch. */
-#define QG_KEEP_GIL_BELOW 64
-
-static void release(argument *in, int count)
-{
-    for (int i = 0; i < count; ++i) Py_XDECREF(in[i].array);
-}
-
-static const double *data(const argument *a) { return (const double *)PyArray_DATA(a->array); }
-static size_t stride(const argument *a, size_t size) { return a->n < 0 ? 0 : size; }
-
-/* A new float64 array of shape (N, *tail) for a batch, or tail alone for a single point; a
- * MemoryError names the function and the shape it needed. */
-static PyArrayObject *new_output(const char *function, npy_intp n, int rank, const npy_intp *tail)
-{
-    npy_intp shape[4];
-    int ndim = 0;
-    if (n >= 0) shape[ndim++] = n;
-    for (int i = 0; i < rank; ++i) shape[ndim++] = tail[i];
-    PyArrayObject *out = (PyArrayObject *)PyArray_SimpleNew(ndim, shape, NPY_DOUBLE);
-    if (out == NULL && PyErr_ExceptionMatches(PyExc_MemoryError)) {
-        PyErr_Clear();
-        PyObject *dims = PyArray_IntTupleFromIntp(ndim, shape);
-        PyErr_Format(PyExc_MemoryError, "%s: not enough memory for a result of shape %R", function, dims);
-        Py_XDECREF(dims);
-    }
-    return out;
-}
-
-/* quadgen.errors, imported when the module loads, so that every backend raises the same types. */
-static PyObject *ParamsError, *SingularStateError;
-
-static const char *const parameter_rule[] = {
+/* What each parameter admits, as a ParamsError says it. */
+static const char *const parameter_rules[] = {
     "m must be > 0 (kg)",
     "g must be >= 0 (m/s^2)",
     "l must be > 0 (m)",
@@ -264,815 +26,178 @@ static const char *const parameter_rule[] = {
     "J3 must be > 0 (kg*m^2)",
 };
 
-/* Every parameter point admissible, or a ParamsError naming the field, the value and the point. */
-static int valid_parameters(const argument *p)
+static const qg_model model = {
+    .name = "quadrotor",
+    .invalid_parameter = quadrotor_invalid_parameter,
+    .parameter_rules = parameter_rules,
+    .regularity = quadrotor_regularity,
+    .regularity_size = 1,
+    .singular = quadrotor_singular,
+    .regularity_output = "cos_theta2",
+    .regularity_doc = "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4",
+    .min_regularity = QUADROTOR_MIN_REGULARITY,
+    .rounding = QUADROTOR_ROUNDING,
+};
+
+/* The C library's batched functions, in the one form qg_call calls them. */
+static void library_inputs_from_rotor_speeds(size_t n, const double *const in[], const size_t stride[], double *out)
 {
-    const npy_intp count = p->n < 0 ? 1 : p->n;
-    for (npy_intp i = 0; i < count; ++i) {
-        const double *values = data(p) + i * 8;
-        const int bad = quadrotor_invalid_parameter(values);
-        if (bad == 0) continue;
-        PyObject *value = PyFloat_FromDouble(values[bad - 1]);
-        if (p->n < 0) {
-            PyErr_Format(ParamsError, "p: %s, got %R", parameter_rule[bad - 1], value);
-        } else {
-            PyErr_Format(ParamsError, "p: %s, got %R (point %zd)", parameter_rule[bad - 1], value, (Py_ssize_t)i);
-        }
-        Py_XDECREF(value);
-        return 0;
+    quadrotor_inputs_from_rotor_speeds_batch(n, in[0], stride[0], in[1], stride[1], out);
+}
+
+static void library_rotor_speed_squares_from_inputs(size_t n, const double *const in[], const size_t stride[], double *out)
+{
+    quadrotor_rotor_speed_squares_from_inputs_batch(n, in[0], stride[0], in[1], stride[1], out);
+}
+
+static void library_rotor_speeds_from_inputs(size_t n, const double *const in[], const size_t stride[], double *out)
+{
+    (void)quadrotor_rotor_speeds_from_inputs_batch(n, in[0], stride[0], in[1], stride[1], out);
+}
+
+static void library_hover_input(size_t n, const double *const in[], const size_t stride[], double *out)
+{
+    quadrotor_hover_input_batch(n, in[0], stride[0], out);
+}
+
+static void library_regularity(size_t n, const double *const in[], const size_t stride[], double *out)
+{
+    quadrotor_regularity_batch(n, in[0], stride[0], out);
+}
+
+/* Each function: its descriptor, its docstring, and py_NAME, the entry point with the descriptor. */
+#define ENTRY_POINT(name)                                                                \
+    static PyObject *py_##name(PyObject *self, PyObject *const *args, Py_ssize_t nargs) \
+    {                                                                                    \
+        (void)self;                                                                      \
+        return qg_call(&model, &function_##name, args, nargs);                           \
     }
-    return 1;
-}
 
-static int take_min_regularity(PyObject *object, double *min_regularity)
-{
-    if (!take_real("min_regularity", object, min_regularity)) return 0;
-    if (!(*min_regularity >= 0.0)) {
-        PyErr_Format(PyExc_ValueError, "min_regularity: must be >= 0, got %R", object);
-        return 0;
-    }
-    return 1;
-}
-
-/* Raise SingularStateError(message, point, step, value, states); point and step < 0 are None.
- * `crossed`: the margin changed sign from `previous` to `margin` between two states. */
-static void raise_singular(const char *function, npy_intp point, npy_intp step, double margin, double min_regularity,
-                           int crossed, double previous, PyObject *states)
-{
-    /* Six significant digits: the backends' cosines may differ in the last bits. */
-    char *value_text = PyOS_double_to_string(margin, 'g', 6, 0, NULL);
-    char *limit_text = PyOS_double_to_string(min_regularity, 'g', 6, 0, NULL);
-    char *before_text = PyOS_double_to_string(previous, 'g', 6, 0, NULL);
-    PyObject *value = PyFloat_FromDouble(margin);
-    PyObject *where = point < 0 ? PyUnicode_FromString("") : PyUnicode_FromFormat(" point %zd:", (Py_ssize_t)point);
-    PyObject *when = step < 0 ? PyUnicode_FromString("") : PyUnicode_FromFormat(" at step %zd", (Py_ssize_t)step);
-    /* The description goes in as UTF-8 text: a format string must be ASCII. */
-    PyObject *message = crossed
-        ? PyUnicode_FromFormat("%s:%U %s changed sign from %s to %s%U, crossing the singularity (%s)", function, where,
-                               "cos_theta2", before_text, value_text, when, "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4")
-        : PyUnicode_FromFormat("%s:%U |%s| = %s is below min_regularity = %s%U (%s)", function, where,
-                               "cos_theta2", value_text, limit_text, when, "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4");
-    PyObject *point_object = point < 0 ? Py_NewRef(Py_None) : PyLong_FromSsize_t(point);
-    PyObject *step_object = step < 0 ? Py_NewRef(Py_None) : PyLong_FromSsize_t(step);
-    PyObject *error = message == NULL ? NULL : PyObject_CallFunctionObjArgs(
-        SingularStateError, message, point_object, step_object, value, states ? states : Py_None, NULL);
-    if (error != NULL) {
-        PyErr_SetObject(SingularStateError, error);
-        Py_DECREF(error);
-    }
-    PyMem_Free(value_text); PyMem_Free(limit_text); PyMem_Free(before_text);
-    Py_XDECREF(value); Py_XDECREF(where); Py_XDECREF(when);
-    Py_XDECREF(message); Py_XDECREF(point_object); Py_XDECREF(step_object);
-}
-
-/* Threads: a batch is split into chunks of whole tiles, one per thread, when it is large enough;
- * each point is computed the same whatever the split, so results do not depend on the count. */
-#define QG_MAX_THREADS 64
-static int thread_limit = 0;  /* 0: every CPU this process may run on */
-static size_t cpu_count = 1;  /* read when the module loads and when threads() is called */
-
-static void count_cpus(void)
-{
-    cpu_set_t cpus;
-    cpu_count = sched_getaffinity(0, sizeof cpus, &cpus) == 0 ? (size_t)CPU_COUNT(&cpus) : 1;
-}
-
-static size_t thread_count(void)
-{
-    return thread_limit > 0 ? (size_t)thread_limit : cpu_count;
-}
-
-typedef void (*qg_work)(qg_batch *, size_t, size_t);
-typedef struct {
-    qg_work work;
-    qg_batch batch;
-    size_t begin, end;
-} qg_job;
-
-static void *run_job(void *job)
-{
-    qg_job *j = job;
-    j->work(&j->batch, j->begin, j->end);
-    return NULL;
-}
-
-/* A pool of worker threads, started when first needed and kept: starting threads for every
- * call would cost more than a batch of 1e5 points takes. One batch uses the pool at a time; a
- * batch that finds it in use (another Python thread's) runs in its own thread alone. Every field,
- * the in-use mark too, is guarded by pool_mutex, which no thread holds for more than a few
- * instructions (never while computing or waiting for the GIL): so the fork handlers can take it
- * and leave the child a consistent pool. */
-static pthread_mutex_t pool_mutex = PTHREAD_MUTEX_INITIALIZER;
-static pthread_cond_t pool_wake = PTHREAD_COND_INITIALIZER, pool_done = PTHREAD_COND_INITIALIZER;
-static qg_job *pool_jobs;
-static size_t pool_workers, pool_count, pool_remaining;
-static unsigned long pool_generation;
-static int pool_in_use;
-static unsigned long pool_forks;          /* how many forks made this process (counted in the child) */
-static unsigned long main_thread;         /* the thread Python runs signal handlers in */
-
-static void *pool_worker(void *arg)
-{
-    const size_t index = (size_t)(uintptr_t)arg; /* runs job `index` (from 1) of each batch */
-    unsigned long seen = 0;  /* batches before it was started had fewer jobs than `index` */
-    pthread_mutex_lock(&pool_mutex);
-    for (;;) {
-        while (pool_generation == seen) pthread_cond_wait(&pool_wake, &pool_mutex);
-        seen = pool_generation;
-        if (index < pool_count) {
-            qg_job *job = &pool_jobs[index];
-            pthread_mutex_unlock(&pool_mutex);
-            run_job(job);
-            pthread_mutex_lock(&pool_mutex);
-            if (--pool_remaining == 0) pthread_cond_signal(&pool_done);
-        }
-    }
-    return NULL;
-}
-
-/* fork(): the parent's pool is taken for the moment of the fork, so that no field is half
- * written; the child has none of the parent's threads (nor the batches they ran), so its pool
- * starts afresh, with its own workers when it first needs them. */
-static void pool_before_fork(void) { pthread_mutex_lock(&pool_mutex); }
-static void pool_after_fork_in_parent(void) { pthread_mutex_unlock(&pool_mutex); }
-static void pool_after_fork_in_child(void)
-{
-    pthread_mutex_init(&pool_mutex, NULL);
-    pthread_cond_init(&pool_wake, NULL);
-    pthread_cond_init(&pool_done, NULL);
-    pool_jobs = NULL;
-    pool_workers = pool_count = pool_remaining = 0;
-    pool_generation = 0;
-    pool_in_use = 0;
-    ++pool_forks;
-    main_thread = PyThread_get_thread_ident();  /* Python's main thread in the child: the one that forked */
-}
-
-/* Workers block every signal, so that signals go to Python's threads, which handle them. */
-static size_t pool_grow(size_t workers)
-{
-    sigset_t all, mask;
-    sigfillset(&all);
-    pthread_sigmask(SIG_BLOCK, &all, &mask);
-    while (pool_workers < workers) {
-        pthread_t id;
-        if (pthread_create(&id, NULL, pool_worker, (void *)(uintptr_t)(pool_workers + 1)) != 0) break;
-        pthread_detach(id);
-        ++pool_workers;
-    }
-    pthread_sigmask(SIG_SETMASK, &mask, NULL);
-    return pool_workers;
-}
-
-/* The pool for this batch, if no other batch has it; `forks` as the batch took it. */
-static int pool_take(unsigned long *forks)
-{
-    pthread_mutex_lock(&pool_mutex);
-    const int taken = !pool_in_use;
-    pool_in_use = 1;
-    *forks = pool_forks;
-    pthread_mutex_unlock(&pool_mutex);
-    return taken;
-}
-
-/* A batch's watch while its caller, Python's main thread, runs without the GIL: every
- * QG_LOOK_SECONDS the caller takes the GIL for a moment and runs the signal handlers that are
- * due (PyErr_CheckSignals); when one raises (Ctrl-C: KeyboardInterrupt), every thread of the
- * batch stops at its next look (qg_stop), and the call raises it. */
-#define QG_LOOK_SECONDS 0.05
-typedef struct {
-    PyThreadState *state;  /* the caller's, while it runs without the GIL */
-    double next;           /* when the caller looks next, in seconds of CLOCK_MONOTONIC */
-    int stop;              /* a handler raised: stop (read and written atomically) */
-} qg_watch;
-
-static double monotonic_seconds(void)
-{
-    struct timespec now;
-    clock_gettime(CLOCK_MONOTONIC, &now);
-    return (double)now.tv_sec + 1e-9 * (double)now.tv_nsec;
-}
-
-/* The caller's look: the signal handlers, when it is time. */
-static int look_for_signals(void *watch)
-{
-    qg_watch *w = watch;
-    if (__atomic_load_n(&w->stop, __ATOMIC_RELAXED)) return 1;
-    if (monotonic_seconds() < w->next) return 0;
-    PyEval_RestoreThread(w->state);
-    const int raised = PyErr_CheckSignals() < 0;  /* the exception stays pending in the thread state */
-    w->state = PyEval_SaveThread();
-    w->next = monotonic_seconds() + QG_LOOK_SECONDS;
-    if (raised) __atomic_store_n(&w->stop, 1, __ATOMIC_RELAXED);
-    return raised;
-}
-
-/* A worker's look: whether the caller said stop. */
-static int look_for_stop(void *watch)
-{
-    return __atomic_load_n(&((qg_watch *)watch)->stop, __ATOMIC_RELAXED);
-}
-
-enum { QG_DONE, QG_STOPPED, QG_FORKED };
-
-/* Run `work` over [0, n), in threads of at least `grain` points each; merges the first singular
- * point. QG_STOPPED when a signal handler raised, QG_FORKED when a signal handler forked while
- * the pool's workers computed (in the child, which has none of them; the result is incomplete). */
-static int run_parallel(qg_work work, qg_batch *batch, size_t n, size_t grain)
-{
-    qg_watch *watch = batch->watch;
-    batch->singular = SIZE_MAX;
-    size_t threads = n < 2 * grain ? 1 : thread_count();
-    if (threads > QG_MAX_THREADS) threads = QG_MAX_THREADS;
-    if (threads > n / grain) threads = n / grain;
-    unsigned long forks;
-    if (threads <= 1 || !pool_take(&forks)) {
-        work(batch, 0, n);
-        return watch != NULL && look_for_stop(watch) ? QG_STOPPED : QG_DONE;
-    }
-    const size_t workers = pool_grow(threads - 1);
-    if (workers + 1 < threads) threads = workers + 1;
-    const size_t chunk = (n / threads + TILE) / TILE * TILE;
-    qg_job jobs[QG_MAX_THREADS];
-    size_t count = 0;
-    for (size_t begin = 0; begin < n; begin += chunk, ++count) {
-        jobs[count].work = work;
-        jobs[count].batch = *batch;
-        jobs[count].begin = begin;
-        jobs[count].end = begin + chunk < n ? begin + chunk : n;
-        if (count > 0) jobs[count].batch.look = look_for_stop;
-    }
-    pthread_mutex_lock(&pool_mutex);
-    pool_jobs = jobs;
-    pool_count = count;
-    pool_remaining = count - 1;
-    ++pool_generation;
-    pthread_cond_broadcast(&pool_wake);
-    pthread_mutex_unlock(&pool_mutex);
-    run_job(&jobs[0]);
-    pthread_mutex_lock(&pool_mutex);
-    while (pool_remaining > 0 && pool_forks == forks) {
-        if (watch == NULL) {
-            pthread_cond_wait(&pool_done, &pool_mutex);
-            continue;
-        }
-        /* still looking for signals while the workers finish */
-        struct timespec until;
-        clock_gettime(CLOCK_REALTIME, &until);
-        until.tv_nsec += (long)(QG_LOOK_SECONDS * 1e9);
-        if (until.tv_nsec >= 1000000000L) {
-            until.tv_nsec -= 1000000000L;
-            ++until.tv_sec;
-        }
-        pthread_cond_timedwait(&pool_done, &pool_mutex, &until);
-        pthread_mutex_unlock(&pool_mutex);
-        look_for_signals(watch);
-        pthread_mutex_lock(&pool_mutex);
-    }
-    const int forked = pool_forks != forks;
-    if (!forked) pool_in_use = 0;
-    pthread_mutex_unlock(&pool_mutex);
-    if (forked) return QG_FORKED;
-    for (size_t t = 0; t < count; ++t) {
-        if (jobs[t].batch.singular < batch->singular) {
-            batch->singular = jobs[t].batch.singular;
-            batch->margin = jobs[t].batch.margin;
-        }
-    }
-    return watch != NULL && look_for_stop(watch) ? QG_STOPPED : QG_DONE;
-}
-
-/* run_parallel for `function`, the GIL released when `release`, watched for signals when the
- * caller is Python's main thread (the only one Python runs their handlers in); 0 with the
- * exception set when a signal handler raised or forked. */
-static int run_batch(const char *function, qg_work work, qg_batch *batch, size_t n, size_t grain, int release)
-{
-    qg_watch watch = {NULL, 0.0, 0};
-    batch->look = look_for_signals;
-    batch->watch = release && PyThread_get_thread_ident() == main_thread ? &watch : NULL;
-    if (batch->watch != NULL) watch.next = monotonic_seconds() + QG_LOOK_SECONDS;
-    if (release) watch.state = PyEval_SaveThread();
-    const int done = run_parallel(work, batch, n, grain);
-    if (release) PyEval_RestoreThread(watch.state);
-    if (done == QG_FORKED) {
-        PyErr_Format(PyExc_RuntimeError, "%s: a signal handler forked the process during this call; the child "
-                     "lacks the threads that computed part of it", function);
-    }
-    return done == QG_DONE;
-}
-
-PyDoc_STRVAR(doc_threads, "threads(n=None)\n--\n\nSet how many threads a large batch may use (0: every CPU); returns the number in effect.");
-
-static PyObject *py_threads(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    if (!check_count("threads", "(n=None)", nargs, 0, 1)) return NULL;
-    count_cpus();
-    if (nargs == 1 && args[0] != Py_None) {
-        const long n = PyLong_AsLong(args[0]);
-        if (n == -1 && PyErr_Occurred()) return NULL;
-        if (n < 0 || n > QG_MAX_THREADS) {
-            PyErr_Format(PyExc_ValueError, "threads: n must be in [0, %d], got %ld", QG_MAX_THREADS, n);
-            return NULL;
-        }
-        thread_limit = (int)n;
-    }
-    return PyLong_FromSize_t(thread_count());
-}
-
-/* The result array: a new one, or the caller's `out` if it is exactly what the result would be
- * (float64, C-contiguous, aligned, writable, of the result's shape). */
-static PyArrayObject *take_out(const char *function, PyObject *given, npy_intp n, int rank, const npy_intp *tail)
-{
-    if (given == NULL || given == Py_None) return new_output(function, n, rank, tail);
-    npy_intp shape[4];
-    int ndim = 0;
-    if (n >= 0) shape[ndim++] = n;
-    for (int i = 0; i < rank; ++i) shape[ndim++] = tail[i];
-    PyObject *expected = PyArray_IntTupleFromIntp(ndim, shape);
-    if (!PyArray_Check(given)) {
-        PyErr_Format(PyExc_TypeError, "out: expected a float64 array of shape %R, got %.100s", expected,
-                     Py_TYPE(given)->tp_name);
-        Py_XDECREF(expected);
-        return NULL;
-    }
-    PyArrayObject *out = (PyArrayObject *)given;
-    int same = PyArray_TYPE(out) == NPY_DOUBLE && PyArray_ISNOTSWAPPED(out) && PyArray_NDIM(out) == ndim && PyArray_ISCARRAY(out);
-    for (int i = 0; same && i < ndim; ++i) same = PyArray_DIMS(out)[i] == shape[i];
-    if (!same) {
-        PyObject *got = PyObject_GetAttrString(given, "shape");
-        PyErr_Format(PyExc_ValueError, "out: expected a writable C-contiguous float64 array of shape %R, got %R %R",
-                     expected, (PyObject *)PyArray_DESCR(out), got);
-        Py_XDECREF(got);
-        Py_XDECREF(expected);
-        return NULL;
-    }
-    Py_XDECREF(expected);
-    Py_INCREF(out);
-    return out;
-}
-
-/* One result of a kernel: which of its functions (the batch's out[slot]) and its shape per point. */
-typedef struct {
-    int slot, rank;
-    npy_intp tail[2];
-} qg_result;
-
-/* The caller's `out` for result r of `count`: `given` itself for one result, an item of the
- * tuple `given` for two; NULL (a new array) when `given` is None or absent. */
-static int out_item(PyObject *given, int count, int r, PyObject **item)
-{
-    *item = given;
-    if (count == 1 || given == NULL || given == Py_None) return 1;
-    if (!PyTuple_Check(given) || PyTuple_GET_SIZE(given) != count) {
-        if (PyTuple_Check(given)) {
-            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got a tuple of %zd", count,
-                         PyTuple_GET_SIZE(given));
-        } else {
-            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got %.100s", count,
-                         Py_TYPE(given)->tp_name);
-        }
-        return 0;
-    }
-    *item = PyTuple_GET_ITEM(given, r);
-    return 1;
-}
-
-/* Whether two C-contiguous arrays share memory: a few pointer comparisons. */
-static int overlap(PyArrayObject *a, PyArrayObject *b)
-{
-    const uintptr_t a0 = (uintptr_t)PyArray_DATA(a), b0 = (uintptr_t)PyArray_DATA(b);
-    return a0 < b0 + (uintptr_t)PyArray_NBYTES(b) && b0 < a0 + (uintptr_t)PyArray_NBYTES(a);
-}
-
-/* Whether the caller's `out` shares memory with an input (of `count`, for a batch of n) in a way
- * the kernels would not compute as into a fresh array. Exactly the input (the same memory, the
- * same points: step(x, ..., out=x)) they compute in place, each tile of points read before its
- * own results are written; any other overlap is computed into a new array, then copied to out. */
-static int out_needs_a_copy(PyArrayObject *out, const argument *in, int count, npy_intp n)
-{
-    for (int i = 0; i < count; ++i) {
-        if (!overlap(out, in[i].array)) continue;
-        const int same = PyArray_DATA(out) == PyArray_DATA(in[i].array)
-                         && PyArray_NBYTES(out) == PyArray_NBYTES(in[i].array) && in[i].n == n;
-        if (!same) return 1;
-    }
-    return 0;
-}
-
-/* The results computed in new arrays `out` (see out_needs_a_copy) into the caller's, in order. */
-static void copy_results(PyArrayObject **out, PyArrayObject **callers, int count)
-{
-    for (int r = 0; r < count; ++r) {
-        if (callers[r] == NULL) continue;
-        memcpy(PyArray_DATA(callers[r]), PyArray_DATA(out[r]), (size_t)PyArray_NBYTES(out[r]));
-        Py_SETREF(out[r], callers[r]);
-        callers[r] = NULL;
-    }
-}
-
-/* f, A, B, their nonzeros and linearize: (x, u, p[, min_regularity[, out]]) through a tile
- * kernel, in threads; `count` results (a tuple of them when 2). */
-static PyObject *call_kernel(const char *name, const char *signature, qg_work work, size_t grain,
-                             PyObject *const *args, Py_ssize_t nargs, int count, const qg_result *results, int dense)
-{
-    argument in[3] = {
-        {"x", 12, NULL, -1},
-        {"u", 4, NULL, -1},
-        {"p", 8, NULL, -1},
-    };
-    PyArrayObject *out[2] = {NULL, NULL}, *callers[2] = {NULL, NULL};
-    PyObject *returned = NULL;
-    npy_intp n;
-    double min_regularity = 0.0;
-    if (!check_count(name, signature, nargs, 3, 5)) return NULL;
-    for (int i = 0; i < 3; ++i) {
-        if (!take(&in[i], args[i], 1)) goto done;
-    }
-    if (!batch_size(in, 3, &n)) goto done;
-    if ((nargs > 3 && !take_min_regularity(args[3], &min_regularity)) || !valid_parameters(&in[2])) goto done;
-    for (int r = 0; r < count; ++r) {
-        PyObject *given;
-        if (!out_item(nargs > 4 ? args[4] : NULL, count, r, &given)) goto done;
-        out[r] = take_out(name, given, n, results[r].rank, results[r].tail);
-        if (out[r] == NULL) goto done;
-    }
-    /* two results in one array: computed apart, then copied in order, as if each were assigned */
-    const int outs_overlap = count == 2 && nargs > 4 && args[4] != Py_None && overlap(out[0], out[1]);
-    for (int r = 0; r < count; ++r) {
-        if (nargs > 4 && args[4] != Py_None && (outs_overlap || out_needs_a_copy(out[r], in, 3, n))) {
-            callers[r] = out[r];
-            out[r] = new_output(name, n, results[r].rank, results[r].tail);
-            if (out[r] == NULL) goto done;
-        }
-    }
-    {
-        qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
-                          stride(&in[1], 4), stride(&in[2], 8), 0, 0.0,
-                          min_regularity, {NULL, NULL}, NULL, dense, SIZE_MAX, 0.0, NULL, NULL};
-        for (int r = 0; r < count; ++r) batch.out[results[r].slot] = (double *)PyArray_DATA(out[r]);
-        if (!run_batch(name, work, &batch, n < 0 ? 1 : (size_t)n, grain, n >= QG_KEEP_GIL_BELOW)) goto done;
-        if (batch.singular != SIZE_MAX) {
-            raise_singular(name, in[0].n < 0 ? -1 : (npy_intp)batch.singular, -1, batch.margin, min_regularity, 0, 0.0, NULL);
-            goto done;
-        }
-    }
-    copy_results(out, callers, count);
-    returned = count == 1 ? (PyObject *)out[0] : PyTuple_Pack(2, (PyObject *)out[0], (PyObject *)out[1]);
-    if (count == 1) out[0] = NULL;
-done:
-    for (int r = 0; r < 2; ++r) {
-        Py_XDECREF(out[r]);
-        Py_XDECREF(callers[r]);
-    }
-    release(in, 3);
-    return returned;
-}
-
-/* The functions of the tile kernels: f, A and B, A's and B's nonzeros, and both at once. */
-
+static const qg_function function_f = {
+    .name = "f", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 3, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 1, .results = {{0, 1, {12}}},
+    .work = qg_f_work, .grain = 16384, .dense = 0,
+};
 PyDoc_STRVAR(doc_f, "f(x, u, p, min_regularity=0, out=None)\n--\n\nstate derivative ẋ = f(x, u, p), notes 1.4. Returns xdot, shape (12,) per point.");
+ENTRY_POINT(f)
 
-static PyObject *py_f(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    static const qg_result results[] = {
-        {0, 1, {12}},
-    };
-    return call_kernel("f", "(x, u, p, min_regularity=0, out=None)", qg_f_work, 16384, args,
-                       nargs, 1, results, 0);
-}
-
+static const qg_function function_A = {
+    .name = "A", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 3, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 1, .results = {{0, 2, {12, 12}}},
+    .work = qg_AB_work, .grain = 4096, .dense = 1,
+};
 PyDoc_STRVAR(doc_A, "A(x, u, p, min_regularity=0, out=None)\n--\n\nA = ∂f/∂x at (x, u, p), notes 1.5. Returns A, shape (12, 12) per point.");
+ENTRY_POINT(A)
 
-static PyObject *py_A(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    static const qg_result results[] = {
-        {0, 2, {12, 12}},
-    };
-    return call_kernel("A", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 4096, args,
-                       nargs, 1, results, 1);
-}
-
-PyDoc_STRVAR(doc_A_nonzeros, "A_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe 29 entries of A that are not identically zero, in the order of A_sparsity. Shape (29,) per point.");
-
-static PyObject *py_A_nonzeros(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    static const qg_result results[] = {
-        {0, 1, {29}},
-    };
-    return call_kernel("A_nonzeros", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 8192, args,
-                       nargs, 1, results, 0);
-}
-
+static const qg_function function_B = {
+    .name = "B", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 3, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 1, .results = {{1, 2, {12, 4}}},
+    .work = qg_AB_work, .grain = 4096, .dense = 1,
+};
 PyDoc_STRVAR(doc_B, "B(x, u, p, min_regularity=0, out=None)\n--\n\nB = ∂f/∂u at (x, u, p), notes 1.5. Returns B, shape (12, 4) per point.");
+ENTRY_POINT(B)
 
-static PyObject *py_B(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    static const qg_result results[] = {
-        {1, 2, {12, 4}},
-    };
-    return call_kernel("B", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 4096, args,
-                       nargs, 1, results, 1);
-}
-
-PyDoc_STRVAR(doc_B_nonzeros, "B_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe 6 entries of B that are not identically zero, in the order of B_sparsity. Shape (6,) per point.");
-
-static PyObject *py_B_nonzeros(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    static const qg_result results[] = {
-        {1, 1, {6}},
-    };
-    return call_kernel("B_nonzeros", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 8192, args,
-                       nargs, 1, results, 0);
-}
-
-PyDoc_STRVAR(doc_linearize, "linearize(x, u, p, min_regularity=0, out=None)\n--\n\nA and B in one pass. Returns a tuple of them, shapes (12, 12) and (12, 4) per point.");
-
-static PyObject *py_linearize(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    static const qg_result results[] = {
-        {0, 2, {12, 12}},
-        {1, 2, {12, 4}},
-    };
-    return call_kernel("linearize", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 4096, args,
-                       nargs, 2, results, 1);
-}
-
-PyDoc_STRVAR(doc_linearize_nonzeros, "linearize_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe nonzero entries of A and B in one pass, in the order of their sparsity. Returns a tuple of them, shapes (29,) and (6,) per point.");
-
-static PyObject *py_linearize_nonzeros(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    static const qg_result results[] = {
-        {0, 1, {29}},
-        {1, 1, {6}},
-    };
-    return call_kernel("linearize_nonzeros", "(x, u, p, min_regularity=0, out=None)", qg_AB_work, 8192, args,
-                       nargs, 2, results, 0);
-}
-
+static const qg_function function_inputs_from_rotor_speeds = {
+    .name = "inputs_from_rotor_speeds", .signature = "(sigma, p)", .method = QG_LIBRARY,
+    .input_count = 2, .inputs = {{"sigma", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {4}}},
+    .library = library_inputs_from_rotor_speeds,
+};
 PyDoc_STRVAR(doc_inputs_from_rotor_speeds, "inputs_from_rotor_speeds(sigma, p)\n--\n\nu = W σ², notes 1.3. Returns u, shape (4,) per point.");
+ENTRY_POINT(inputs_from_rotor_speeds)
 
-static PyObject *py_inputs_from_rotor_speeds(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    argument in[2] = {
-        {"sigma", 4, NULL, -1},
-        {"p", 8, NULL, -1},
-    };
-    static const npy_intp tail[] = {4};
-    PyArrayObject *out = NULL;
-    npy_intp n;
-    if (!check_count("inputs_from_rotor_speeds", "(sigma, p)", nargs, 2, 2)) return NULL;
-    for (int i = 0; i < 2; ++i) {
-        if (!take(&in[i], args[i], 1)) goto done;
-    }
-    if (!batch_size(in, 2, &n)) goto done;
-    if (!valid_parameters(&in[1])) goto done;
-    out = new_output("inputs_from_rotor_speeds", n, 1, tail);
-    if (out == NULL) goto done;
-    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
-    quadrotor_inputs_from_rotor_speeds_batch(n < 0 ? 1 : (size_t)n,
-        data(&in[0]), stride(&in[0], 4),
-        data(&in[1]), stride(&in[1], 8),
-        (double *)PyArray_DATA(out));
-    if (state != NULL) PyEval_RestoreThread(state);
-done:
-    release(in, 2);
-    return (PyObject *)out;
-}
-
+static const qg_function function_rotor_speed_squares_from_inputs = {
+    .name = "rotor_speed_squares_from_inputs", .signature = "(u, p)", .method = QG_LIBRARY,
+    .input_count = 2, .inputs = {{"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {4}}},
+    .library = library_rotor_speed_squares_from_inputs,
+};
 PyDoc_STRVAR(doc_rotor_speed_squares_from_inputs, "rotor_speed_squares_from_inputs(u, p)\n--\n\nσ² = W⁻¹ u, notes 1.3. Returns sigma_squared, shape (4,) per point.");
+ENTRY_POINT(rotor_speed_squares_from_inputs)
 
-static PyObject *py_rotor_speed_squares_from_inputs(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    argument in[2] = {
-        {"u", 4, NULL, -1},
-        {"p", 8, NULL, -1},
-    };
-    static const npy_intp tail[] = {4};
-    PyArrayObject *out = NULL;
-    npy_intp n;
-    if (!check_count("rotor_speed_squares_from_inputs", "(u, p)", nargs, 2, 2)) return NULL;
-    for (int i = 0; i < 2; ++i) {
-        if (!take(&in[i], args[i], 1)) goto done;
-    }
-    if (!batch_size(in, 2, &n)) goto done;
-    if (!valid_parameters(&in[1])) goto done;
-    out = new_output("rotor_speed_squares_from_inputs", n, 1, tail);
-    if (out == NULL) goto done;
-    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
-    quadrotor_rotor_speed_squares_from_inputs_batch(n < 0 ? 1 : (size_t)n,
-        data(&in[0]), stride(&in[0], 4),
-        data(&in[1]), stride(&in[1], 8),
-        (double *)PyArray_DATA(out));
-    if (state != NULL) PyEval_RestoreThread(state);
-done:
-    release(in, 2);
-    return (PyObject *)out;
-}
-
+static const qg_function function_rotor_speeds_from_inputs = {
+    .name = "rotor_speeds_from_inputs", .signature = "(u, p)", .method = QG_LIBRARY,
+    .input_count = 2, .inputs = {{"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {4}}},
+    .library = library_rotor_speeds_from_inputs,
+};
 PyDoc_STRVAR(doc_rotor_speeds_from_inputs, "rotor_speeds_from_inputs(u, p)\n--\n\nσ = √(W⁻¹ u), notes 1.3. Returns sigma, shape (4,) per point.");
+ENTRY_POINT(rotor_speeds_from_inputs)
 
-static PyObject *py_rotor_speeds_from_inputs(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    argument in[2] = {
-        {"u", 4, NULL, -1},
-        {"p", 8, NULL, -1},
-    };
-    static const npy_intp tail[] = {4};
-    PyArrayObject *out = NULL;
-    npy_intp n;
-    if (!check_count("rotor_speeds_from_inputs", "(u, p)", nargs, 2, 2)) return NULL;
-    for (int i = 0; i < 2; ++i) {
-        if (!take(&in[i], args[i], 1)) goto done;
-    }
-    if (!batch_size(in, 2, &n)) goto done;
-    if (!valid_parameters(&in[1])) goto done;
-    out = new_output("rotor_speeds_from_inputs", n, 1, tail);
-    if (out == NULL) goto done;
-    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
-    (void)quadrotor_rotor_speeds_from_inputs_batch(n < 0 ? 1 : (size_t)n,
-        data(&in[0]), stride(&in[0], 4),
-        data(&in[1]), stride(&in[1], 8),
-        (double *)PyArray_DATA(out));
-    if (state != NULL) PyEval_RestoreThread(state);
-done:
-    release(in, 2);
-    return (PyObject *)out;
-}
-
+static const qg_function function_hover_input = {
+    .name = "hover_input", .signature = "(p)", .method = QG_LIBRARY,
+    .input_count = 1, .inputs = {{"p", QG_PARAMETERS, 8}},
+    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {4}}},
+    .library = library_hover_input,
+};
 PyDoc_STRVAR(doc_hover_input, "hover_input(p)\n--\n\nu* holding hover, notes 1.5. Returns u, shape (4,) per point.");
+ENTRY_POINT(hover_input)
 
-static PyObject *py_hover_input(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    argument in[1] = {
-        {"p", 8, NULL, -1},
-    };
-    static const npy_intp tail[] = {4};
-    PyArrayObject *out = NULL;
-    npy_intp n;
-    if (!check_count("hover_input", "(p)", nargs, 1, 1)) return NULL;
-    for (int i = 0; i < 1; ++i) {
-        if (!take(&in[i], args[i], 1)) goto done;
-    }
-    if (!batch_size(in, 1, &n)) goto done;
-    if (!valid_parameters(&in[0])) goto done;
-    out = new_output("hover_input", n, 1, tail);
-    if (out == NULL) goto done;
-    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
-    quadrotor_hover_input_batch(n < 0 ? 1 : (size_t)n,
-        data(&in[0]), stride(&in[0], 8),
-        (double *)PyArray_DATA(out));
-    if (state != NULL) PyEval_RestoreThread(state);
-done:
-    release(in, 1);
-    return (PyObject *)out;
-}
-
+static const qg_function function_regularity = {
+    .name = "regularity", .signature = "(x)", .method = QG_LIBRARY,
+    .input_count = 1, .inputs = {{"x", QG_POINTS, 12}},
+    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {1}}},
+    .library = library_regularity,
+};
 PyDoc_STRVAR(doc_regularity, "regularity(x)\n--\n\ncos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4. Returns cos_theta2, shape (1,) per point.");
+ENTRY_POINT(regularity)
 
-static PyObject *py_regularity(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    argument in[1] = {
-        {"x", 12, NULL, -1},
-    };
-    static const npy_intp tail[] = {1};
-    PyArrayObject *out = NULL;
-    npy_intp n;
-    if (!check_count("regularity", "(x)", nargs, 1, 1)) return NULL;
-    for (int i = 0; i < 1; ++i) {
-        if (!take(&in[i], args[i], 1)) goto done;
-    }
-    if (!batch_size(in, 1, &n)) goto done;
-    out = new_output("regularity", n, 1, tail);
-    if (out == NULL) goto done;
-    PyThreadState *state = n >= QG_KEEP_GIL_BELOW ? PyEval_SaveThread() : NULL;
-    quadrotor_regularity_batch(n < 0 ? 1 : (size_t)n,
-        data(&in[0]), stride(&in[0], 12),
-        (double *)PyArray_DATA(out));
-    if (state != NULL) PyEval_RestoreThread(state);
-done:
-    release(in, 1);
-    return (PyObject *)out;
-}
+static const qg_function function_A_nonzeros = {
+    .name = "A_nonzeros", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 3, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 1, .results = {{0, 1, {29}}},
+    .work = qg_AB_work, .grain = 8192, .dense = 0,
+};
+PyDoc_STRVAR(doc_A_nonzeros, "A_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe 29 entries of A that are not identically zero, in the order of A_sparsity. Shape (29,) per point.");
+ENTRY_POINT(A_nonzeros)
 
+static const qg_function function_B_nonzeros = {
+    .name = "B_nonzeros", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 3, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 1, .results = {{1, 1, {6}}},
+    .work = qg_AB_work, .grain = 8192, .dense = 0,
+};
+PyDoc_STRVAR(doc_B_nonzeros, "B_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe 6 entries of B that are not identically zero, in the order of B_sparsity. Shape (6,) per point.");
+ENTRY_POINT(B_nonzeros)
+
+static const qg_function function_linearize = {
+    .name = "linearize", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 3, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 2, .results = {{0, 2, {12, 12}}, {1, 2, {12, 4}}},
+    .work = qg_AB_work, .grain = 4096, .dense = 1,
+};
+PyDoc_STRVAR(doc_linearize, "linearize(x, u, p, min_regularity=0, out=None)\n--\n\nA and B in one pass. Returns a tuple of them, shapes (12, 12) and (12, 4) per point.");
+ENTRY_POINT(linearize)
+
+static const qg_function function_linearize_nonzeros = {
+    .name = "linearize_nonzeros", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 3, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 2, .results = {{0, 1, {29}}, {1, 1, {6}}},
+    .work = qg_AB_work, .grain = 8192, .dense = 0,
+};
+PyDoc_STRVAR(doc_linearize_nonzeros, "linearize_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe nonzero entries of A and B in one pass, in the order of their sparsity. Returns a tuple of them, shapes (29,) and (6,) per point.");
+ENTRY_POINT(linearize_nonzeros)
+
+static const qg_function function_step = {
+    .name = "step", .signature = "(x, u, dt, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 4, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"dt", QG_DT, 0}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 1, .results = {{0, 1, {12}}},
+    .work = qg_step_work, .grain = 4096, .dense = 0,
+};
 PyDoc_STRVAR(doc_step, "step(x, u, dt, p, min_regularity=0, out=None)\n--\n\nOne RK4 step of size dt with u held constant. Returns the next state, shape (12,) per point.");
+ENTRY_POINT(step)
 
-static PyObject *py_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    argument in[3] = {
-        {"x", 12, NULL, -1},
-        {"u", 4, NULL, -1},
-        {"p", 8, NULL, -1},
-    };
-    static const npy_intp tail[] = {12};
-    PyArrayObject *out = NULL, *caller = NULL;
-    npy_intp n;
-    double dt, min_regularity = 0.0;
-    if (!check_count("step", "(x, u, dt, p, min_regularity=0, out=None)", nargs, 4, 6)) return NULL;
-    if (!take(&in[0], args[0], 1) || !take(&in[1], args[1], 1) || !take_dt(args[2], &dt)
-        || !take(&in[2], args[3], 1) || !batch_size(in, 3, &n)) goto done;
-    if ((nargs > 4 && !take_min_regularity(args[4], &min_regularity)) || !valid_parameters(&in[2])) goto done;
-    out = take_out("step", nargs > 5 ? args[5] : NULL, n, 1, tail);
-    if (out == NULL) goto done;
-    if (nargs > 5 && args[5] != Py_None && out_needs_a_copy(out, in, 3, n)) {
-        caller = out;
-        out = new_output("step", n, 1, tail);
-        if (out == NULL) goto done;
-    }
-    {
-        qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
-                          stride(&in[1], 4), stride(&in[2], 8), 0, dt,
-                          min_regularity, {(double *)PyArray_DATA(out), NULL}, NULL, 0, SIZE_MAX, 0.0, NULL, NULL};
-        if (!run_batch("step", qg_step_work, &batch, n < 0 ? 1 : (size_t)n, 4096, n >= QG_KEEP_GIL_BELOW)) {
-            Py_CLEAR(out);
-            goto done;
-        }
-        if (batch.singular != SIZE_MAX) {
-            raise_singular("step", in[0].n < 0 ? -1 : (npy_intp)batch.singular, -1, batch.margin, min_regularity, 0, 0.0, NULL);
-            Py_CLEAR(out);
-            goto done;
-        }
-    }
-    copy_results(&out, &caller, 1);
-done:
-    Py_XDECREF(caller);
-    release(in, 3);
-    return (PyObject *)out;
-}
-
+static const qg_function function_rollout = {
+    .name = "rollout", .signature = "(x0, U, dt, p, min_regularity=0)", .method = QG_ROLLOUT,
+    .input_count = 4, .inputs = {{"x0", QG_POINTS, 12}, {"U", QG_SCHEDULE, 4}, {"dt", QG_DT, 0}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 0, .result_count = 1, .results = {{0, 2, {0, 12}}},
+    .work = qg_rollout_work, .grain = 4096, .dense = 0,
+};
 PyDoc_STRVAR(doc_rollout, "rollout(x0, U, dt, p, min_regularity=0)\n--\n\nRK4 steps from x0 under the inputs U, (T, 4) or (N, T, 4). Returns the states, (T + 1, 12) or (N, T + 1, 12), starting with x0.");
-
-static PyObject *py_rollout(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    argument in[3] = {
-        {"x0", 12, NULL, -1},
-        {"U", 4, NULL, -1},
-        {"p", 8, NULL, -1},
-    };
-    PyArrayObject *out = NULL;
-    size_t *regular_states = NULL;
-    npy_intp n;
-    double dt, min_regularity = 0.0;
-    if (!check_count("rollout", "(x0, U, dt, p, min_regularity=0)", nargs, 4, 5)) return NULL;
-    if (!take(&in[0], args[0], 1) || !take(&in[1], args[1], 2) || !take_dt(args[2], &dt)
-        || !take(&in[2], args[3], 1) || !batch_size(in, 3, &n)) goto done;
-    if ((nargs > 4 && !take_min_regularity(args[4], &min_regularity)) || !valid_parameters(&in[2])) goto done;
-    {
-        const int ndim = PyArray_NDIM(in[1].array);
-        const npy_intp steps = PyArray_DIMS(in[1].array)[ndim - 2];
-        const npy_intp tail[] = {steps + 1, 12};
-        const size_t vehicles = n < 0 ? 1 : (size_t)n;
-        out = new_output("rollout", n, 2, tail);
-        regular_states = PyMem_Malloc(sizeof(size_t) * (vehicles + 1));
-        if (out == NULL || regular_states == NULL) {
-            if (regular_states == NULL) PyErr_NoMemory();
-            Py_CLEAR(out);
-            goto done;
-        }
-        qg_batch batch = {data(&in[0]), data(&in[1]), data(&in[2]), stride(&in[0], 12),
-                          stride(&in[1], (size_t)steps * 4), stride(&in[2], 8),
-                          (size_t)steps, dt, min_regularity, {(double *)PyArray_DATA(out), NULL}, regular_states, 0, SIZE_MAX, 0.0,
-                          NULL, NULL};
-        if (!run_batch("rollout", qg_rollout_work, &batch, vehicles, steps > 0 ? 4096 / (size_t)steps + TILE : 4096,
-                       (size_t)vehicles * (size_t)steps >= QG_KEEP_GIL_BELOW)) {
-            Py_CLEAR(out);
-            goto done;
-        }
-        for (size_t i = 0; i < vehicles; ++i) {
-            const size_t k = regular_states[i];
-            if (k > (size_t)steps) continue;
-            const double *path = (const double *)PyArray_DATA(out) + i * (size_t)(steps + 1) * 12;
-            double margin[1], previous[1] = {0};
-            quadrotor_regularity(path + k * 12, margin);
-            if (k > 0) quadrotor_regularity(path + (k - 1) * 12, previous);
-            int j = 0;
-            while (j < 1 - 1 && fabs(margin[j]) >= min_regularity && !(k > 0 && margin[j] * previous[j] < 0.0)) ++j;
-            const int crossed = fabs(margin[j]) >= min_regularity;
-            raise_singular("rollout", n < 0 ? -1 : (npy_intp)i, (npy_intp)k, margin[j], min_regularity, crossed,
-                           previous[j], (PyObject *)out);
-            Py_CLEAR(out);
-            break;
-        }
-    }
-done:
-    PyMem_Free(regular_states);
-    release(in, 3);
-    return (PyObject *)out;
-}
+ENTRY_POINT(rollout)
 
 static PyMethodDef methods[] = {
     {"f", (PyCFunction)(void (*)(void))py_f, METH_FASTCALL, doc_f},
@@ -1087,7 +212,6 @@ static PyMethodDef methods[] = {
     {"B_nonzeros", (PyCFunction)(void (*)(void))py_B_nonzeros, METH_FASTCALL, doc_B_nonzeros},
     {"linearize", (PyCFunction)(void (*)(void))py_linearize, METH_FASTCALL, doc_linearize},
     {"linearize_nonzeros", (PyCFunction)(void (*)(void))py_linearize_nonzeros, METH_FASTCALL, doc_linearize_nonzeros},
-    {"threads", (PyCFunction)(void (*)(void))py_threads, METH_FASTCALL, doc_threads},
     {"step", (PyCFunction)(void (*)(void))py_step, METH_FASTCALL, doc_step},
     {"rollout", (PyCFunction)(void (*)(void))py_rollout, METH_FASTCALL, doc_rollout},
     {NULL, NULL, 0, NULL},
@@ -1100,33 +224,5 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit__ext(void)
 {
-    import_array();
-    count_cpus();
-    static int registered = 0;  /* a second prepare handler would wait for the lock the first took */
-    if (!registered) {
-        if (pthread_atfork(pool_before_fork, pool_after_fork_in_parent, pool_after_fork_in_child) != 0) return PyErr_NoMemory();
-        registered = 1;
-    }
-    PyObject *threading = PyImport_ImportModule("threading");
-    PyObject *main = threading == NULL ? NULL : PyObject_CallMethod(threading, "main_thread", NULL);
-    PyObject *ident = main == NULL ? NULL : PyObject_GetAttrString(main, "ident");
-    Py_XDECREF(threading);
-    Py_XDECREF(main);
-    if (ident == NULL) return NULL;
-    main_thread = PyLong_AsUnsignedLong(ident);
-    Py_DECREF(ident);
-    if (PyErr_Occurred()) return NULL;
-    PyObject *errors = PyImport_ImportModule("quadgen.errors");
-    if (errors == NULL) return NULL;
-    ParamsError = PyObject_GetAttrString(errors, "ParamsError");
-    SingularStateError = PyObject_GetAttrString(errors, "SingularStateError");
-    Py_DECREF(errors);
-    if (ParamsError == NULL || SingularStateError == NULL) return NULL;
-    PyObject *m = PyModule_Create(&module);
-    if (m == NULL) return NULL;
-    if (PyModule_AddStringConstant(m, "model", "quadrotor") < 0) {
-        Py_DECREF(m);
-        return NULL;
-    }
-    return m;
+    return qg_module_create(&module, &model);
 }

@@ -1,7 +1,7 @@
 /* Reads doubles from standard input and prints qg_sincos of each (sin, cos), %.17g. */
 #include <stdio.h>
 
-#include "kernels.h"
+#include "tiles.h"
 
 int main(void)
 {

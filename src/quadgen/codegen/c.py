@@ -37,6 +37,9 @@ def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
         "regularity": by_name.get(model.regularity),
         "groups": {g: [(v.name, v.unit, v.description) for v in vs] for g, vs in model.groups.items()},
         "parameter_rules": [(i, v.name, v.unit, v.admits) for i, v in enumerate(model.groups["p"])],
+        # The shortest text that reads back as the same float64, which C reads as a double too.
+        "min_regularity": repr(float(model.min_regularity)),
+        "rounding": repr(float(model.rounding)),
     }
 
 

@@ -1,10 +1,14 @@
 """The Python extension target: a C module over the C library, compiled as `quadgen._ext`.
 
-Two files: `module.c`, the argument conversion, broadcasting, checks and GIL release around the
-library, and `kernels.h`, the batched kernels the speed lives in. A kernel works on tiles of
-TILE points transposed to structure-of-arrays, so that the compiler vectorizes across points;
-each angle's sine and cosine come from one branch-free `qg_sincos` that vectorizes too; the
-kernels are compiled for several instruction sets and picked at run time (GCC's target_clones).
+Two generated files, what differs per model: `module.c`, a descriptor of the model and of each
+function of the module (its arguments, results, and the library function or kernel that computes
+it), and `kernels.h`, the batched kernels the speed lives in. What is the same for every model is
+ordinary C in src/quadgen/ext/ (setup.py's EXTENSION_SOURCES): one entry point that takes the
+arguments and runs any descriptor, the thread pool, and the kernels' building blocks. A kernel
+works on tiles of TILE points transposed to structure-of-arrays, so that the compiler vectorizes
+across points; each angle's sine and cosine come from one branch-free `qg_sincos` that vectorizes
+too; the kernels are compiled for several instruction sets and picked at run time (GCC's
+target_clones).
 """
 
 from __future__ import annotations
@@ -114,7 +118,7 @@ def kernel_parts(model: Model, kernel: dict, parts: tuple[str, ...]) -> list[dic
 def kernel_functions(model: Model, kernels: dict) -> list[dict]:
     """The module's functions that run a tile kernel: each function of a kernel, dense, and for a
     matrix its nonzeros too; and, under its ALL_AT_ONCE name, all of a kernel's functions at
-    once, dense and as nonzeros."""
+    once, dense and as nonzeros. Each is a descriptor as `descriptors` completes it."""
     entries = []
     for name, kernel in kernels.items():
         if "parts" not in kernel:
@@ -150,6 +154,53 @@ def kernel_functions(model: Model, kernels: dict) -> list[dict]:
     return entries
 
 
+def _shape(tail) -> str:
+    return str(tuple(tail))
+
+
+def descriptors(model: Model, shared: dict, kernels: dict) -> list[dict]:
+    """Every function of the module as the entry point's descriptor (src/quadgen/ext/functions.h),
+    in the order of the module: the model's functions (through their kernel if they have one, else
+    the C library's), the kernels' other functions, then step and rollout. Inputs are (name, kind,
+    width); a guarded function takes min_regularity after them, one that takes out= that last."""
+    widths = {group: len(variables) for group, variables in shared["groups"].items()}
+    nx, nu, np_ = shared["f"]["size"], widths["u"], widths["p"]
+    kernel = {e["name"]: e for e in kernel_functions(model, kernels)}
+    state = [("x", "QG_POINTS", nx), ("u", "QG_POINTS", nu), ("p", "QG_PARAMETERS", np_)]
+    entries = []
+    for fn in shared["functions"]:
+        if fn["name"] in kernel:
+            continue
+        tail = (fn["rows"],) if fn["cols"] == 1 else (fn["rows"], fn["cols"])
+        entries.append({
+            "name": fn["name"], "method": "QG_LIBRARY", "guarded": False, "takes_out": False,
+            "inputs": [(a["name"], "QG_PARAMETERS" if a["name"] == "p" else "QG_POINTS", a["width"]) for a in fn["args"]],
+            "results": [{"slot": 0, "tail": tail}], "domain": bool(fn["domain"]),
+            "doc": f"{fn['doc']}. Returns {fn['output']}, shape {_shape(tail)} per point.",
+        })
+    for e in kernel.values():
+        entries.append({**e, "method": "QG_KERNEL", "guarded": True, "takes_out": True, "inputs": state})
+    entries.append({
+        "name": "step", "method": "QG_KERNEL", "kernel": "step", "guarded": True, "takes_out": True, "dense": False,
+        "inputs": [state[0], state[1], ("dt", "QG_DT", 0), state[2]], "grain": 4096,
+        "results": [{"slot": 0, "tail": (nx,)}],
+        "doc": f"One RK4 step of size dt with u held constant. Returns the next state, shape {_shape((nx,))} per point.",
+    })
+    entries.append({
+        "name": "rollout", "method": "QG_ROLLOUT", "kernel": "rollout", "guarded": True, "takes_out": False,
+        "dense": False, "inputs": [("x0", "QG_POINTS", nx), ("U", "QG_SCHEDULE", nu), ("dt", "QG_DT", 0), state[2]],
+        "grain": 4096, "results": [{"slot": 0, "tail": (0, nx)}],
+        "doc": f"RK4 steps from x0 under the inputs U, (T, {nu}) or (N, T, {nu}). Returns the states, "
+               f"(T + 1, {nx}) or (N, T + 1, {nx}), starting with x0.",
+    })
+    order = [*(fn["name"] for fn in shared["functions"]), *kernel, "step", "rollout"]
+    entries.sort(key=lambda e: order.index(e["name"]))
+    for e in entries:
+        optional = (", min_regularity=0" if e["guarded"] else "") + (", out=None" if e["takes_out"] else "")
+        e["signature"] = f"({', '.join(name for name, _, _ in e['inputs'])}{optional})"
+    return entries
+
+
 def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
     shared = context(model, CPrinter(), code)
     kernels = {}
@@ -161,10 +212,9 @@ def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
         kernels[name] = kernel
     if model.regularity:
         kernels[model.regularity] = kernel_context(code[model.regularity])
-    entries = kernel_functions(model, kernels)
-    names = [*(fn["name"] for fn in shared["functions"]), *(e["name"] for e in entries)]
+    entries = descriptors(model, shared, kernels)
     return {
         path: render(template, header=header_lines(model, f"templates/{template}"), kernels=kernels,
-                     kernel_functions=entries, method_names=list(dict.fromkeys(names)), **shared)
+                     entries=entries, **shared)
         for template, path in TEMPLATES
     }

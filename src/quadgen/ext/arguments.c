@@ -1,0 +1,320 @@
+/*
+ * Taking quadgen._ext's arguments (arguments.h): arrays, real numbers and out=, with the errors
+ * that name the argument. This file holds NumPy's C API table, which qg_import_numpy fills.
+ */
+#define QG_NUMPY_API_HERE
+#include "arguments.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* Prefix the pending exception's message with the argument's name, keeping its type (a plain
+ * MemoryError for NumPy's, whose constructor takes other arguments). */
+static void name_the_error(const char *name)
+{
+    PyObject *type, *value, *traceback;
+    PyErr_Fetch(&type, &value, &traceback);
+    PyErr_NormalizeException(&type, &value, &traceback);
+    PyObject *raised = PyErr_GivenExceptionMatches(type, PyExc_MemoryError) ? PyExc_MemoryError : type;
+    PyErr_Format(raised, "%s: cannot be converted to float64 values: %S", name, value);
+    Py_XDECREF(type);
+    Py_XDECREF(value);
+    Py_XDECREF(traceback);
+}
+
+/* Whether every value of an 8-byte integer array `given` is exactly its float64 in a->array (the
+ * cast NumPy calls safe rounds beyond 2**53); else a ValueError naming the first, in C order,
+ * that is not. */
+static int exactly_converted(const qg_argument *a, PyArrayObject *given)
+{
+    const int is_signed = PyArray_ISSIGNED(given);
+    PyArrayObject *integers = (PyArrayObject *)PyArray_FROM_OTF((PyObject *)given, is_signed ? NPY_INT64 : NPY_UINT64,
+                                                                NPY_ARRAY_IN_ARRAY);
+    if (integers == NULL) {
+        name_the_error(a->name);
+        return 0;
+    }
+    const double *values = (const double *)PyArray_DATA(a->array);
+    const int64_t *signed_values = PyArray_DATA(integers);
+    const uint64_t *unsigned_values = PyArray_DATA(integers);
+    const npy_intp count = PyArray_SIZE(integers);
+    npy_intp i = 0;
+    /* a float64 at or beyond 2**63 (2**64) is no int64 (uint64), and converting it back would be undefined */
+    if (is_signed) {
+        while (i < count && values[i] < 0x1p63 && (int64_t)values[i] == signed_values[i]) ++i;
+    } else {
+        while (i < count && values[i] < 0x1p64 && (uint64_t)values[i] == unsigned_values[i]) ++i;
+    }
+    if (i < count) {
+        PyObject *given_value = is_signed ? PyLong_FromLongLong(signed_values[i]) : PyLong_FromUnsignedLongLong(unsigned_values[i]);
+        PyObject *nearest = PyFloat_FromDouble(values[i]);
+        if (given_value != NULL && nearest != NULL) {
+            PyErr_Format(PyExc_ValueError, "%s: cannot be converted to float64 values without rounding: %S would become %R",
+                         a->name, given_value, nearest);
+        }
+        Py_XDECREF(given_value);
+        Py_XDECREF(nearest);
+    }
+    Py_DECREF(integers);
+    return i == count;
+}
+
+/* Convert `object` to a C-contiguous float64 array of `leading` + 1 or `leading` dimensions
+ * around a point of `a->width` values (`leading` = 1: (w,) or (N, w); 2: (T, w) or (N, T, w)).
+ * Only safe casts are taken (no complex, strings or objects), as numpy.can_cast(..., "safe"). */
+int qg_take(qg_argument *a, PyObject *object, int leading)
+{
+    /* An ndarray is taken as it is (no conversion call: at one point those cost more than f). */
+    PyArrayObject *given = PyArray_Check(object) ? (Py_INCREF(object), (PyArrayObject *)object)
+                                                 : (PyArrayObject *)PyArray_FROM_O(object);
+    if (given == NULL) {
+        name_the_error(a->name);
+        return 0;
+    }
+    PyArray_Descr *float64 = PyArray_TYPE(given) == NPY_DOUBLE ? NULL : PyArray_DescrFromType(NPY_DOUBLE);
+    const int safe = float64 == NULL || PyArray_CanCastTypeTo(PyArray_DESCR(given), float64, NPY_SAFE_CASTING);
+    Py_XDECREF(float64);
+    if (!safe) {
+        PyErr_Format(PyExc_TypeError, "%s: cannot be converted to float64 values: Cannot cast array data from "
+                     "%R to dtype('float64') according to the rule 'safe'", a->name, (PyObject *)PyArray_DESCR(given));
+        Py_DECREF(given);
+        return 0;
+    }
+    const int ndim = PyArray_NDIM(given);
+    const npy_intp *shape = PyArray_DIMS(given);
+    if (ndim < leading || ndim > leading + 1 || shape[ndim - 1] != a->width) {
+        PyObject *got = PyObject_GetAttrString((PyObject *)given, "shape");
+        if (leading == 1) {
+            PyErr_Format(PyExc_ValueError, "%s: expected shape (%zd,) or (N, %zd), got %R",
+                         a->name, (Py_ssize_t)a->width, (Py_ssize_t)a->width, got);
+        } else {
+            PyErr_Format(PyExc_ValueError, "%s: expected shape (T, %zd) or (N, T, %zd), got %R",
+                         a->name, (Py_ssize_t)a->width, (Py_ssize_t)a->width, got);
+        }
+        Py_XDECREF(got);
+        Py_DECREF(given);
+        return 0;
+    }
+    a->n = ndim == leading + 1 ? shape[0] : -1;
+    if (PyArray_TYPE(given) == NPY_DOUBLE && PyArray_ISNOTSWAPPED(given) && PyArray_ISCARRAY_RO(given)) {
+        a->array = given;  /* already what the kernels read */
+        return 1;
+    }
+    a->array = (PyArrayObject *)PyArray_FROM_OTF((PyObject *)given, NPY_DOUBLE, NPY_ARRAY_IN_ARRAY);
+    if (a->array == NULL) {
+        Py_DECREF(given);
+        name_the_error(a->name);
+        return 0;
+    }
+    const int exact = !PyArray_ISINTEGER(given) || PyArray_ITEMSIZE(given) < 8 || exactly_converted(a, given);
+    Py_DECREF(given);
+    if (!exact) Py_CLEAR(a->array);
+    return exact;
+}
+
+/* The common batch size of the arguments, or -1 when every one is a single point. */
+int qg_batch_size(const qg_argument *in, int count, npy_intp *n)
+{
+    int first = -1;
+    *n = -1;
+    for (int i = 0; i < count; ++i) {
+        if (in[i].n < 0) continue;
+        if (first < 0) {
+            first = i;
+            *n = in[i].n;
+        } else if (in[i].n != *n) {
+            PyErr_Format(PyExc_ValueError, "%s has %zd points but %s has %zd",
+                         in[first].name, (Py_ssize_t)*n, in[i].name, (Py_ssize_t)in[i].n);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* Whether `function` was given from `low` to `high` arguments; else a TypeError quoting its signature. */
+int qg_check_count(const char *function, const char *signature, Py_ssize_t nargs, Py_ssize_t low, Py_ssize_t high)
+{
+    if (nargs >= low && nargs <= high) return 1;
+    if (low == high) {
+        PyErr_Format(PyExc_TypeError, "%s%s takes %zd argument%s, got %zd", function, signature, low, low == 1 ? "" : "s",
+                     nargs);
+    } else {
+        PyErr_Format(PyExc_TypeError, "%s%s takes %zd %s %zd arguments, got %zd", function, signature, low,
+                     high == low + 1 ? "or" : "to", high, nargs);
+    }
+    return 0;
+}
+
+/* A real number as float() takes one, but no text: a float, an int, anything with __float__ or
+ * __index__. TypeError naming the argument for anything else, OverflowError beyond float64's
+ * range, ValueError for an integer float64 would round (beyond 2**53); an error raised by the
+ * object's own __float__ passes as it is. quadgen.arrays.as_real is the same rule in Python. */
+static int take_real(const char *name, PyObject *object, double *value)
+{
+    *value = PyFloat_AsDouble(object);
+    if (*value == -1.0 && PyErr_Occurred()) {
+        if (PyErr_ExceptionMatches(PyExc_TypeError)) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_TypeError, "%s: expected a real number, got %.100s", name, Py_TYPE(object)->tp_name);
+        } else if (PyErr_ExceptionMatches(PyExc_OverflowError)) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_OverflowError, "%s: too large for a float64, got %.100s", name, Py_TYPE(object)->tp_name);
+        }
+        return 0;
+    }
+    if (fabs(*value) >= 9007199254740992.0 && PyIndex_Check(object)) {
+        PyObject *given = PyNumber_Index(object);
+        if (given == NULL) {
+            if (!PyErr_ExceptionMatches(PyExc_TypeError)) return 0;
+            PyErr_Clear();  /* no integer after all (a float array's __index__ refuses) */
+            return 1;
+        }
+        PyObject *rounded = PyLong_FromDouble(*value);
+        const int same = rounded == NULL ? -1 : PyObject_RichCompareBool(given, rounded, Py_EQ);
+        if (same == 0) {
+            PyObject *nearest = PyFloat_FromDouble(*value);
+            PyErr_Format(PyExc_ValueError, "%s: cannot be converted to a float64 without rounding: %S would become %R",
+                         name, given, nearest);
+            Py_XDECREF(nearest);
+        }
+        Py_DECREF(given);
+        Py_XDECREF(rounded);
+        if (same != 1) return 0;
+    }
+    return 1;
+}
+
+int qg_take_dt(PyObject *object, double *dt)
+{
+    if (!take_real("dt", object, dt)) return 0;
+    if (!isfinite(*dt)) {
+        PyErr_Format(PyExc_ValueError, "dt: must be finite, got %R", object);
+        return 0;
+    }
+    return 1;
+}
+
+int qg_take_min_regularity(PyObject *object, double *min_regularity)
+{
+    if (!take_real("min_regularity", object, min_regularity)) return 0;
+    if (!(*min_regularity >= 0.0)) {
+        PyErr_Format(PyExc_ValueError, "min_regularity: must be >= 0, got %R", object);
+        return 0;
+    }
+    return 1;
+}
+
+void qg_release(qg_argument *in, int count)
+{
+    for (int i = 0; i < count; ++i) Py_XDECREF(in[i].array);
+}
+
+/* A new float64 array of shape (N, *tail) for a batch, or tail alone for a single point; a
+ * MemoryError names the function and the shape it needed. */
+PyArrayObject *qg_new_output(const char *function, npy_intp n, int rank, const Py_ssize_t *tail)
+{
+    npy_intp shape[4];
+    int ndim = 0;
+    if (n >= 0) shape[ndim++] = n;
+    for (int i = 0; i < rank; ++i) shape[ndim++] = tail[i];
+    PyArrayObject *out = (PyArrayObject *)PyArray_SimpleNew(ndim, shape, NPY_DOUBLE);
+    if (out == NULL && PyErr_ExceptionMatches(PyExc_MemoryError)) {
+        PyErr_Clear();
+        PyObject *dims = PyArray_IntTupleFromIntp(ndim, shape);
+        PyErr_Format(PyExc_MemoryError, "%s: not enough memory for a result of shape %R", function, dims);
+        Py_XDECREF(dims);
+    }
+    return out;
+}
+
+/* The result array: a new one, or the caller's `out` if it is exactly what the result would be
+ * (float64, C-contiguous, aligned, writable, of the result's shape). */
+PyArrayObject *qg_take_out(const char *function, PyObject *given, npy_intp n, int rank, const Py_ssize_t *tail)
+{
+    if (given == NULL || given == Py_None) return qg_new_output(function, n, rank, tail);
+    npy_intp shape[4];
+    int ndim = 0;
+    if (n >= 0) shape[ndim++] = n;
+    for (int i = 0; i < rank; ++i) shape[ndim++] = tail[i];
+    PyObject *expected = PyArray_IntTupleFromIntp(ndim, shape);
+    if (!PyArray_Check(given)) {
+        PyErr_Format(PyExc_TypeError, "out: expected a float64 array of shape %R, got %.100s", expected,
+                     Py_TYPE(given)->tp_name);
+        Py_XDECREF(expected);
+        return NULL;
+    }
+    PyArrayObject *out = (PyArrayObject *)given;
+    int same = PyArray_TYPE(out) == NPY_DOUBLE && PyArray_ISNOTSWAPPED(out) && PyArray_NDIM(out) == ndim && PyArray_ISCARRAY(out);
+    for (int i = 0; same && i < ndim; ++i) same = PyArray_DIMS(out)[i] == shape[i];
+    if (!same) {
+        PyObject *got = PyObject_GetAttrString(given, "shape");
+        PyErr_Format(PyExc_ValueError, "out: expected a writable C-contiguous float64 array of shape %R, got %R %R",
+                     expected, (PyObject *)PyArray_DESCR(out), got);
+        Py_XDECREF(got);
+        Py_XDECREF(expected);
+        return NULL;
+    }
+    Py_XDECREF(expected);
+    Py_INCREF(out);
+    return out;
+}
+
+/* The caller's `out` for result r of `count`: `given` itself for one result, an item of the
+ * tuple `given` for two; NULL (a new array) when `given` is None or absent. */
+int qg_out_item(PyObject *given, int count, int r, PyObject **item)
+{
+    *item = given;
+    if (count == 1 || given == NULL || given == Py_None) return 1;
+    if (!PyTuple_Check(given) || PyTuple_GET_SIZE(given) != count) {
+        if (PyTuple_Check(given)) {
+            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got a tuple of %zd", count,
+                         PyTuple_GET_SIZE(given));
+        } else {
+            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got %.100s", count,
+                         Py_TYPE(given)->tp_name);
+        }
+        return 0;
+    }
+    *item = PyTuple_GET_ITEM(given, r);
+    return 1;
+}
+
+/* Whether two C-contiguous arrays share memory: a few pointer comparisons. */
+int qg_overlap(PyArrayObject *a, PyArrayObject *b)
+{
+    const uintptr_t a0 = (uintptr_t)PyArray_DATA(a), b0 = (uintptr_t)PyArray_DATA(b);
+    return a0 < b0 + (uintptr_t)PyArray_NBYTES(b) && b0 < a0 + (uintptr_t)PyArray_NBYTES(a);
+}
+
+/* Whether the caller's `out` shares memory with an input (of `count`, for a batch of n) in a way
+ * the kernels would not compute as into a fresh array. Exactly the input (the same memory, the
+ * same points: step(x, ..., out=x)) they compute in place, each tile of points read before its
+ * own results are written; any other overlap is computed into a new array, then copied to out. */
+int qg_out_needs_a_copy(PyArrayObject *out, const qg_argument *in, int count, npy_intp n)
+{
+    for (int i = 0; i < count; ++i) {
+        if (!qg_overlap(out, in[i].array)) continue;
+        const int same = PyArray_DATA(out) == PyArray_DATA(in[i].array)
+                         && PyArray_NBYTES(out) == PyArray_NBYTES(in[i].array) && in[i].n == n;
+        if (!same) return 1;
+    }
+    return 0;
+}
+
+/* The results computed in new arrays `out` (see qg_out_needs_a_copy) into the caller's, in order. */
+void qg_copy_results(PyArrayObject **out, PyArrayObject **callers, int count)
+{
+    for (int r = 0; r < count; ++r) {
+        if (callers[r] == NULL) continue;
+        memcpy(PyArray_DATA(callers[r]), PyArray_DATA(out[r]), (size_t)PyArray_NBYTES(out[r]));
+        Py_SETREF(out[r], callers[r]);
+        callers[r] = NULL;
+    }
+}
+
+int qg_import_numpy(void)
+{
+    import_array1(0);
+    return 1;
+}

@@ -1,0 +1,32 @@
+/*
+ * One batch of quadgen._ext's work: what the entry point (functions.c) hands a tile kernel
+ * (generated/extension/kernels.h) and the thread pool (pool.c) splits between threads. The same
+ * for every model: a kernel reads the widths of x, u and p from its own code.
+ */
+#ifndef QG_BATCH_H
+#define QG_BATCH_H
+
+#include <stddef.h>
+
+/* Points per tile: a kernel computes TILE points at a time, and a batch is split between threads
+ * in whole tiles, so that each point is computed the same whatever the split. */
+#define TILE 8
+
+/* One batch, split between threads by points (vehicles for a rollout). */
+typedef struct {
+    const double *x, *u, *p;
+    size_t x_stride, u_stride, p_stride, steps;
+    double dt, min_regularity;
+    double *out[2];        /* the results; a kernel of two functions skips one left NULL */
+    size_t *regular_states;
+    int dense;             /* A, B: write dense matrices, or the nonzeros alone */
+    size_t singular;       /* out: the first point too near the singularity, or SIZE_MAX */
+    double margin;         /* out: its regularity */
+    int (*look)(void *);   /* of a watched batch (watch not NULL): nonzero when it must stop */
+    void *watch;           /* look's argument */
+} qg_batch;
+
+/* A kernel's work: the points (vehicles, for a rollout) [begin, end) of a batch. */
+typedef void (*qg_work)(qg_batch *batch, size_t begin, size_t end);
+
+#endif /* QG_BATCH_H */

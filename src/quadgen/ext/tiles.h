@@ -1,0 +1,142 @@
+/*
+ * The building blocks of quadgen._ext's tile kernels, the same for every model: the tile layout
+ * (structure of arrays: tile[j][k] is entry j of lane k), gathering points into tiles and
+ * scattering results out of them, a branch-free sincos that vectorizes, and the one way a kernel's
+ * work is split into runs. The kernels themselves, straight-line code over the lanes, are
+ * generated (generated/extension/kernels.h). Without FP contraction (-std=c99,
+ * -ffp-contract=off) every instruction-set clone gives the same bits.
+ */
+#ifndef QG_TILES_H
+#define QG_TILES_H
+
+#include <math.h>
+#include <stddef.h>
+
+#include "batch.h"
+
+#define QG_INLINE static inline __attribute__((always_inline))
+#if defined(__x86_64__) && defined(__GNUC__) && defined(__has_attribute)
+#if __has_attribute(target_clones)
+#define QG_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#endif
+#endif
+#ifndef QG_CLONES
+#define QG_CLONES
+#endif
+
+/* A lane with an angle beyond this uses libm: the reduction below is exact only while
+ * |a| / (π/2) < 2^20. */
+#define QG_SINCOS_LIMIT 1.0e6
+
+/*
+ * sin(a) and cos(a) from one reduction, without branches. a = q π/2 + r with q the nearest
+ * integer to a / (π/2) and r in [-π/4, π/4], computed with fdlibm's π/2 in three parts of 33 bits
+ * (q times each is exact) and a fourth for what remains, so that r keeps its relative accuracy
+ * next to multiples of π/2; then fdlibm's kernel polynomials for sin r and cos r,
+ * swapped and negated by q mod 4. Within 3 ulp of the correctly rounded result for |a| ≤
+ * QG_SINCOS_LIMIT (tests/test_kernels.py checks it against mpmath); NaN and ±inf give NaN.
+ */
+QG_INLINE void qg_sincos(double a, double *s, double *c)
+{
+    const double shift = 0x1.8p52; /* adding and subtracting it rounds to an integer */
+    const double q = (a * 6.36619772367581382433e-01 + shift) - shift;
+    const double r = (((a - q * 1.57079632673412561417e+00) - q * 6.07710050630396597660e-11)
+        - q * 2.02226624871116645580e-21) - q * 8.47842766036889956997e-32;
+    const double z = r * r;
+    const double sin_r = r + z * r * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+        + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08
+        + z * 1.58969099521155010221e-10)))));
+    const double hz = 0.5 * z, w = 1.0 - hz;
+    const double cos_r = w + (((1.0 - w) - hz) + z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
+        + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
+        + z * -1.13596475577881948265e-11))))));
+    const double m = q - 4.0 * (((q - 1.5) * 0.25 + shift) - shift); /* q mod 4 */
+    const int odd = (m == 1.0) | (m == 3.0);
+    const double sine = odd ? cos_r : sin_r, cosine = odd ? sin_r : cos_r;
+    *s = m >= 2.0 ? -sine : sine;
+    *c = ((m == 1.0) | (m == 2.0)) ? -cosine : cosine;
+}
+
+/* Lane k of the first `lanes` of a tile holds point min(k, count - 1): a short last tile repeats
+ * its last point. A whole tile of packed points (stride = width) is a plain transpose with
+ * constant bounds, which the compiler turns into vector loads and shuffles. */
+QG_INLINE void qg_gather(size_t width, const double *first, size_t stride, size_t count, double tile[][TILE], int lanes)
+{
+    if (count == TILE && stride == width) {
+        for (size_t k = 0; k < TILE; ++k) {
+            for (size_t j = 0; j < width; ++j) tile[j][k] = first[k * width + j];
+        }
+        return;
+    }
+    for (size_t k = 0; k < (size_t)lanes; ++k) {
+        const double *point = first + (k < count ? k : count - 1) * stride;
+        for (size_t j = 0; j < width; ++j) tile[j][k] = point[j];
+    }
+}
+
+QG_INLINE void qg_scatter(size_t width, double tile[][TILE], size_t count, double *first, size_t stride)
+{
+    if (count == TILE && stride == width) {
+        for (size_t k = 0; k < TILE; ++k) {
+            for (size_t j = 0; j < width; ++j) first[k * width + j] = tile[j][k];
+        }
+        return;
+    }
+    for (size_t k = 0; k < count; ++k) {
+        for (size_t j = 0; j < width; ++j) first[k * stride + j] = tile[j][k];
+    }
+}
+
+/* Whether any of the first `lanes` lanes has an angle too large for qg_sincos (or NaN, which
+ * libm handles alike). */
+QG_INLINE int qg_large(double angle[TILE], int lanes)
+{
+    int large = 0;
+    for (int k = 0; k < lanes; ++k) large |= !(fabs(angle[k]) <= QG_SINCOS_LIMIT);
+    return large;
+}
+
+/* A watched batch looks whether to stop (a signal handler raised) every QG_LOOK_EVERY tiles, or
+ * steps of a tile in a rollout: microseconds of work apart, a predictable branch in between. */
+#define QG_LOOK_EVERY 64
+QG_INLINE int qg_stop(qg_batch *b, size_t *work)
+{
+    return b->watch != NULL && ++*work % QG_LOOK_EVERY == 0 && b->look(b->watch);
+}
+
+/* How many points of the tile from i are real, not repeats of the last. A batch of one point is
+ * computed in one lane (each kernel body is compiled for 1 and for TILE lanes): the same
+ * arithmetic, so the same bits, without the work of seven repeats. */
+#define QG_COUNT(i, end) ((end) - (i) < TILE ? (end) - (i) : TILE)
+
+/* Rows of a tile into a batch's results: packed (the nonzeros alone, `count_rows` per point), or
+ * as dense matrices of `size` entries, each zeroed and then given its nonzeros at their flat
+ * indices while it is in cache, so that a result is written in one pass. */
+QG_INLINE void qg_put(double rows[][TILE], size_t count_rows, const size_t *index, size_t size, int dense,
+                      size_t count, double *first)
+{
+    if (!dense) {
+        qg_scatter(count_rows, rows, count, first, count_rows);
+        return;
+    }
+    for (size_t k = 0; k < count; ++k) {
+        double *matrix = first + k * size;
+        for (size_t e = 0; e < size; ++e) matrix[e] = 0.0;
+        for (size_t j = 0; j < count_rows; ++j) matrix[index[j]] = rows[j][k];
+    }
+}
+
+/* A kernel's qg_work, qg_NAME_work, over its run qg_NAME_run(batch, begin, end, lanes), an inline
+ * function of the lane count: a batch of one point is computed in one lane, any other in whole
+ * tiles, so each run is compiled for 1 and for TILE lanes in each instruction-set clone. */
+#define QG_WORK(name)                                                             \
+    QG_CLONES static void qg_##name##_work(qg_batch *b, size_t begin, size_t end) \
+    {                                                                             \
+        if (end - begin == 1) {                                                   \
+            qg_##name##_run(b, begin, end, 1);                                    \
+        } else {                                                                  \
+            qg_##name##_run(b, begin, end, TILE);                                 \
+        }                                                                         \
+    }
+
+#endif /* QG_TILES_H */
