@@ -34,7 +34,9 @@ if __name__ == "__main__":
                 include_dirs=[*EXTENSION_INCLUDE_DIRS, numpy.get_include()],
                 depends=EXTENSION_HEADERS,
                 # No FP contraction: the kernels' instruction-set clones then give the same bits.
-                extra_compile_args=["-O3", "-std=c99", "-ffp-contract=off", "-pthread"],
+                # Hidden symbols (PyInit__ext alone is exported): calls between the extension's
+                # files are direct, not through the PLT, and may be inlined.
+                extra_compile_args=["-O3", "-std=c99", "-ffp-contract=off", "-pthread", "-fvisibility=hidden"],
                 extra_link_args=["-pthread"],
             )
         ]

@@ -509,7 +509,7 @@ static int regular(const double x[12], double min_regularity, double previous[1]
     double margin[1];
     quadrotor_regularity(x, margin);
     for (int j = 0; j < 1; ++j) {
-        if (quadrotor_singular(margin[j], first ? NULL : &previous[j], min_regularity)) return 0;
+        if (quadrotor_singular(margin[j], min_regularity, !first, previous[j])) return 0;
     }
     for (int j = 0; j < 1; ++j) previous[j] = margin[j];
     return 1;
@@ -519,7 +519,7 @@ size_t quadrotor_rollout(size_t steps, const double x0[12], const double *u, dou
     double min_regularity, double *x)
 {
     for (int i = 0; i < 12; ++i) x[i] = x0[i];
-    double previous[1];
+    double previous[1] = {0};  /* read from the second state on */
     for (size_t t = 0;; ++t) {
         if (min_regularity > 0.0 && !regular(x + t * 12, min_regularity, previous, t == 0)) {
             for (size_t i = (t + 1) * 12; i < (steps + 1) * 12; ++i) x[i] = NAN;

@@ -67,13 +67,14 @@ extern "C" {
 
 /*
  * The singularity rule, the one every target applies to each entry m of quadrotor_regularity(x)
- * (cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4): a state is singular where |m| < min_regularity, and a path also where m
- * has changed sign since `previous`, the same entry of the state before (NULL for none: the step
- * crossed the singularity). NaN is regular; min_regularity = 0 turns the rule off.
+ * (cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4): a state is singular where |m| < min_regularity, and a state a step
+ * reached (`stepped`) also where m has changed sign since `previous`, the same entry of the state
+ * before (the step crossed the singularity). NaN is regular; min_regularity = 0 turns the rule off.
  */
-static inline int quadrotor_singular(double margin, const double *previous, double min_regularity)
+static inline int quadrotor_singular(double margin, double min_regularity, int stepped, double previous)
 {
-    return min_regularity > 0.0 && (fabs(margin) < min_regularity || (previous != NULL && margin * *previous < 0.0));
+    const int crossed = stepped && margin * previous < 0.0;  /* first: a loop over points then vectorizes */
+    return min_regularity > 0.0 && (fabs(margin) < min_regularity || crossed);
 }
 
 /* state derivative ẋ = f(x, u, p), notes 1.4: xdot, 12 x 1. */

@@ -335,7 +335,7 @@ QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first
 {
     for (size_t k = 0; k < count; ++k) {
         for (int j = 0; j < 1; ++j) {
-            if (quadrotor_singular(margin[j][k], NULL, b->min_regularity) && first + k < b->singular) {
+            if (quadrotor_singular(margin[j][k], b->min_regularity, 0, 0.0) && first + k < b->singular) {
                 b->singular = first + k;
                 b->margin = margin[j][k];
             }
@@ -463,7 +463,7 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
                 qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
                 for (int k = 0; k < lanes; ++k) {
                     for (int j = 0; j < 1; ++j) {
-                        const int singular = quadrotor_singular(margin[j][k], t > 0 ? &previous[j][k] : NULL, b->min_regularity);
+                        const int singular = quadrotor_singular(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
                         if (regular[k] > steps && singular) regular[k] = t;
                         previous[j][k] = margin[j][k];
                     }

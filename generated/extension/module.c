@@ -6,10 +6,10 @@
 /*
  * The Python extension quadgen._ext over the C library quadrotor.h and the tile kernels of
  * kernels.h: what differs per model, a descriptor of the model and one of each function. Every
- * Python function is the one entry point, qg_call (src/quadgen/ext/functions.c), with its
+ * Python function is the one entry point, qg_call (src/quadgen/ext/entry_point.h), with its
  * descriptor; that code takes the arguments, runs the library or a kernel, and raises the errors.
  */
-#include "functions.h"
+#include "entry_point.h"
 
 #include "quadrotor.h"
 #include "kernels.h"

@@ -6,8 +6,6 @@
 #include "arguments.h"
 
 #include <math.h>
-#include <stdint.h>
-#include <string.h>
 
 /* Prefix the pending exception's message with the argument's name, keeping its type (a plain
  * MemoryError for NumPy's, whose constructor takes other arguments). */
@@ -113,39 +111,6 @@ int qg_take(qg_argument *a, PyObject *object, int leading)
     return exact;
 }
 
-/* The common batch size of the arguments, or -1 when every one is a single point. */
-int qg_batch_size(const qg_argument *in, int count, npy_intp *n)
-{
-    int first = -1;
-    *n = -1;
-    for (int i = 0; i < count; ++i) {
-        if (in[i].n < 0) continue;
-        if (first < 0) {
-            first = i;
-            *n = in[i].n;
-        } else if (in[i].n != *n) {
-            PyErr_Format(PyExc_ValueError, "%s has %zd points but %s has %zd",
-                         in[first].name, (Py_ssize_t)*n, in[i].name, (Py_ssize_t)in[i].n);
-            return 0;
-        }
-    }
-    return 1;
-}
-
-/* Whether `function` was given from `low` to `high` arguments; else a TypeError quoting its signature. */
-int qg_check_count(const char *function, const char *signature, Py_ssize_t nargs, Py_ssize_t low, Py_ssize_t high)
-{
-    if (nargs >= low && nargs <= high) return 1;
-    if (low == high) {
-        PyErr_Format(PyExc_TypeError, "%s%s takes %zd argument%s, got %zd", function, signature, low, low == 1 ? "" : "s",
-                     nargs);
-    } else {
-        PyErr_Format(PyExc_TypeError, "%s%s takes %zd %s %zd arguments, got %zd", function, signature, low,
-                     high == low + 1 ? "or" : "to", high, nargs);
-    }
-    return 0;
-}
-
 /* A real number as float() takes one, but no text: a float, an int, anything with __float__ or
  * __index__. TypeError naming the argument for anything else, OverflowError beyond float64's
  * range, ValueError for an integer float64 would round (beyond 2**53); an error raised by the
@@ -205,11 +170,6 @@ int qg_take_min_regularity(PyObject *object, double *min_regularity)
     return 1;
 }
 
-void qg_release(qg_argument *in, int count)
-{
-    for (int i = 0; i < count; ++i) Py_XDECREF(in[i].array);
-}
-
 /* A new float64 array of shape (N, *tail) for a batch, or tail alone for a single point; a
  * MemoryError names the function and the shape it needed. */
 PyArrayObject *qg_new_output(const char *function, npy_intp n, int rank, const Py_ssize_t *tail)
@@ -258,59 +218,6 @@ PyArrayObject *qg_take_out(const char *function, PyObject *given, npy_intp n, in
     Py_XDECREF(expected);
     Py_INCREF(out);
     return out;
-}
-
-/* The caller's `out` for result r of `count`: `given` itself for one result, an item of the
- * tuple `given` for two; NULL (a new array) when `given` is None or absent. */
-int qg_out_item(PyObject *given, int count, int r, PyObject **item)
-{
-    *item = given;
-    if (count == 1 || given == NULL || given == Py_None) return 1;
-    if (!PyTuple_Check(given) || PyTuple_GET_SIZE(given) != count) {
-        if (PyTuple_Check(given)) {
-            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got a tuple of %zd", count,
-                         PyTuple_GET_SIZE(given));
-        } else {
-            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got %.100s", count,
-                         Py_TYPE(given)->tp_name);
-        }
-        return 0;
-    }
-    *item = PyTuple_GET_ITEM(given, r);
-    return 1;
-}
-
-/* Whether two C-contiguous arrays share memory: a few pointer comparisons. */
-int qg_overlap(PyArrayObject *a, PyArrayObject *b)
-{
-    const uintptr_t a0 = (uintptr_t)PyArray_DATA(a), b0 = (uintptr_t)PyArray_DATA(b);
-    return a0 < b0 + (uintptr_t)PyArray_NBYTES(b) && b0 < a0 + (uintptr_t)PyArray_NBYTES(a);
-}
-
-/* Whether the caller's `out` shares memory with an input (of `count`, for a batch of n) in a way
- * the kernels would not compute as into a fresh array. Exactly the input (the same memory, the
- * same points: step(x, ..., out=x)) they compute in place, each tile of points read before its
- * own results are written; any other overlap is computed into a new array, then copied to out. */
-int qg_out_needs_a_copy(PyArrayObject *out, const qg_argument *in, int count, npy_intp n)
-{
-    for (int i = 0; i < count; ++i) {
-        if (!qg_overlap(out, in[i].array)) continue;
-        const int same = PyArray_DATA(out) == PyArray_DATA(in[i].array)
-                         && PyArray_NBYTES(out) == PyArray_NBYTES(in[i].array) && in[i].n == n;
-        if (!same) return 1;
-    }
-    return 0;
-}
-
-/* The results computed in new arrays `out` (see qg_out_needs_a_copy) into the caller's, in order. */
-void qg_copy_results(PyArrayObject **out, PyArrayObject **callers, int count)
-{
-    for (int r = 0; r < count; ++r) {
-        if (callers[r] == NULL) continue;
-        memcpy(PyArray_DATA(callers[r]), PyArray_DATA(out[r]), (size_t)PyArray_NBYTES(out[r]));
-        Py_SETREF(out[r], callers[r]);
-        callers[r] = NULL;
-    }
 }
 
 int qg_import_numpy(void)

@@ -1,8 +1,8 @@
 /*
- * The functions of quadgen._ext, the same for every model: one entry point, qg_call, runs any of
- * them from its descriptor. The generated module.c describes its model (parameter rules,
- * singularity) in a qg_model and each function (arguments, results, how it is computed) in a
- * qg_function, and each Python function is qg_call with its descriptor.
+ * What a function of quadgen._ext is, the same for every model: the generated module.c describes
+ * its model (parameter rules, singularity) in a qg_model and each function (arguments, results,
+ * how it is computed) in a qg_function, and each Python function is the one entry point, qg_call
+ * (entry_point.h), with its descriptor.
  *
  * Every function takes NumPy arrays (or anything NumPy converts to float64 without loss), one
  * point (w,) or a batch (N, w), broadcasts single points against batches, returns a new array
@@ -76,13 +76,10 @@ typedef struct {
      * and `singular` is the model's rule for each (generated/c: MODEL_singular). */
     void (*regularity)(const double *x, double *margin);
     int regularity_size;
-    int (*singular)(double margin, const double *previous, double min_regularity);
+    int (*singular)(double margin, double min_regularity, int stepped, double previous);
     const char *regularity_output, *regularity_doc;
     double min_regularity, rounding;             /* the model's, the module's MIN_REGULARITY and ROUNDING */
 } qg_model;
-
-/* Call `function` of `model` with Python's arguments (METH_FASTCALL). */
-PyObject *qg_call(const qg_model *model, const qg_function *function, PyObject *const *args, Py_ssize_t nargs);
 
 /* The module of `definition` (its functions calling qg_call) with threads(), the model's name
  * and constants: what PyInit__ext returns. */
