@@ -154,8 +154,15 @@ def kernel_functions(model: Model, kernels: dict) -> list[dict]:
     return entries
 
 
-def _shape(tail) -> str:
-    return str(tuple(tail))
+def _library_function(fn: dict) -> dict:
+    """A function of the C library as a descriptor: its argument groups, no min_regularity, no out=."""
+    tail = (fn["rows"],) if fn["cols"] == 1 else (fn["rows"], fn["cols"])
+    return {
+        "name": fn["name"], "method": "QG_LIBRARY", "guarded": False, "takes_out": False,
+        "inputs": [(a["name"], "QG_PARAMETERS" if a["name"] == "p" else "QG_POINTS", a["width"]) for a in fn["args"]],
+        "results": [{"slot": 0, "tail": tail}], "domain": bool(fn["domain"]),
+        "doc": f"{fn['doc']}. Returns {fn['output']}, shape {tuple(tail)} per point.",
+    }
 
 
 def descriptors(model: Model, shared: dict, kernels: dict) -> list[dict]:
@@ -163,38 +170,25 @@ def descriptors(model: Model, shared: dict, kernels: dict) -> list[dict]:
     in the order of the module: the model's functions (through their kernel if they have one, else
     the C library's), the kernels' other functions, then step and rollout. Inputs are (name, kind,
     width); a guarded function takes min_regularity after them, one that takes out= that last."""
-    widths = {group: len(variables) for group, variables in shared["groups"].items()}
-    nx, nu, np_ = shared["f"]["size"], widths["u"], widths["p"]
-    kernel = {e["name"]: e for e in kernel_functions(model, kernels)}
-    state = [("x", "QG_POINTS", nx), ("u", "QG_POINTS", nu), ("p", "QG_PARAMETERS", np_)]
-    entries = []
-    for fn in shared["functions"]:
-        if fn["name"] in kernel:
-            continue
-        tail = (fn["rows"],) if fn["cols"] == 1 else (fn["rows"], fn["cols"])
-        entries.append({
-            "name": fn["name"], "method": "QG_LIBRARY", "guarded": False, "takes_out": False,
-            "inputs": [(a["name"], "QG_PARAMETERS" if a["name"] == "p" else "QG_POINTS", a["width"]) for a in fn["args"]],
-            "results": [{"slot": 0, "tail": tail}], "domain": bool(fn["domain"]),
-            "doc": f"{fn['doc']}. Returns {fn['output']}, shape {_shape(tail)} per point.",
-        })
-    for e in kernel.values():
-        entries.append({**e, "method": "QG_KERNEL", "guarded": True, "takes_out": True, "inputs": state})
+    nx, nu, n_p = shared["f"]["size"], len(shared["groups"]["u"]), len(shared["groups"]["p"])
+    x, u, p, dt = ("x", "QG_POINTS", nx), ("u", "QG_POINTS", nu), ("p", "QG_PARAMETERS", n_p), ("dt", "QG_DT", 0)
+    kernel = {e["name"]: {**e, "method": "QG_KERNEL", "guarded": True, "takes_out": True, "inputs": [x, u, p]}
+              for e in kernel_functions(model, kernels)}
+    own = [fn["name"] for fn in shared["functions"]]
+    entries = [kernel[fn["name"]] if fn["name"] in kernel else _library_function(fn) for fn in shared["functions"]]
+    entries += [e for name, e in kernel.items() if name not in own]
     entries.append({
         "name": "step", "method": "QG_KERNEL", "kernel": "step", "guarded": True, "takes_out": True, "dense": False,
-        "inputs": [state[0], state[1], ("dt", "QG_DT", 0), state[2]], "grain": 4096,
-        "results": [{"slot": 0, "tail": (nx,)}],
-        "doc": f"One RK4 step of size dt with u held constant. Returns the next state, shape {_shape((nx,))} per point.",
+        "inputs": [x, u, dt, p], "grain": 4096, "results": [{"slot": 0, "tail": (nx,)}],
+        "doc": f"One RK4 step of size dt with u held constant. Returns the next state, shape {(nx,)} per point.",
     })
     entries.append({
         "name": "rollout", "method": "QG_ROLLOUT", "kernel": "rollout", "guarded": True, "takes_out": False,
-        "dense": False, "inputs": [("x0", "QG_POINTS", nx), ("U", "QG_SCHEDULE", nu), ("dt", "QG_DT", 0), state[2]],
-        "grain": 4096, "results": [{"slot": 0, "tail": (0, nx)}],
+        "dense": False, "inputs": [("x0", "QG_POINTS", nx), ("U", "QG_SCHEDULE", nu), dt, p], "grain": 4096,
+        "results": [{"slot": 0, "tail": (0, nx)}],  # (T + 1, nx): T from U
         "doc": f"RK4 steps from x0 under the inputs U, (T, {nu}) or (N, T, {nu}). Returns the states, "
                f"(T + 1, {nx}) or (N, T + 1, {nx}), starting with x0.",
     })
-    order = [*(fn["name"] for fn in shared["functions"]), *kernel, "step", "rollout"]
-    entries.sort(key=lambda e: order.index(e["name"]))
     for e in entries:
         optional = (", min_regularity=0" if e["guarded"] else "") + (", out=None" if e["takes_out"] else "")
         e["signature"] = f"({', '.join(name for name, _, _ in e['inputs'])}{optional})"

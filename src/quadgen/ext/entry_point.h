@@ -23,8 +23,8 @@
  * back would cost more than the batch. */
 #define QG_KEEP_GIL_BELOW 64
 
-/* functions.c: the ParamsError for parameter `bad` (from 1) of point i of p; the
- * SingularStateError of a point (-1: a single point; step -1: no step); a rollout. */
+/* Out of line, in functions.c: the ParamsError for parameter `bad` (from 1) of point i of p;
+ * the SingularStateError of a point (-1: a single point) or a state (step -1: none); a rollout. */
 int qg_parameters_error(const qg_model *model, const qg_argument *p, npy_intp i, int bad);
 void qg_raise_singular(const qg_model *model, const char *function, npy_intp point, npy_intp step, double margin,
                        double min_regularity, int crossed, double previous, PyObject *states);

@@ -7,6 +7,7 @@
 /* quadgen.errors, imported when the module loads, so that every backend raises the same types. */
 static PyObject *ParamsError, *SingularStateError;
 
+/* The ParamsError for parameter `bad` (from 1) of point i of p; 0. */
 int qg_parameters_error(const qg_model *model, const qg_argument *p, npy_intp i, int bad)
 {
     PyObject *value = PyFloat_FromDouble(qg_data(p)[i * p->width + bad - 1]);
@@ -22,7 +23,7 @@ int qg_parameters_error(const qg_model *model, const qg_argument *p, npy_intp i,
 /* Raise SingularStateError(message, point, step, value, states); point and step < 0 are None.
  * `crossed`: the margin changed sign from `previous` to `margin` between two states. */
 void qg_raise_singular(const qg_model *model, const char *function, npy_intp point, npy_intp step, double margin,
-                           double min_regularity, int crossed, double previous, PyObject *states)
+                       double min_regularity, int crossed, double previous, PyObject *states)
 {
     /* Six significant digits: the backends' cosines may differ in the last bits. */
     char *value_text = PyOS_double_to_string(margin, 'g', 6, 0, NULL);
@@ -53,7 +54,8 @@ void qg_raise_singular(const qg_model *model, const char *function, npy_intp poi
 /* The SingularStateError of a rollout whose vehicle (-1: the only one) met the singularity at
  * state k of its `path` of states of `width` entries: the first entry of the regularity that the
  * model's rule finds singular there, too near or, since state k - 1, changed sign. The margins
- * are the C library's, as the kernel's to their last bits. */
+ * are the C library's again (libm's cosines, which may differ from the kernel's in the last bits
+ * that the message's six digits leave out). */
 static void raise_singular_path(const qg_model *model, const char *function, npy_intp vehicle, size_t k,
                                 const double *path, size_t width, double min_regularity, PyObject *states)
 {
@@ -90,10 +92,11 @@ PyObject *qg_run_rollout(const qg_model *model, const qg_function *function, con
     }
     qg_batch batch = {
         .x = qg_data(&in[0]), .u = qg_data(&in[1]), .p = qg_data(&in[2]),
-        .x_stride = qg_stride(&in[0], (size_t)width), .u_stride = qg_stride(&in[1], (size_t)steps * (size_t)in[1].width),
+        .x_stride = qg_stride(&in[0], (size_t)in[0].width),
+        .u_stride = qg_stride(&in[1], (size_t)steps * (size_t)in[1].width),
         .p_stride = qg_stride(&in[2], (size_t)in[2].width), .steps = (size_t)steps, .dt = dt,
         .min_regularity = min_regularity, .out = {(double *)PyArray_DATA(out), NULL}, .regular_states = regular_states,
-        .singular = SIZE_MAX,
+        .dense = 0, .singular = SIZE_MAX, .margin = 0.0, .look = NULL, .watch = NULL,
     };
     /* the grain counts states: a thread is given whole tiles of vehicles of at least that many */
     const size_t grain = steps > 0 ? function->grain / (size_t)steps + TILE : function->grain;
