@@ -1,0 +1,165 @@
+/*
+ * What the entry point (entry_point.h) calls out of line: the model's errors (ParamsError,
+ * SingularStateError), a rollout, and the module's creation with threads().
+ */
+#include "entry_point.h"
+
+/* quadgen.errors, imported when the module loads, so that every backend raises the same types. */
+static PyObject *ParamsError, *SingularStateError;
+
+/* The ParamsError for parameter `bad` (from 1) of point i of p; 0. */
+int qg_parameters_error(const qg_model *model, const qg_argument *p, npy_intp i, int bad)
+{
+    PyObject *value = PyFloat_FromDouble(qg_data(p)[i * p->width + bad - 1]);
+    if (p->n < 0) {
+        PyErr_Format(ParamsError, "p: %s, got %R", model->parameter_rules[bad - 1], value);
+    } else {
+        PyErr_Format(ParamsError, "p: %s, got %R (point %zd)", model->parameter_rules[bad - 1], value, (Py_ssize_t)i);
+    }
+    Py_XDECREF(value);
+    return 0;
+}
+
+/* Raise SingularStateError(message, point, step, value, states); point and step < 0 are None.
+ * `crossed`: the margin changed sign from `previous` to `margin` between two states. */
+void qg_raise_singular(const qg_model *model, const char *function, npy_intp point, npy_intp step, double margin,
+                       double min_regularity, int crossed, double previous, PyObject *states)
+{
+    /* Six significant digits: the backends' cosines may differ in the last bits. */
+    char *value_text = PyOS_double_to_string(margin, 'g', 6, 0, NULL);
+    char *limit_text = PyOS_double_to_string(min_regularity, 'g', 6, 0, NULL);
+    char *before_text = PyOS_double_to_string(previous, 'g', 6, 0, NULL);
+    PyObject *value = PyFloat_FromDouble(margin);
+    PyObject *where = point < 0 ? PyUnicode_FromString("") : PyUnicode_FromFormat(" point %zd:", (Py_ssize_t)point);
+    PyObject *when = step < 0 ? PyUnicode_FromString("") : PyUnicode_FromFormat(" at step %zd", (Py_ssize_t)step);
+    /* The description goes in as UTF-8 text: a format string must be ASCII. */
+    PyObject *message = crossed
+        ? PyUnicode_FromFormat("%s:%U %s changed sign from %s to %s%U, crossing the singularity (%s)", function, where,
+                               model->regularity_output, before_text, value_text, when, model->regularity_doc)
+        : PyUnicode_FromFormat("%s:%U |%s| = %s is below min_regularity = %s%U (%s)", function, where,
+                               model->regularity_output, value_text, limit_text, when, model->regularity_doc);
+    PyObject *point_object = point < 0 ? Py_NewRef(Py_None) : PyLong_FromSsize_t(point);
+    PyObject *step_object = step < 0 ? Py_NewRef(Py_None) : PyLong_FromSsize_t(step);
+    PyObject *error = message == NULL ? NULL : PyObject_CallFunctionObjArgs(
+        SingularStateError, message, point_object, step_object, value, states ? states : Py_None, NULL);
+    if (error != NULL) {
+        PyErr_SetObject(SingularStateError, error);
+        Py_DECREF(error);
+    }
+    PyMem_Free(value_text); PyMem_Free(limit_text); PyMem_Free(before_text);
+    Py_XDECREF(value); Py_XDECREF(where); Py_XDECREF(when);
+    Py_XDECREF(message); Py_XDECREF(point_object); Py_XDECREF(step_object);
+}
+
+/* The SingularStateError of a rollout whose vehicle (-1: the only one) met the singularity at
+ * state k of its `path` of states of `width` entries: the first entry of the regularity that the
+ * model's rule finds singular there, too near or, since state k - 1, changed sign. The margins
+ * are the C library's again (libm's cosines, which may differ from the kernel's in the last bits
+ * that the message's six digits leave out). */
+static void raise_singular_path(const qg_model *model, const char *function, npy_intp vehicle, size_t k,
+                                const double *path, size_t width, double min_regularity, PyObject *states)
+{
+    const int size = model->regularity_size;
+    double *margin = PyMem_Calloc(2 * (size_t)size, sizeof(double)), *previous = margin + size;
+    if (margin == NULL) {
+        PyErr_NoMemory();
+        return;
+    }
+    model->regularity(path + k * width, margin);
+    if (k > 0) model->regularity(path + (k - 1) * width, previous);
+    int j = 0;
+    while (j < size - 1 && !model->singular(margin[j], min_regularity, k > 0, previous[j])) ++j;
+    const int crossed = !model->singular(margin[j], min_regularity, 0, 0.0);  /* singular only by its sign change */
+    qg_raise_singular(model, function, vehicle, (npy_intp)k, margin[j], min_regularity, crossed, previous[j], states);
+    PyMem_Free(margin);
+}
+
+/* The rollout kernel of in[] = (x0, U, p) and dt: the states of every vehicle, each stopped at
+ * its first singular state (the error carries them). */
+PyObject *qg_run_rollout(const qg_model *model, const qg_function *function, const qg_argument *in, npy_intp n,
+                         double dt, double min_regularity)
+{
+    const int ndim = PyArray_NDIM(in[1].array);
+    const npy_intp steps = PyArray_DIMS(in[1].array)[ndim - 2];
+    const Py_ssize_t width = function->results[0].tail[1], tail[] = {steps + 1, width};
+    const size_t vehicles = n < 0 ? 1 : (size_t)n;
+    PyArrayObject *out = qg_new_output(function->name, n, 2, tail);
+    size_t *regular_states = PyMem_Malloc(sizeof(size_t) * (vehicles + 1));
+    if (out == NULL || regular_states == NULL) {
+        if (regular_states == NULL) PyErr_NoMemory();
+        Py_CLEAR(out);
+        goto done;
+    }
+    qg_batch batch = {
+        .x = qg_data(&in[0]), .u = qg_data(&in[1]), .p = qg_data(&in[2]),
+        .x_stride = qg_stride(&in[0], (size_t)in[0].width),
+        .u_stride = qg_stride(&in[1], (size_t)steps * (size_t)in[1].width),
+        .p_stride = qg_stride(&in[2], (size_t)in[2].width), .steps = (size_t)steps, .dt = dt,
+        .min_regularity = min_regularity, .out = {(double *)PyArray_DATA(out), NULL}, .regular_states = regular_states,
+        .dense = 0, .singular = SIZE_MAX, .margin = 0.0, .look = NULL, .watch = NULL,
+    };
+    /* the grain counts states: a thread is given whole tiles of vehicles of at least that many */
+    const size_t grain = steps > 0 ? function->grain / (size_t)steps + TILE : function->grain;
+    if (!qg_run_batch(function->name, function->work, &batch, vehicles, grain,
+                      (size_t)vehicles * (size_t)steps >= QG_KEEP_GIL_BELOW)) {
+        Py_CLEAR(out);
+        goto done;
+    }
+    for (size_t i = 0; model->regularity != NULL && i < vehicles; ++i) {
+        if (regular_states[i] > (size_t)steps) continue;
+        const double *path = (const double *)PyArray_DATA(out) + i * (size_t)(steps + 1) * (size_t)width;
+        raise_singular_path(model, function->name, n < 0 ? -1 : (npy_intp)i, regular_states[i], path, (size_t)width,
+                            min_regularity, (PyObject *)out);
+        Py_CLEAR(out);
+        break;
+    }
+done:
+    PyMem_Free(regular_states);
+    return (PyObject *)out;
+}
+
+PyDoc_STRVAR(doc_threads, "threads(n=None)\n--\n\nSet how many threads a large batch may use (0: every CPU); returns the number in effect.");
+
+static PyObject *threads(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (!qg_check_count("threads", "(n=None)", nargs, 0, 1)) return NULL;
+    qg_count_cpus();
+    if (nargs == 1 && args[0] != Py_None) {
+        const long n = PyLong_AsLong(args[0]);
+        if (n == -1 && PyErr_Occurred()) return NULL;
+        if (n < 0 || n > QG_MAX_THREADS) {
+            PyErr_Format(PyExc_ValueError, "threads: n must be in [0, %d], got %ld", QG_MAX_THREADS, n);
+            return NULL;
+        }
+        qg_set_thread_limit((int)n);
+    }
+    return PyLong_FromSize_t(qg_thread_count());
+}
+
+static PyMethodDef module_functions[] = {
+    {"threads", (PyCFunction)(void (*)(void))threads, METH_FASTCALL, doc_threads},
+    {NULL, NULL, 0, NULL},
+};
+
+PyObject *qg_module_create(PyModuleDef *definition, const qg_model *model)
+{
+    if (!qg_import_numpy() || !qg_pool_init()) return NULL;
+    PyObject *errors = PyImport_ImportModule("quadgen.errors");
+    if (errors == NULL) return NULL;
+    ParamsError = PyObject_GetAttrString(errors, "ParamsError");
+    SingularStateError = PyObject_GetAttrString(errors, "SingularStateError");
+    Py_DECREF(errors);
+    if (ParamsError == NULL || SingularStateError == NULL) return NULL;
+    PyObject *module = PyModule_Create(definition);
+    if (module == NULL) return NULL;
+    PyObject *min_regularity = PyFloat_FromDouble(model->min_regularity), *rounding = PyFloat_FromDouble(model->rounding);
+    const int added = PyModule_AddFunctions(module, module_functions) == 0
+                      && PyModule_AddStringConstant(module, "model", model->name) == 0
+                      && PyModule_AddObjectRef(module, "MIN_REGULARITY", min_regularity) == 0
+                      && PyModule_AddObjectRef(module, "ROUNDING", rounding) == 0;
+    Py_XDECREF(min_regularity);
+    Py_XDECREF(rounding);
+    if (!added) Py_CLEAR(module);
+    return module;
+}
