@@ -5,6 +5,10 @@ The tolerance the targets must meet is |a − b| ≤ 1e-12 · (|b| + magnitude) 
 smallest normal number, below which precision is lost to underflow), where magnitude is
 the expression evaluated with every operation made non-cancelling (sums of absolute values,
 products of absolute values): the rounding of any float64 evaluation scales with it.
+
+Arithmetic that flushes subnormal numbers to zero (XLA's on CPU, so JAX's) may move any value
+below the smallest normal number to 0: an absolute error of up to that number at every operation,
+which the operations after it multiply. `flushing` and `step_flushing` bound what that can add.
 """
 
 from __future__ import annotations
@@ -41,6 +45,30 @@ def magnitude(expr: sp.Expr) -> sp.Expr:
     return sp.Abs(expr)
 
 
+def cofactors(expr: sp.Expr) -> sp.Expr:
+    """An upper bound of |expr| and of how much an absolute error in any one intermediate value
+    of it can grow by the result: the magnitude with every factor taken at least 1 (sin and cos,
+    and their slopes, are at most 1)."""
+    one = sp.Integer(1)
+    if expr.is_Number or expr.is_Symbol:
+        return sp.Max(one, sp.Abs(expr))
+    if expr.is_Add:
+        return sp.Add(*(cofactors(a) for a in expr.args))
+    if expr.is_Mul:
+        return sp.Mul(*(cofactors(a) for a in expr.args))
+    if expr.is_Pow and expr.exp.is_negative:
+        return sp.Max(one, sp.Abs(expr.base) ** expr.exp)  # no denominator here is ever flushed
+    if expr.is_Pow:
+        return sp.Abs(expr.exp) * cofactors(expr.base) ** expr.exp  # x² moves by 2|x| δ
+    return sp.Max(one, sp.Abs(expr))
+
+
+def flush_bound(expr: sp.Expr) -> sp.Expr:
+    """The flushes' first-order error: at most UNDERFLOW at each node of the expression tree,
+    each grown by at most `cofactors(expr)`."""
+    return UNDERFLOW * sum(1 for _ in sp.preorder_traversal(expr)) * cofactors(expr)
+
+
 @functools.lru_cache(maxsize=None)
 def compiled(name: str):
     fn = model().function(name)
@@ -59,6 +87,36 @@ def evaluate(name: str, *arrays) -> tuple[np.ndarray, np.ndarray]:
         bound = np.array(mpmath.matrix(size(*flat)).tolist(), dtype=float)
     shape = (fn.expr.rows,) if fn.expr.cols == 1 else fn.expr.shape
     return exact.reshape(shape), bound.reshape(shape)
+
+
+@functools.lru_cache(maxsize=None)
+def flushed(name: str):
+    fn = model().function(name)
+    args = [s for group in fn.args for s in model().symbols(group)]
+    return sp.lambdify(args, fn.expr.applyfunc(flush_bound), modules="numpy")
+
+
+def flushing(name: str, *arrays) -> np.ndarray:
+    """What flushing subnormal numbers to zero may add to the error of each entry of `name`."""
+    fn = model().function(name)
+    bound = np.array(flushed(name)(*(float(v) for a in arrays for v in np.ravel(a))), dtype=float)
+    return bound.reshape((fn.expr.rows,) if fn.expr.cols == 1 else fn.expr.shape)
+
+
+def step_flushing(x, u, dt, p) -> np.ndarray:
+    """`flushing` through one RK4 step: each stage's own, plus the flushes of its state (three
+    operations, and the previous stage's error) through |A|, plus 16 for the operations that
+    combine the stages. In float64: a bound needs no more."""
+    _, value, _ = compiled("f")
+    A_size = jacobian_size()
+    x, u, p = (np.asarray(a, dtype=float) for a in (x, u, p))
+    k, errors = None, []
+    for fraction in (0.0, 0.5, 0.5, 1.0):
+        state = x if k is None else x + fraction * dt * k
+        carried = np.zeros(len(x)) if k is None else 3 * UNDERFLOW + fraction * dt * errors[-1]
+        k = np.array([float(v) for v in mpmath.matrix(value(*state, *u, *p))])
+        errors.append(flushing("f", state, u, p) + np.asarray(A_size(*state, *u, *p), dtype=float) @ carried)
+    return 16 * UNDERFLOW + dt / 6 * (errors[0] + 2 * errors[1] + 2 * errors[2] + errors[3])
 
 
 @functools.lru_cache(maxsize=None)
@@ -98,9 +156,10 @@ def step(x, u, dt, p) -> tuple[np.ndarray, np.ndarray]:
         return floats(nxt), bound
 
 
-def assert_close(actual, exact, bound, what: str) -> None:
+def assert_close(actual, exact, bound, what: str, flush=0.0) -> None:
+    """`flush`: what flushing subnormals may add (`flushing`, `step_flushing`), for arithmetic that does."""
     actual = np.asarray(actual)
-    allowed = RELATIVE * (np.abs(exact) + bound) + UNDERFLOW
+    allowed = RELATIVE * (np.abs(exact) + bound) + UNDERFLOW + flush
     bad = np.abs(actual - exact) > allowed
     assert not bad.any(), (
         f"{what}: {int(bad.sum())} entries off, first at {np.argwhere(bad)[0].tolist()}: "

@@ -91,6 +91,14 @@ def test_raw_functions_are_the_targets_own(model):
 
         assert isinstance(raw["f"], casadi.Function) and raw["f"].name_in() == ["x", "u", "p"]
         value = np.array(raw["f"](x, u, p)).ravel()
+    elif model.backend == "jax":
+        import jax
+
+        # JAX's own rule: float32 unless 64-bit types are enabled, as the caller chooses.
+        assert raw["f"](x, u, p).dtype == np.float32 or jax.config.x64_enabled
+        with jax.enable_x64(True):
+            value = np.asarray(raw["f"](x, u, p))
+        assert value.dtype == np.float64 and not hasattr(raw["f"], "lower")  # pure, not jit-compiled
     else:
         value = raw["f"](x, u, p)
     np.testing.assert_allclose(value, model.f(x, u, P), rtol=1e-13, atol=1e-15)

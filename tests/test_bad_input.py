@@ -127,7 +127,7 @@ def test_memory_errors_name_the_argument_or_the_result(everyone):
     for model in everyone:
         with pytest.raises(MemoryError, match="U: cannot be converted to float64 values"):
             model.rollout(np.zeros(12), huge, 0.01, P)
-    for model in everyone[:2]:  # CasADi would build the 2**24-step function before allocating
+    for model in (m for m in everyone if m.backend != "casadi"):  # CasADi would build the 2**24-step function first
         with pytest.raises(MemoryError, match="rollout: not enough memory for a result"):
             model.rollout(np.zeros((2**20, 12)), np.zeros((2**24, 4)), 0.01, P)
 
@@ -169,11 +169,11 @@ def test_numbers_float64_holds_exactly_are_taken_as_dt(everyone, dt):
 ])
 def test_min_regularity_is_taken_alike_everywhere(limit, error, message):
     texts = []
-    for backend in (quadgen.backends.extension(), quadgen.backends.numpy(), quadgen.backends.casadi()):
+    for backend in (quadgen.backends.BACKENDS[b]() for b in BACKENDS):
         with pytest.raises(error) as caught:
             backend["f"](np.zeros(12), HOVER, P.array, limit)
         texts.append(str(caught.value))
-    assert texts == [message] * 3
+    assert texts == [message] * len(BACKENDS)
 
 
 def test_integer_arrays_float64_would_round_are_refused_naming_the_value(everyone):
@@ -182,14 +182,14 @@ def test_integer_arrays_float64_would_round_are_refused_naming_the_value(everyon
     x[2, 0] = 2**62 + 1
     texts = messages(everyone, lambda m: m.f(x, HOVER, P), ValueError)
     assert texts == ["x: cannot be converted to float64 values without rounding: 9007199254740993 would become "
-                     "9007199254740992.0"] * 3
+                     "9007199254740992.0"] * len(everyone)
     texts = messages(everyone, lambda m: m.f(np.zeros(12), np.full(4, 2**64 - 1, dtype=np.uint64), P), ValueError)
     assert texts == ["u: cannot be converted to float64 values without rounding: 18446744073709551615 would become "
-                     "1.8446744073709552e+19"] * 3
+                     "1.8446744073709552e+19"] * len(everyone)
     schedule = [[0, 0, 0, 2**53 + 1]] * 3  # a list of Python ints: NumPy makes it int64
     texts = messages(everyone, lambda m: m.rollout(np.zeros(12), schedule, 0.01, P), ValueError)
     assert texts == ["U: cannot be converted to float64 values without rounding: 9007199254740993 would become "
-                     "9007199254740992.0"] * 3
+                     "9007199254740992.0"] * len(everyone)
 
 
 def test_integer_arrays_float64_holds_exactly_are_taken(everyone):

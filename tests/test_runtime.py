@@ -263,7 +263,7 @@ def test_nonzeros_are_the_dense_matrices_entries(everyone):
 
 def test_a_wrong_argument_count_names_the_signature_and_the_range():
     x, u = np.zeros(12), np.array([0.0, 0.0, 0.0, 0.3])
-    for backend in (quadgen.backends.extension(), quadgen.backends.numpy(), quadgen.backends.casadi()):
+    for backend in (quadgen.backends.BACKENDS[b]() for b in BACKENDS):
         with pytest.raises(TypeError, match=re.escape(
                 "f(x, u, p, min_regularity=0, out=None) takes 3 to 5 arguments, got 6")):
             backend["f"](x, u, P.array, 0.0, None, 1)

@@ -12,11 +12,14 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 
 import quadgen
-from reference import assert_close, evaluate, step
+from reference import assert_close, evaluate, flushing, step, step_flushing
 from strategies import points
 from quadgen.codegen import RUNTIME_BACKENDS
 
 BACKENDS = RUNTIME_BACKENDS  # every target that has a runtime backend
+# XLA's CPU runtime flushes subnormal numbers to zero (by design: jax-ml/jax#16200), which moves a
+# result by at most what `reference.flushing` allows; the others keep IEEE's gradual underflow.
+FLUSHES_SUBNORMALS = {"jax"}
 COUNT = 20
 # One example is a whole batch of points: large by design.
 BATCHES = [HealthCheck.large_base_example, HealthCheck.too_slow, HealthCheck.filter_too_much]
@@ -38,15 +41,22 @@ def check_batch(model, X, U, P, S, label):
     # (angles of thousands of radians at the extreme rates drawn) dominates any implementation.
     dt = min(0.01, 0.1 / (1 + np.abs(f).max()))
     x1 = model.step(X, U, dt, P)
+    flushes = model.backend in FLUSHES_SUBNORMALS
+
+    def check(actual, name, *point, what):
+        flush = flushing(name, *point) if flushes else 0.0
+        assert_close(actual, *evaluate(name, *point), f"{label} {what} at point {i}", flush)
+
     for i in range(len(X)):
         x, u, p, s = X[i], U[i], P[i], S[i]
-        assert_close(f[i], *evaluate("f", x, u, p), f"{label} f at point {i}")
-        assert_close(A[i], *evaluate("A", x, u, p), f"{label} A at point {i}")
-        assert_close(B[i], *evaluate("B", x, u, p), f"{label} B at point {i}")
-        assert_close(mixed[i], *evaluate("inputs_from_rotor_speeds", s, p), f"{label} mixer at point {i}")
-        assert_close(squares[i], *evaluate("rotor_speed_squares_from_inputs", u, p), f"{label} W⁻¹u at point {i}")
-        assert_close(hover[i], *evaluate("hover_input", p), f"{label} hover input at point {i}")
-        assert_close(x1[i], *step(x, u, dt, p), f"{label} step (dt = {dt:.3g}) at point {i}")
+        check(f[i], "f", x, u, p, what="f")
+        check(A[i], "A", x, u, p, what="A")
+        check(B[i], "B", x, u, p, what="B")
+        check(mixed[i], "inputs_from_rotor_speeds", s, p, what="mixer")
+        check(squares[i], "rotor_speed_squares_from_inputs", u, p, what="W⁻¹u")
+        check(hover[i], "hover_input", p, what="hover input")
+        assert_close(x1[i], *step(x, u, dt, p), f"{label} step (dt = {dt:.3g}) at point {i}",
+                     step_flushing(x, u, dt, p) if flushes else 0.0)
     return f, A, B, x1, dt
 
 

@@ -1,10 +1,11 @@
-"""The three ways to evaluate the generated model, behind one calling convention.
+"""The four ways to evaluate the generated model, behind one calling convention.
 
 Each backend is a mapping from function name to a callable taking the API's arrays — (w,) for one
 point or (N, w) for a batch, single points broadcasting — and returning new arrays: every
 function of the model, plus `step(x, u, dt, p)` and `rollout(x0, U, dt, p)`. Functions of x
 (and step, rollout) take a last, optional `min_regularity`. The extension checks its arguments
-in C; the two Python backends check them here, by the same rules and with the same messages:
+in C; the Python backends (NumPy, CasADi, JAX) check them here, by the same rules and with the
+same messages:
 
 - arguments: `quadgen.arrays`;
 - parameters: each must be finite and, where the model says so, positive or ≥ 0 (ParamsError);
@@ -34,7 +35,7 @@ def metadata():
 
 
 def generated(target: str):
-    """The generated Python module of `target` ("numpy" or "casadi")."""
+    """The generated Python module of `target` ("numpy", "casadi" or "jax")."""
     return import_module(f"quadgen._{target}.{import_module('quadgen._metadata').MODEL}")
 
 
@@ -355,23 +356,62 @@ def casadi() -> Backend:
     return backend
 
 
-BACKENDS = {"extension": extension, "numpy": numpy, "casadi": casadi}
+def jax() -> Backend:
+    """The generated JAX functions, jit-compiled (once per shape of the arguments), run in float64
+    whatever the caller's jax_enable_x64 (under `jax.enable_x64`, which is per thread), their
+    results copied into new NumPy arrays. Every check happens here, on the NumPy arguments, before
+    the compiled function is called: a traced function cannot raise on a value."""
+    library, module, meta = import_module("jax"), generated("jax"), metadata()
+    compiled = {name: library.jit(getattr(module, name)) for name in (*meta.SIGNATURES, "step", "rollout")}
+
+    def run(name, *arrays):
+        with library.enable_x64(True):
+            try:
+                # Waited for first: XLA aborts the process, not raising, when NumPy takes the
+                # memory of a result whose computation failed.
+                result = compiled[name](*arrays).block_until_ready()
+            except library.errors.JaxRuntimeError as error:
+                if "RESOURCE_EXHAUSTED" not in str(error):
+                    raise
+                raise MemoryError(str(error)) from None
+            return np.array(result)  # a writable copy
+
+    rules = _Rules(meta, functools.partial(run, meta.REGULARITY[0]) if meta.REGULARITY else None)
+    backend = {name: _checked(name, signature, rules, lambda n, arrays, name=name: run(name, *arrays))
+               for name, signature in meta.SIGNATURES.items()}
+    backend.update(_linearize(meta, rules, lambda name, n, arrays: run(name, *arrays)))
+
+    def rollout(n, x0, U, p, dt):
+        vehicles = np.broadcast_shapes(x0.shape[:-1], U.shape[:-2], p.shape[:-1])
+        if 0 in vehicles:  # nothing to step through T steps, and nothing to compile for it
+            return np.empty((*vehicles, U.shape[-2] + 1, x0.shape[-1]))
+        return run("rollout", x0, U, dt, p)
+
+    backend["step"], backend["rollout"] = _dynamics(rules, lambda n, x, u, p, dt: run("step", x, u, dt, p), rollout)
+    return backend
+
+
+BACKENDS = {"extension": extension, "numpy": numpy, "casadi": casadi, "jax": jax}
 
 # What each backend needs beyond NumPy, and how to get it: (module, what to do).
 REQUIREMENTS = {
     "extension": ("quadgen._ext", "the compiled extension is not built: run `make generate` in the checkout, "
                                   "or install a wheel (`pip install .`); load('numpy') needs no compiler"),
     "casadi": ("casadi", "the casadi backend needs CasADi: pip install 'quadgen[casadi]'"),
+    "jax": ("jax", "the jax backend needs JAX: pip install 'quadgen[jax]'"),
 }
 
 
 def raw_functions(backend: str) -> Mapping[str, Callable]:
     """The backend's own functions by name, as its target generates them: the extension's C
     functions; the NumPy module's (arrays broadcast over leading axes, no checks); CasADi's
-    `casadi.Function`s with named inputs and outputs, for Opti, nlpsol and integrator."""
+    `casadi.Function`s with named inputs and outputs, for Opti, nlpsol and integrator; the JAX
+    module's pure functions, rollout (a lax.scan) included, not jit-compiled, for jit, vmap, grad
+    and scan (float64 under jax_enable_x64; no checks inside)."""
     if backend == "extension":
         return MappingProxyType(extension())
     module = generated(backend)
     if backend == "casadi":
         return MappingProxyType(module.functions())
-    return MappingProxyType({name: getattr(module, name) for name in (*metadata().SIGNATURES, "step")})
+    extra = ("step", "rollout") if backend == "jax" else ("step",)
+    return MappingProxyType({name: getattr(module, name) for name in (*metadata().SIGNATURES, *extra)})

@@ -1,6 +1,6 @@
 """`quadgen.load()`: the runtime API over any generated target.
 
-    model = quadgen.load()                      # the compiled extension; "numpy", "casadi" too
+    model = quadgen.load()                      # the compiled extension; "numpy", "casadi", "jax" too
     p = quadgen.Params.preset("crazyflie")
     xdot = model.f(x, u, p)                     # x (12,) or (N, 12); u (4,) or (N, 4); p Params, (8,) or (N, 8)
     A, B = model.A(x, u, p), model.B(x, u, p)   # (12, 12), (12, 4), batched with a leading N
@@ -74,7 +74,10 @@ class Dynamics:
     def functions(self):
         """The backend's own functions by name, unchecked, for composing them yourself: for
         "casadi", `casadi.Function`s (f, A, B, step, the mixer ...) to use in Opti or nlpsol;
-        for "numpy", the generated NumPy functions; for "extension", its C functions."""
+        for "numpy", the generated NumPy functions; for "jax", the generated pure JAX functions
+        (rollout a lax.scan) to jit, vmap, grad and scan, unchecked inside (parameters, the
+        singularity, rotor feasibility: see quadgen._jax), in float64 under jax_enable_x64 and
+        float32 for float32 arrays; for "extension", its C functions."""
         return backends.raw_functions(self.backend)
 
     def __repr__(self) -> str:
@@ -176,5 +179,6 @@ _build_facade()
 
 def load(backend: str = "extension", min_regularity: float = MIN_REGULARITY) -> Dynamics:
     """The generated model over `backend`: "extension" (compiled C, the fastest), "numpy" (pure
-    Python, no compiler needed) or "casadi" (needs the casadi extra)."""
+    Python, no compiler needed), "casadi" (needs the casadi extra) or "jax" (jit-compiled JAX in
+    float64, needs the jax extra)."""
     return Dynamics(backend, min_regularity)

@@ -1,12 +1,13 @@
-"""What the two Python targets (NumPy, CasADi) share: a printer per library and the context.
+"""What the Python targets (NumPy, CasADi, JAX) share: a printer per library and the context.
 
-Both emit the same straight-line code: unpack the used inputs, compute the temporaries, assemble
+All emit the same straight-line code: unpack the used inputs, compute the temporaries, assemble
 the outputs. Only the math module and the way arrays are indexed and assembled differ, and that
 is the templates' business.
 """
 
 from __future__ import annotations
 
+from sympy.printing.numpy import JaxPrinter as SymPyJaxPrinter
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
@@ -35,8 +36,9 @@ def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
     }
 
 
-class NumpyPrinter(ExactFloats, NumPyPrinter):
-    """NumPy with reciprocals as divisions: `1/m`, not SymPy's `m**(-1.0)`."""
+class Reciprocals:
+    """Printer mixin for SymPy's NumPy-like printers: reciprocals as divisions, `1/m`, not
+    SymPy's `m**(-1.0)` (a float power)."""
 
     def _print_Pow(self, expr, rational=False):
         if expr.exp.is_Integer and expr.exp < 0:
@@ -44,5 +46,18 @@ class NumpyPrinter(ExactFloats, NumPyPrinter):
         return super()._print_Pow(expr, rational=rational)
 
 
+class NumpyPrinter(ExactFloats, Reciprocals, NumPyPrinter):
+    """NumPy, `numpy.sin(theta1)`, with reciprocals as divisions."""
+
+
+class JaxPrinter(ExactFloats, Reciprocals, SymPyJaxPrinter):
+    """jax.numpy, `jax.numpy.sin(theta1)`, with reciprocals as divisions: the NumPy target's
+    arithmetic, operation for operation."""
+
+
 def numpy_printer() -> NumPyPrinter:
     return NumpyPrinter({"fully_qualified_modules": True})
+
+
+def jax_printer() -> SymPyJaxPrinter:
+    return JaxPrinter({"fully_qualified_modules": True})
