@@ -1,0 +1,206 @@
+"""The JAX target as JAX users compose it: jit, vmap, jacfwd, grad through a lax.scan rollout, in
+float64 and float32. The checked backend `load("jax")` is in every cross-backend test besides.
+
+Float64 tests run under `jax.enable_x64(True)` (per thread, as a user's `jax_enable_x64` would);
+float32 ones pass float32 arrays. References are independent: the derivation in 40-digit
+arithmetic (tests/reference.py), central differences, the compiled extension.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import quadgen
+from reference import assert_close, evaluate, flushing, step
+
+jax = pytest.importorskip("jax")
+jnp = jax.numpy
+
+FUNCTIONS = quadgen.load("jax").functions
+f, A, B = FUNCTIONS["f"], FUNCTIONS["A"], FUNCTIONS["B"]
+CRAZYFLIE, HUMMINGBIRD = quadgen.Params.preset("crazyflie"), quadgen.Params.preset("hummingbird")
+EPS32 = 2.0**-24  # float32's unit roundoff
+
+
+@pytest.fixture
+def x64():
+    with jax.enable_x64(True):
+        yield
+
+
+def flights(rng, n, params):
+    """n states anywhere away from gimbal lock (|cos θ2| ≥ 0.07) with inputs near hover."""
+    X = np.concatenate([rng.uniform(-100, 100, (n, 3)), rng.uniform(-10, 10, (n, 3)),
+                        rng.uniform(-math.pi, math.pi, (n, 3)), rng.uniform(-10, 10, (n, 3))], axis=1)
+    X[:, 7] = rng.uniform(-1.5, 1.5, n)
+    U = np.zeros((n, 4))
+    U[:, :3] = rng.normal(scale=0.1 * params.l * params.m * params.g, size=(n, 3))
+    U[:, 3] = params.m * params.g * rng.uniform(0.5, 1.5, n)
+    return X, U
+
+
+def test_jacfwd_of_f_is_the_generated_A_and_B(x64):
+    rng = np.random.default_rng(21)
+    for params in (CRAZYFLIE, HUMMINGBIRD):
+        X, U = flights(rng, 25, params)
+        p = params.array
+        # One point at a time under vmap: jacfwd needs no batch axis of its own.
+        dx, du = jax.jit(jax.vmap(jax.jacfwd(f, argnums=(0, 1)), in_axes=(0, 0, None)))(X, U, p)
+        generated_A, generated_B = np.asarray(A(X, U, p)), np.asarray(B(X, U, p))
+        for i in range(len(X)):
+            for name, derivative, generated in (("A", dx, generated_A), ("B", du, generated_B)):
+                exact, size = evaluate(name, X[i], U[i], p)
+                # Both sides to 1e-12 of the size of the terms: the derivation's own tolerance.
+                assert_close(derivative[i], exact, size, f"jacfwd of f, {name} at point {i}", flushing(name, X[i], U[i], p))
+                assert_close(generated[i], exact, size, f"generated {name} at point {i}", flushing(name, X[i], U[i], p))
+
+
+def tracking_loss(x0, U, p, dt=0.01):
+    """Squared distance from 1 m above the start over a 100-step rollout, plus the rates."""
+    X = FUNCTIONS["rollout"](x0, U, dt, p)
+    target = jnp.array([0.0, 0.0, -1.0])
+    return jnp.sum((X[..., :3] - target) ** 2) + 0.1 * jnp.sum(X[..., 9:] ** 2)
+
+
+def central_differences(loss, args, index, scale):
+    """∂loss/∂args[index], entry by entry, by central differences of step 1e-5 × scale: every
+    perturbed copy evaluated at once, under vmap."""
+    base = np.asarray(args[index], dtype=float)
+    steps = 1e-5 * np.broadcast_to(scale, base.shape).ravel()
+    shifts = (np.eye(base.size) * steps[:, None]).reshape(-1, *base.shape)
+
+    def at(value):
+        return loss(*(value if i == index else a for i, a in enumerate(args)))
+
+    batched = jax.jit(jax.vmap(at))
+    differences = np.asarray(batched(base + shifts)) - np.asarray(batched(base - shifts))
+    return (differences / (2 * steps)).reshape(base.shape)
+
+
+def test_the_gradient_through_a_100_step_rollout_is_central_differences(x64):
+    params = HUMMINGBIRD
+    t = np.arange(100) * 0.01
+    hover = params.m * params.g
+    # A manoeuvre: rolling and pitching torques and a thrust that climbs, all of it nonlinear.
+    U = np.stack([2e-3 * np.sin(3 * t), 1.5e-3 * np.cos(2 * t), 2e-4 * np.sin(t), hover * (1.05 + 0.05 * np.sin(4 * t))], -1)
+    x0 = np.array([0.1, -0.2, 0.0, 0.3, 0.0, -0.1, 0.2, -0.1, 0.15, 0.5, -0.3, 0.2])
+    args = (x0, U, params.array)
+    gradients = jax.jit(jax.grad(tracking_loss, argnums=(0, 1, 2)))(*args)
+    scales = (np.ones(12), np.array([1e-3, 1e-3, 1e-3, hover]), np.abs(params.array))
+    for index, (name, scale) in enumerate(zip(("x0", "U", "p"), scales)):
+        automatic = np.asarray(gradients[index])
+        numeric = central_differences(tracking_loss, args, index, scale)
+        largest = np.abs(automatic).max()
+        assert largest > 0, name
+        # Relative to the gradient's largest entry (entries near 0 have no relative accuracy).
+        np.testing.assert_allclose(automatic, numeric, rtol=0, atol=1e-6 * largest, err_msg=f"d loss / d {name}")
+
+
+def test_jit_and_vmap_agree_with_the_broadcast_functions_and_the_extension(x64):
+    rng = np.random.default_rng(22)
+    X, U = flights(rng, 64, CRAZYFLIE)
+    P = CRAZYFLIE.array * rng.uniform(0.9, 1.1, (64, 8))
+    extension = quadgen.load()
+    for name in ("f", "A", "B"):
+        raw, compiled = FUNCTIONS[name], jax.jit(FUNCTIONS[name])
+        broadcast = np.asarray(compiled(X, U, P))
+        # Compiled, the same bits mapped or broadcast (XLA fuses a*b + c into one FMA, which
+        # running op by op does not: eager results may differ in the last bit).
+        np.testing.assert_array_equal(np.asarray(jax.jit(jax.vmap(raw))(X, U, P)), broadcast)
+        np.testing.assert_allclose(np.asarray(raw(X, U, P)), broadcast, rtol=1e-14, atol=1e-14 * np.abs(broadcast).max())
+        np.testing.assert_allclose(broadcast, getattr(extension, name)(X, U, P), rtol=1e-13,
+                                   atol=1e-13 * np.abs(broadcast).max())
+        # One parameter set for every state, and one state for every parameter set.
+        np.testing.assert_array_equal(np.asarray(jax.jit(jax.vmap(raw, in_axes=(0, 0, None)))(X, U, P[0])),
+                                      np.asarray(compiled(X, U, P[0])))
+        np.testing.assert_array_equal(np.asarray(jax.jit(jax.vmap(raw, in_axes=(None, None, 0)))(X[0], U[0], P)),
+                                      np.asarray(compiled(X[0], U[0], P)))
+
+
+def test_the_scan_rollout_is_repeated_steps_and_vmaps_over_vehicles(x64):
+    rng = np.random.default_rng(23)
+    x0 = rng.normal(scale=0.2, size=(5, 12))
+    U = CRAZYFLIE.m * CRAZYFLIE.g * np.array([0, 0, 0, 1.0]) + rng.normal(scale=1e-4, size=(5, 30, 4))
+    p, dt = CRAZYFLIE.array, 0.002
+    X = np.asarray(jax.jit(FUNCTIONS["rollout"])(x0, U, dt, p))
+    assert X.shape == (5, 31, 12)
+    x = x0
+    for k in range(30):
+        x = FUNCTIONS["step"](x, U[:, k], dt, p)
+        np.testing.assert_allclose(X[:, k + 1], np.asarray(x), rtol=1e-14, atol=1e-14)
+    mapped = jax.jit(jax.vmap(FUNCTIONS["rollout"], in_axes=(0, 0, None, None)))(x0, U, dt, p)
+    np.testing.assert_array_equal(np.asarray(mapped), X)
+    np.testing.assert_array_equal(quadgen.load("jax").rollout(x0, U, dt, CRAZYFLIE), X)
+
+
+def test_the_raw_functions_check_nothing_and_the_backend_checks_outside(x64):
+    x = np.zeros(12)
+    x[7], x[11] = math.pi / 2, 1.0  # at gimbal lock (cos θ2 = 6e-17), yawing
+    u = np.asarray(FUNCTIONS["hover_input"](CRAZYFLIE.array))
+    assert np.abs(np.asarray(jax.jit(f)(x, u, CRAZYFLIE.array))).max() > 1e15  # evaluated: 1/cos θ2
+    with pytest.raises(quadgen.SingularStateError):
+        quadgen.load("jax").f(x, u, CRAZYFLIE)
+    bad = CRAZYFLIE.array.copy()
+    bad[0] = -1.0
+    assert np.isfinite(np.asarray(f(np.zeros(12), u, bad))).all()
+    assert np.isnan(np.asarray(FUNCTIONS["rotor_speeds_from_inputs"](jnp.array([0, 0, 0.01, 0.0]), CRAZYFLIE.array))).any()
+
+
+def test_the_backend_is_float64_whatever_the_callers_x64():
+    assert not jax.config.x64_enabled  # JAX's default in this process
+    x = np.linspace(0.1, 1.2, 12)
+    u = np.array([1e-5, -2e-5, 3e-6, 0.3])
+    value = quadgen.load("jax").f(x, u, CRAZYFLIE)
+    assert value.dtype == np.float64 and value.flags.writeable
+    np.testing.assert_allclose(value, quadgen.load().f(x, u, CRAZYFLIE), rtol=1e-14, atol=1e-14)
+    assert f(x, u, CRAZYFLIE.array).dtype == jnp.float32  # the raw functions follow JAX's setting
+
+
+def float32(*arrays):
+    return [np.asarray(a, dtype=np.float32) for a in arrays]
+
+
+@pytest.mark.parametrize("params", [CRAZYFLIE, HUMMINGBIRD], ids=["crazyflie", "hummingbird"])
+def test_float32_error_bound(x64, params):
+    """The bound documented in docs/targets.md. At the same inputs (float32 values), f, A and B
+    in float32 are within 4 float32 roundoffs of the size of the terms (2.2 measured), and a step
+    within one of its own rounding bound (0.5 measured); from float64 inputs, their rounding to
+    float32 adds up to 1.1e-6 of a result's largest entry (measured on these flights); a 100-step
+    rollout of 2 ms steps stays within 1e-7 m of float64's (3e-8 measured)."""
+    rng = np.random.default_rng(24)
+    X, U = flights(rng, 40, params)
+    X, U, p = (np.asarray(a, dtype=np.float32).astype(float) for a in (X, U, params.array))  # representable
+    for name in ("f", "A", "B"):
+        low = np.asarray(jax.jit(FUNCTIONS[name])(*float32(X, U, p)))
+        assert low.dtype == np.float32
+        for i in range(len(X)):
+            exact, size = evaluate(name, X[i], U[i], p)
+            excess = np.abs(low[i] - exact) - 4 * EPS32 * (np.abs(exact) + size)
+            assert (excess <= 0).all(), f"float32 {name} at point {i}: {excess.max():.3g} beyond the bound"
+    dt = 0.002
+    low = np.asarray(jax.jit(FUNCTIONS["step"])(*float32(X, U), dt, *float32(p)))
+    for i in range(len(X)):
+        exact, size = step(X[i], U[i], dt, p)
+        assert (np.abs(low[i] - exact) <= EPS32 * (np.abs(exact) + size)).all(), f"float32 step at point {i}"
+    # From float64 inputs, rounded on the way in.
+    X64, U64 = flights(rng, 200, params)
+    for name, bound in (("f", 1e-6), ("A", 2e-6), ("B", 2e-7)):
+        high = np.asarray(jax.jit(FUNCTIONS[name])(X64, U64, params.array)).reshape(200, -1)
+        low = np.asarray(jax.jit(FUNCTIONS[name])(*float32(X64, U64, params.array))).reshape(200, -1)
+        assert (np.abs(low - high).max(axis=1) <= bound * np.abs(high).max(axis=1)).all(), name
+    x0 = np.zeros((50, 12))
+    x0[:, 6:9], x0[:, 9:] = rng.uniform(-0.3, 0.3, (50, 3)), rng.uniform(-1, 1, (50, 3))
+    schedule = np.tile([0, 0, 0, params.m * params.g], (50, 100, 1)) + rng.normal(scale=1e-5, size=(50, 100, 4))
+    high = np.asarray(jax.jit(FUNCTIONS["rollout"])(x0, schedule, dt, params.array))
+    low = np.asarray(jax.jit(FUNCTIONS["rollout"])(*float32(x0, schedule), dt, *float32(params.array)))
+    assert np.abs(low[:, :, :3] - high[:, :, :3]).max() <= 1e-7
+
+
+def test_float32_without_x64_is_jaxs_default():
+    assert not jax.config.x64_enabled
+    x, u = np.linspace(0.1, 1.2, 12), np.array([1e-5, -2e-5, 3e-6, 0.3])
+    # float64 arrays are taken as float32, as everywhere in JAX without x64.
+    value = jax.jit(f)(x, u, CRAZYFLIE.array)
+    assert value.dtype == jnp.float32
+    np.testing.assert_array_equal(np.asarray(value), np.asarray(jax.jit(f)(*float32(x, u, CRAZYFLIE.array))))
