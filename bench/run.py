@@ -269,16 +269,72 @@ def c_library(n: int, workdir: Path) -> dict[str, float]:
     return {line.split()[0]: float(line.split()[1]) for line in done.stdout.splitlines()}
 
 
-def agree(name: str, work: str, result, reference) -> None:
+def agree(name: str, work: str, result, reference, tolerance: float = 1e-9) -> None:
     """Refuse to time a path whose numbers differ from quadgen's: a fast wrong answer is no
     competitor. The entries of each state are compared sorted, as the layouts differ (CasADi's
-    matrices are column-major)."""
+    matrices are column-major); `tolerance` is relative (float32 paths get float32's)."""
     def entries(r):
         parts = r if isinstance(r, (list, tuple)) else [r]
         return np.sort(np.concatenate([np.asarray(a).reshape(len(np.asarray(a)), -1) for a in parts], axis=1))
     got, want = entries(result), entries(reference)
-    if got.shape != want.shape or not np.allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max()):
+    if got.shape != want.shape or not np.allclose(got, want, rtol=tolerance, atol=tolerance * np.abs(want).max()):
         raise SystemExit(f"{name} computes a different {work} from quadgen's: the benchmark would mislead")
+
+
+def jax_rows(sizes: list[int], rollout_size: tuple[int, int], budget: float, repeats: int):
+    """The generated JAX functions, jit-compiled, beside the extension in this run: f and step at
+    each size in float64 and float32, on arrays already on the device (JAX's best, the results
+    waited for), and through `load("jax")` (NumPy in and out, checked, float64); a lax.scan rollout;
+    and the time each compilation took (not in the timings: every timed call is compiled)."""
+    import jax
+
+    functions, model = quadgen.load("jax").functions, quadgen.load()
+    kinds = {"JAX float64": (np.float64, 1e-9), "JAX float32": (np.float32, 1e-5)}
+    rows, compile_seconds = [], {}
+
+    def compiled(work, label, args):
+        start = time.perf_counter()
+        function = jax.jit(functions[work]).lower(*args).compile()
+        compile_seconds[(work, label)] = time.perf_counter() - start
+        return function
+
+    def device(dtype, *arrays):
+        return [jax.device_put(np.asarray(a, dtype=dtype)) for a in arrays]
+
+    with jax.enable_x64(True):
+        for work in ("f", "step"):
+            for n in sizes:
+                X, U = points(n)
+                ours = quadgen_paths("extension")[work]
+                values = {"quadgen": median_ns(lambda: ours(X, U), budget, repeats) / n}
+                for label, (dtype, tolerance) in kinds.items():
+                    x, u, p = device(dtype, X, U, P.array)
+                    args = (x, u, p) if work == "f" else (x, u, DT, p)
+                    function = compiled(work, label, args)
+                    print(f"{work} (jit) N={n} {label}", file=sys.stderr, flush=True)
+                    agree(label, work, np.asarray(function(*args)), ours(X, U), tolerance)
+                    values[label] = median_ns(lambda: function(*args).block_until_ready(), budget, repeats) / n
+                theirs = quadgen_paths("jax")[work]
+                agree("load('jax')", work, theirs(X, U), ours(X, U))
+                values["load('jax')"] = median_ns(lambda: theirs(X, U), budget, repeats) / n
+                rows.append((f"{work} (jit)", n, values))
+        vehicles, steps = rollout_size
+        X0, _ = points(vehicles)
+        schedule = np.tile(model.hover_input(P), (vehicles, steps, 1)) + np.random.default_rng(2).normal(
+            scale=1e-5, size=(vehicles, steps, 4))
+        ours = lambda: model.rollout(X0, schedule, DT, P.array)  # noqa: E731
+        final = ours()[:, -1]  # each vehicle's state after the last step
+        values = {"quadgen": median_ns(ours, budget, min(repeats, 3))}
+        for label, (dtype, tolerance) in kinds.items():
+            x0, U, p = device(dtype, X0, schedule, P.array)
+            function = compiled("rollout", label, (x0, U, DT, p))
+            print(f"rollout (lax.scan) {vehicles}x{steps} {label}", file=sys.stderr, flush=True)
+            # A thousand steps of tumbling vehicles carry the rounding further than one call.
+            agree(label, "rollout", np.asarray(function(x0, U, DT, p))[:, -1], final, tolerance * 100)
+            values[label] = median_ns(lambda: function(x0, U, DT, p).block_until_ready(), budget, min(repeats, 3))
+        rows.append((f"rollout (lax.scan), {vehicles} vehicles × {steps} steps (per step)", vehicles,
+                     {k: v / (vehicles * steps) for k, v in values.items()}))
+    return rows, compile_seconds
 
 
 # --- the table ---------------------------------------------------------------------------------
@@ -389,6 +445,9 @@ def main() -> None:
     rows.append((f"rollout, {vehicles} vehicles × {steps} steps (per step)", vehicles, {"quadgen": rollout}))
     rows.append(("one batched step of the same vehicles", vehicles, {"quadgen": single}))
 
+    jax_table, compile_seconds = jax_rows([10] if args.tiny else [100_000, 1_000_000],
+                                          (3, 4) if args.tiny else (10_000, 1000), budget, repeats)
+
     columns = ["quadgen", "quadgen numpy", "CasADi SX", "CasADi map→C", "lambdify", "numba", "sin+cos", "memory"]
     cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
                 if line.startswith("model name")), platform.processor())
@@ -401,6 +460,14 @@ def main() -> None:
           f"time of single batched steps; 2 threads: {1 / speedup[2]:.2f} × the throughput of one; one "
           f"point into out=: {one_ratio['out']:.2f} × the time with a fresh result (medians of the ratios "
           f"of calls made in turn).")
+    print("\n## JAX, jit-compiled on this CPU, beside the extension\n")
+    print(table(jax_table, ["quadgen", "JAX float64", "JAX float32", "load('jax')"]))
+    import jax
+
+    compiled = ", ".join(f"{work} {seconds:.2f} s ({label.split()[-1]})" for (work, label), seconds in compile_seconds.items())
+    print(f"\nJAX {jax.__version__} on {jax.devices()[0].platform}, XLA's own threads; arrays on the device, results "
+          f"waited for; load('jax'): NumPy float64 in and out, checked. Compilation, the last of each (not in the "
+          f"times): {compiled}.")
 
 
 if __name__ == "__main__":
