@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import quadgen
 from quadgen import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,8 +51,27 @@ def test_the_casadi_example_finds_the_hover_thrust(capsys):
     assert thrust == pytest.approx(p.m * p.g, rel=1e-6)
 
 
+def test_the_jax_example_differentiates_through_the_rollout(capsys):
+    jax = pytest.importorskip("jax")
+    try:
+        names = run_python(blocks("python")[2])
+    finally:
+        jax.config.update("jax_enable_x64", False)  # the block sets it for the process: JAX's default back
+    gradient, A, B = (np.asarray(names[n]) for n in ("gradient", "A", "B"))
+    assert gradient.dtype == np.float64 and gradient.shape == (100, 4)
+    # More thrust at any step lifts the vehicle towards 1 m up, the earlier the more.
+    assert (gradient[:, 3] < 0).all() and gradient[0, 3] < gradient[-1, 3]
+    model, p = quadgen.load(), quadgen.Params.preset("crazyflie")
+    np.testing.assert_allclose(A, model.A(np.zeros(12), model.hover_input(p), p), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(B, model.B(np.zeros(12), model.hover_input(p), p), rtol=1e-12, atol=1e-12)
+    assert names["swarm"].shape == (1000, 12)
+    printed = capsys.readouterr().out.splitlines()
+    assert float(printed[0].split(":")[1].split()[0]) == pytest.approx(gradient[0, 3], rel=1e-6)
+    assert printed[1] == "jacfwd of f is the generated A: True"
+
+
 def test_every_python_block_is_tested():
-    assert len(blocks("python")) == 2
+    assert len(blocks("python")) == 3
 
 
 def test_the_c_program_compiles_warning_free_and_runs(tmp_path):
