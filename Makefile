@@ -34,7 +34,8 @@ ASAN_DIR := build/asan
 asan-test: $(STAMP)
 	rm -rf $(ASAN_DIR) && mkdir -p $(ASAN_DIR)
 	cp -r src/quadgen $(ASAN_DIR)/quadgen && rm -f $(ASAN_DIR)/quadgen/_ext*.so
-	cp -r generated/metadata $(ASAN_DIR)/quadgen/_metadata && cp -r generated/numpy $(ASAN_DIR)/quadgen/_numpy && cp -r generated/casadi $(ASAN_DIR)/quadgen/_casadi
+	cp -r generated/metadata $(ASAN_DIR)/quadgen/_metadata && cp -r generated/numpy $(ASAN_DIR)/quadgen/_numpy && cp -r generated/casadi $(ASAN_DIR)/quadgen/_casadi \
+	    && cp -r generated/jax $(ASAN_DIR)/quadgen/_jax
 	gcc -std=c99 -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined \
 	    -shared -fPIC -Igenerated/c $$($(BIN)/python -c 'import sysconfig, numpy; print("-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
 	    generated/extension/module.c generated/c/quadrotor.c -lm \

@@ -106,7 +106,12 @@ def test_raw_functions_are_the_targets_own(model):
         raw["f"] = None  # read-only
 
 
-def test_a_backend_whose_library_is_missing_names_the_extra():
-    hidden = "import sys; sys.modules['casadi'] = None\nimport quadgen\ntry:\n    quadgen.load('casadi')\nexcept ModuleNotFoundError as error:\n    print(error)\n"
+@pytest.mark.parametrize("backend, library, says", [
+    ("casadi", "casadi", "the casadi backend needs CasADi: pip install 'quadgen[casadi]'"),
+    ("jax", "jax", "the jax backend needs JAX: pip install 'quadgen[jax]'"),
+])
+def test_a_backend_whose_library_is_missing_names_the_extra(backend, library, says):
+    hidden = (f"import sys; sys.modules[{library!r}] = None\nimport quadgen\ntry:\n    quadgen.load({backend!r})\n"
+              "except ModuleNotFoundError as error:\n    print(error)\n")
     done = subprocess.run([sys.executable, "-c", hidden], capture_output=True, text=True)
-    assert done.stdout == "load('casadi'): the casadi backend needs CasADi: pip install 'quadgen[casadi]'\n", done.stderr
+    assert done.stdout == f"load({backend!r}): {says}\n", done.stderr
