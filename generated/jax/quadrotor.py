@@ -19,18 +19,21 @@ and rotor speeds where a σ² < 0 are NaN. `quadgen.load("jax")` checks all of t
 traced code, before it calls these functions.
 """
 
+import math
+
 import jax
 import jax.numpy
 
 
 def _assemble(arguments, shape, entries):
-    """A result of shape (..., *shape) from its entries {row-major index: value}, zero elsewhere;
-    the leading axes are those of the arguments, broadcast."""
+    """A result of shape (..., *shape) from its entries {index: value} (an index is a row, or a
+    (row, column) pair), zero elsewhere; the leading axes are those of the arguments, broadcast.
+    Python loops over the entries only, never over values: tracing unrolls them."""
     batch = jax.numpy.broadcast_shapes(*(a.shape[:-1] for a in arguments))
     dtype = jax.numpy.result_type(float, *arguments)
-    flat = [jax.numpy.zeros(batch, dtype)] * (shape[0] * shape[-1] if len(shape) > 1 else shape[0])
+    flat = [jax.numpy.zeros(batch, dtype)] * math.prod(shape)
     for index, value in entries.items():
-        at = index[0] * shape[1] + index[1] if len(shape) > 1 else index
+        at = index if len(shape) == 1 else index[0] * shape[1] + index[1]
         flat[at] = jax.numpy.broadcast_to(jax.numpy.asarray(value, dtype), batch)
     return jax.numpy.stack(flat, axis=-1).reshape(batch + shape)
 

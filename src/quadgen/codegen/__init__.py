@@ -54,7 +54,7 @@ TABLE = (
     Target("casadi", "casadi.Function objects for Opti, nlpsol and integrator", "casadi",
            _words("casadi ca symbols made functions"), backend="casadi"),
     Target("jax", "pure jax.numpy functions for jit, vmap, grad and lax.scan", "jax",
-           _words("jax batch start advance states"), backend="jax"),
+           _words("jax math batch start advance states"), backend="jax"),
     Target("javascript", "the model as one script for browsers and Node", "javascript",
            _words("zeros rk4 derivative y yi infeasible invalidParameter rounding name unit admits bound value "
                   "states crossed state minRegularity root factory module exports globalThis Math Number Array "
