@@ -282,10 +282,11 @@ def agree(name: str, work: str, result, reference, tolerance: float = 1e-9) -> N
 
 
 def jax_rows(sizes: list[int], rollout_size: tuple[int, int], budget: float, repeats: int):
-    """The generated JAX functions, jit-compiled, beside the extension in this run: f and step at
-    each size in float64 and float32, on arrays already on the device (JAX's best, the results
-    waited for), and through `load("jax")` (NumPy in and out, checked, float64); a lax.scan rollout;
-    and the time each compilation took (not in the timings: every timed call is compiled)."""
+    """The generated JAX functions, jit-compiled, beside the extension in this run, timed in turn
+    with it: f and step at each size in float64 and float32, on arrays already on the device
+    (JAX's best, the results waited for), and through `load("jax")` (NumPy in and out, checked,
+    float64); a lax.scan rollout; and the time each compilation took (not in the timings: every
+    timed call is compiled)."""
     import jax
 
     functions, model = quadgen.load("jax").functions, quadgen.load()
@@ -306,34 +307,36 @@ def jax_rows(sizes: list[int], rollout_size: tuple[int, int], budget: float, rep
             for n in sizes:
                 X, U = points(n)
                 ours = quadgen_paths("extension")[work]
-                values = {"quadgen": median_ns(lambda: ours(X, U), budget, repeats) / n}
+                calls = {"quadgen": functools.partial(ours, X, U)}
                 for label, (dtype, tolerance) in kinds.items():
                     x, u, p = device(dtype, X, U, P.array)
                     args = (x, u, p) if work == "f" else (x, u, DT, p)
                     function = compiled(work, label, args)
                     print(f"{work} (jit) N={n} {label}", file=sys.stderr, flush=True)
                     agree(label, work, np.asarray(function(*args)), ours(X, U), tolerance)
-                    values[label] = median_ns(lambda: function(*args).block_until_ready(), budget, repeats) / n
+                    calls[label] = lambda function=function, args=args: function(*args).block_until_ready()
                 theirs = quadgen_paths("jax")[work]
                 agree("load('jax')", work, theirs(X, U), ours(X, U))
-                values["load('jax')"] = median_ns(lambda: theirs(X, U), budget, repeats) / n
-                rows.append((f"{work} (jit)", n, values))
+                calls["load('jax')"] = functools.partial(theirs, X, U)
+                times, _ = in_turn(calls, budget, repeats)  # the machine's load drifts less within a round
+                rows.append((f"{work} (jit)", n, {name: t / n for name, t in times.items()}))
         vehicles, steps = rollout_size
         X0, _ = points(vehicles)
         schedule = np.tile(model.hover_input(P), (vehicles, steps, 1)) + np.random.default_rng(2).normal(
             scale=1e-5, size=(vehicles, steps, 4))
-        ours = lambda: model.rollout(X0, schedule, DT, P.array)  # noqa: E731
+        ours = functools.partial(model.rollout, X0, schedule, DT, P.array)
         final = ours()[:, -1]  # each vehicle's state after the last step
-        values = {"quadgen": median_ns(ours, budget, min(repeats, 3))}
+        calls = {"quadgen": ours}
         for label, (dtype, tolerance) in kinds.items():
             x0, U, p = device(dtype, X0, schedule, P.array)
             function = compiled("rollout", label, (x0, U, DT, p))
             print(f"rollout (lax.scan) {vehicles}x{steps} {label}", file=sys.stderr, flush=True)
             # A thousand steps of tumbling vehicles carry the rounding further than one call.
             agree(label, "rollout", np.asarray(function(x0, U, DT, p))[:, -1], final, tolerance * 100)
-            values[label] = median_ns(lambda: function(x0, U, DT, p).block_until_ready(), budget, min(repeats, 3))
+            calls[label] = lambda function=function, args=(x0, U, DT, p): function(*args).block_until_ready()
+        times, _ = in_turn(calls, budget, min(repeats, 3))
         rows.append((f"rollout (lax.scan), {vehicles} vehicles × {steps} steps (per step)", vehicles,
-                     {k: v / (vehicles * steps) for k, v in values.items()}))
+                     {name: t / (vehicles * steps) for name, t in times.items()}))
     return rows, compile_seconds
 
 
@@ -466,8 +469,8 @@ def main() -> None:
 
     compiled = ", ".join(f"{work} {seconds:.2f} s ({label.split()[-1]})" for (work, label), seconds in compile_seconds.items())
     print(f"\nJAX {jax.__version__} on {jax.devices()[0].platform}, XLA's own threads; arrays on the device, results "
-          f"waited for; load('jax'): NumPy float64 in and out, checked. Compilation, the last of each (not in the "
-          f"times): {compiled}.")
+          f"waited for; load('jax'): NumPy float64 in and out, checked; each row timed in turn with the extension. "
+          f"Compilation, the last of each (not in the times): {compiled}.")
 
 
 if __name__ == "__main__":
