@@ -34,7 +34,8 @@ ASAN_DIR := build/asan
 asan-test: $(STAMP)
 	rm -rf $(ASAN_DIR) && mkdir -p $(ASAN_DIR)
 	cp -r src/quadgen $(ASAN_DIR)/quadgen && rm -f $(ASAN_DIR)/quadgen/_ext*.so
-	cp -r generated/metadata $(ASAN_DIR)/quadgen/_metadata && cp -r generated/numpy $(ASAN_DIR)/quadgen/_numpy && cp -r generated/casadi $(ASAN_DIR)/quadgen/_casadi
+	cp -r generated/metadata $(ASAN_DIR)/quadgen/_metadata && cp -r generated/numpy $(ASAN_DIR)/quadgen/_numpy && cp -r generated/casadi $(ASAN_DIR)/quadgen/_casadi \
+	    && cp -r generated/jax $(ASAN_DIR)/quadgen/_jax
 	gcc -std=c99 -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined \
 	    -shared -fPIC -pthread $$($(BIN)/python -c 'import sysconfig, numpy, setup; print(*("-I" + d for d in setup.EXTENSION_INCLUDE_DIRS), "-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
 	    $$($(BIN)/python -c 'import setup; print(*setup.EXTENSION_SOURCES)') -lm \

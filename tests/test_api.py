@@ -91,6 +91,14 @@ def test_raw_functions_are_the_targets_own(model):
 
         assert isinstance(raw["f"], casadi.Function) and raw["f"].name_in() == ["x", "u", "p"]
         value = np.array(raw["f"](x, u, p)).ravel()
+    elif model.backend == "jax":
+        import jax
+
+        # JAX's own rule: float32 unless 64-bit types are enabled, as the caller chooses.
+        assert raw["f"](x, u, p).dtype == np.float32 or jax.config.x64_enabled
+        with jax.enable_x64(True):
+            value = np.asarray(raw["f"](x, u, p))
+        assert value.dtype == np.float64 and not hasattr(raw["f"], "lower")  # pure, not jit-compiled
     else:
         value = raw["f"](x, u, p)
     np.testing.assert_allclose(value, model.f(x, u, P), rtol=1e-13, atol=1e-15)
@@ -98,7 +106,12 @@ def test_raw_functions_are_the_targets_own(model):
         raw["f"] = None  # read-only
 
 
-def test_a_backend_whose_library_is_missing_names_the_extra():
-    hidden = "import sys; sys.modules['casadi'] = None\nimport quadgen\ntry:\n    quadgen.load('casadi')\nexcept ModuleNotFoundError as error:\n    print(error)\n"
+@pytest.mark.parametrize("backend, library, says", [
+    ("casadi", "casadi", "the casadi backend needs CasADi: pip install 'quadgen[casadi]'"),
+    ("jax", "jax", "the jax backend needs JAX: pip install 'quadgen[jax]'"),
+])
+def test_a_backend_whose_library_is_missing_names_the_extra(backend, library, says):
+    hidden = (f"import sys; sys.modules[{library!r}] = None\nimport quadgen\ntry:\n    quadgen.load({backend!r})\n"
+              "except ModuleNotFoundError as error:\n    print(error)\n")
     done = subprocess.run([sys.executable, "-c", hidden], capture_output=True, text=True)
-    assert done.stdout == "load('casadi'): the casadi backend needs CasADi: pip install 'quadgen[casadi]'\n", done.stderr
+    assert done.stdout == f"load({backend!r}): {says}\n", done.stderr
