@@ -179,7 +179,7 @@ def numba_paths():
     from sympy.printing.pycode import PythonCodePrinter
 
     from derivation.quadrotor import derive
-    from quadgen.codegen.common import straight_line
+    from quadgen.codegen.straight_line import straight_line
 
     model = derive()
     printer = PythonCodePrinter()

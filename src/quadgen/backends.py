@@ -71,7 +71,7 @@ def inadmissible(points: np.ndarray, rules) -> tuple[int, int] | None:
     return int(i), int(j)
 
 
-class _Rules:
+class ModelRules:
     """The model's run-time rules, from its metadata: argument widths, parameters, singularity;
     `regularity` evaluates the singularity's function in the backend at hand."""
 
@@ -174,7 +174,7 @@ def _check_count(function: str, signature: str, args, low: int, high: int) -> No
         raise TypeError(f"{function}{signature} takes {counts}, got {len(args)}")
 
 
-def _checked(name, signature, rules: _Rules, evaluate, results: int = 1):
+def _checked(name, signature, rules: ModelRules, evaluate, results: int = 1):
     """Wrap `evaluate(n, arrays)` with the argument, parameter and singularity rules; functions of
     x also take min_regularity and out. With several `results`, the signature holds the shape of
     each, `evaluate` returns a tuple and `out` is a tuple."""
@@ -204,7 +204,7 @@ def _checked(name, signature, rules: _Rules, evaluate, results: int = 1):
     return call
 
 
-def _dynamics(rules: _Rules, f_step, f_rollout):
+def _dynamics(rules: ModelRules, f_step, f_rollout):
     """step(x, u, dt, p[, min_regularity]) and rollout(x0, U, dt, p[, min_regularity])."""
 
     def take(function, args):
@@ -256,7 +256,7 @@ def _dynamics(rules: _Rules, f_step, f_rollout):
     return step, rollout
 
 
-def _linearize(meta, rules: _Rules, evaluate) -> Backend:
+def _linearize(meta, rules: ModelRules, evaluate) -> Backend:
     """A_nonzeros, B_nonzeros, and linearize and linearize_nonzeros ((A, B) from one call), from
     `evaluate(name, n, arrays)` of each matrix function (the extension computes them in one pass)."""
     names = ("A", "B")
@@ -284,7 +284,7 @@ def _linearize(meta, rules: _Rules, evaluate) -> Backend:
 
 def numpy() -> Backend:
     module, meta = generated("numpy"), metadata()
-    rules = _Rules(meta, getattr(module, meta.REGULARITY[0]) if meta.REGULARITY else None)
+    rules = ModelRules(meta, getattr(module, meta.REGULARITY[0]) if meta.REGULARITY else None)
     backend = {
         name: _checked(name, signature, rules, lambda n, arrays, fn=getattr(module, name): fn(*arrays))
         for name, signature in meta.SIGNATURES.items()
@@ -329,7 +329,7 @@ def casadi() -> Backend:
         margins = evaluate(functions[name], meta.SIGNATURES[name][1], len(flat), columns(flat))
         return margins.reshape(*X.shape[:-1], margins.shape[-1])
 
-    rules = _Rules(meta, regularity if meta.REGULARITY else None)
+    rules = ModelRules(meta, regularity if meta.REGULARITY else None)
     backend = {
         name: _checked(name, signature, rules, lambda n, arrays, F=functions[name], shape=signature[1]:
                        evaluate(F, shape, n, columns(*arrays)))
@@ -376,7 +376,7 @@ def jax() -> Backend:
                 raise MemoryError(str(error)) from None
             return np.array(result)  # a writable copy
 
-    rules = _Rules(meta, functools.partial(run, meta.REGULARITY[0]) if meta.REGULARITY else None)
+    rules = ModelRules(meta, functools.partial(run, meta.REGULARITY[0]) if meta.REGULARITY else None)
     backend = {name: _checked(name, signature, rules, lambda n, arrays, name=name: run(name, *arrays))
                for name, signature in meta.SIGNATURES.items()}
     backend.update(_linearize(meta, rules, lambda name, n, arrays: run(name, *arrays)))

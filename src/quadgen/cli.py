@@ -98,7 +98,7 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
     check: the first result that differs from the notes, else the step that failed and why."""
     from quadgen import codegen
     from quadgen.check import require, require_partial
-    from quadgen.codegen import names
+    from quadgen.codegen import safe_names
     from quadgen.latex import read_ahead
     from quadgen.model import DerivationFailed
     from quadgen.report import report
@@ -121,8 +121,8 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
     except DerivationFailed as failure:
         require_partial(failure, notes_claims(failure))
     try:
-        names.validate(model)
-    except names.InvalidModel as error:
+        safe_names.validate(model)
+    except safe_names.InvalidModel as error:
         raise CommandError(str(error)) from None
     files: dict[str, str] = {}
     generation_failed = None

@@ -70,8 +70,8 @@ RUNTIME_BACKENDS = tuple(target.backend for target in TABLE if target.backend is
 
 
 def straight_lines(model) -> dict:
-    """Every function of the model as straight-line code (`common.StraightLine`): one CSE pass each."""
-    from quadgen.codegen.common import straight_line
+    """Every function of the model as straight-line code (`straight_line.StraightLine`): one CSE pass each."""
+    from quadgen.codegen.straight_line import straight_line
 
     return {fn.name: straight_line(model, fn) for fn in model.functions}
 

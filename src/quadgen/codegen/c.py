@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from sympy.printing.c import C99CodePrinter
 
-from quadgen.codegen.common import ExactFloats, SmallPowers, StraightLine, function_context, header_lines
+from quadgen.codegen.printing import ExactFloats, SmallPowers, header_lines, template_context
+from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
 from quadgen.render import render
 
@@ -18,17 +19,13 @@ class CPrinter(SmallPowers, ExactFloats, C99CodePrinter):
 
 
 def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
-    """The template context shared by the C-family templates (library and extension)."""
-    functions = [function_context(code[fn.name], printer) for fn in model.functions]
-    by_name = {fn["name"]: fn for fn in functions}
+    """The template context shared by the C-family templates (library and extension): every
+    target's, with the C prefix, f, and the singularity's constants as C reads them."""
+    shared = template_context(model, printer, code)
     return {
-        "model": model,
+        **shared,
         "prefix": model.name,
-        "functions": functions,
-        "f": by_name["f"],
-        "regularity": by_name.get(model.regularity),
-        "groups": {g: [(v.name, v.unit, v.description) for v in vs] for g, vs in model.groups.items()},
-        "parameter_rules": [(i, v.name, v.unit, v.admits) for i, v in enumerate(model.groups["p"])],
+        "f": next(fn for fn in shared["functions"] if fn["name"] == "f"),
         # The shortest text that reads back as the same float64, which C reads as a double too.
         "min_regularity": repr(float(model.min_regularity)),
         "rounding": repr(float(model.rounding)),

@@ -18,7 +18,8 @@ import math
 
 from quadgen import presets
 from quadgen.codegen import javascript
-from quadgen.codegen.common import StraightLine, header_lines
+from quadgen.codegen.printing import header_lines
+from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
 from quadgen.render import TEMPLATES, render
 

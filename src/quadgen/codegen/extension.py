@@ -18,7 +18,8 @@ import dataclasses
 import sympy as sp
 
 from quadgen.codegen.c import CPrinter, context
-from quadgen.codegen.common import StraightLine, arguments, header_lines, straight_line
+from quadgen.codegen.printing import header_lines
+from quadgen.codegen.straight_line import StraightLine, arguments, straight_line
 from quadgen.model import Model
 from quadgen.render import render
 

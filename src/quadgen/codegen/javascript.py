@@ -10,8 +10,8 @@ from __future__ import annotations
 import sympy as sp
 from sympy.printing.jscode import JavascriptCodePrinter
 
-from quadgen.codegen.common import ExactFloats, SmallPowers, StraightLine, header_lines
-from quadgen.codegen.python import context
+from quadgen.codegen.printing import ExactFloats, SmallPowers, header_lines, template_context
+from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
 from quadgen.render import render
 
@@ -27,7 +27,7 @@ class JavaScriptPrinter(SmallPowers, ExactFloats, JavascriptCodePrinter):
 def script(model: Model, code: dict[str, StraightLine] | None = None) -> str:
     """The model's script; the explorer carries a copy beside its page."""
     printer = JavaScriptPrinter()
-    return render(TEMPLATE, header=header_lines(model, f"templates/{TEMPLATE}"), **context(model, printer, code),
+    return render(TEMPLATE, header=header_lines(model, f"templates/{TEMPLATE}"), **template_context(model, printer, code),
                   min_regularity=printer.doprint(sp.Float(model.min_regularity)), rounding=printer.doprint(sp.Float(model.rounding)))
 
 

@@ -7,14 +7,15 @@ its arguments.
 
 from __future__ import annotations
 
-from quadgen.codegen.common import StraightLine, header_lines
-from quadgen.codegen.python import context, jax_printer
+from quadgen.codegen.printing import header_lines, template_context
+from quadgen.codegen.python_printers import jax_printer
+from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
 from quadgen.render import render
 
 
 def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
-    shared = context(model, jax_printer(), code)
+    shared = template_context(model, jax_printer(), code)
     return {
         f"jax/{name}": render(f"jax/{template}", header=header_lines(model, f"templates/jax/{template}"), **shared)
         for name, template in (("__init__.py", "__init__.py.jinja"), (f"{model.name}.py", "model.py.jinja"))

@@ -8,7 +8,8 @@ read it (as `quadgen._metadata`), so that no backend's facts come from another t
 
 from __future__ import annotations
 
-from quadgen.codegen.common import StraightLine, header_lines
+from quadgen.codegen.printing import header_lines
+from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
 from quadgen.render import render
 

@@ -1,4 +1,4 @@
-"""What the Python targets (NumPy, CasADi, JAX) share: a printer per library and the context.
+"""The printers of the Python targets (NumPy, CasADi, JAX): one per library.
 
 All emit the same straight-line code: unpack the used inputs, compute the temporaries, assemble
 the outputs. Only the math module and the way arrays are indexed and assembled differ, and that
@@ -12,7 +12,7 @@ from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.precedence import precedence
 from sympy.printing.pycode import PythonCodePrinter
 
-from quadgen.codegen.common import ExactFloats, StraightLine, function_context
+from quadgen.codegen.printing import ExactFloats
 from quadgen.model import Model
 
 
@@ -23,17 +23,6 @@ class CasadiPrinter(ExactFloats, PythonCodePrinter):
 
     def _print_Pow(self, expr, rational=False):
         return self._hprint_Pow(expr, rational=rational, sqrt="casadi.sqrt")
-
-
-def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
-    functions = [function_context(code[fn.name], printer) for fn in model.functions]
-    return {
-        "model": model,
-        "functions": functions,
-        "regularity": next((fn for fn in functions if fn["name"] == model.regularity), None),
-        "groups": {g: [(v.name, v.unit, v.description) for v in vs] for g, vs in model.groups.items()},
-        "parameter_rules": [(i, v.name, v.unit, v.admits) for i, v in enumerate(model.groups["p"])],
-    }
 
 
 class Reciprocals:
