@@ -161,7 +161,7 @@ def cmd_check(args: argparse.Namespace) -> int:
             problems = verify(out)
             present = read_tree(out)
     except (TreeError, OSError) as error:
-        return _refuse(error)
+        raise _refused(error) from None
     edited = {problem.split(":")[0] for problem in problems}
     for path in sorted(set(expected) | set(present)):
         if expected.get(path, "").encode() != present.get(path) and str(out / path) not in edited:
@@ -184,13 +184,13 @@ def cmd_generate(args: argparse.Namespace) -> int:
     try:
         folder(Path(args.out))  # a file or a device at --out is refused before the derivation, untouched
     except TreeError as error:
-        return _refuse(error)
+        raise _refused(error) from None
     files = derive_and_check(args.model, args.notes, targets, args.identities)
     try:
         with step(f"write {len(files)} files to {args.out}"):
             changed = write_tree(Path(args.out), files, replaced=targets, say=_say)
     except TreeError as error:
-        return _refuse(error)
+        raise _refused(error) from None
     print(f"{args.out}/: {len(changed)} of {len(files)} files changed" + "".join(f"\n  {p}" for p in changed))
     return 0
 
@@ -199,12 +199,11 @@ def _say(line: str) -> None:
     print(line, flush=True)
 
 
-def _refuse(error: Exception) -> int:
+def _refused(error: Exception) -> CommandError:
     """A tree that cannot be read or written as asked: one line naming the path, exit status 2."""
     if isinstance(error, OSError):
-        error = f"{error.filename}: {error.strerror}; check the permissions of {error.filename}"
-    print(f"quadgen: {error}", file=sys.stderr)
-    return 2
+        return CommandError(f"{error.filename}: {error.strerror}; check the permissions of {error.filename}")
+    return CommandError(str(error))
 
 
 def cmd_params(args: argparse.Namespace) -> int:
