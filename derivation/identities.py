@@ -22,8 +22,9 @@ def _identity(key: str, where: str, derived: sp.Matrix, expected: sp.Matrix) -> 
 
 
 def radicands(expr: sp.Basic) -> set[sp.Expr]:
-    """The expressions under a square root in `expr`: where it is real, each must be ≥ 0."""
-    return {power.base for power in expr.atoms(sp.Pow) if power.exp == sp.Rational(1, 2)}
+    """The expressions under a square root in `expr`: where it is real, each must be ≥ 0 (a
+    constant's root, √3 of a rotor at 30°, is a number)."""
+    return {power.base for power in expr.atoms(sp.Pow) if power.exp == sp.Rational(1, 2) and not power.base.is_number}
 
 
 def claims(model: Model) -> list[Claim]:

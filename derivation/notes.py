@@ -16,6 +16,7 @@ from pathlib import Path
 
 import sympy as sp
 
+from quadgen import airframe
 from quadgen.check import Claim
 from quadgen.latex import aligned_equations, matrix_cells, normalized_name, parse, parse_matrix
 from quadgen.linearize import deviation
@@ -145,7 +146,27 @@ def rotated_by_yaw(A_level: sp.Matrix, yaw: sp.Symbol) -> sp.Matrix:
     return rotated
 
 
+# The claims about the rotors: the notes' layout ("plus") alone has them.
+ROTOR_CLAIMS = ("tau_x", "tau_y", "tau_z", "thrust", "W")
+
+
+def in_the_notes_layout(model) -> bool:
+    """Whether the model's airframe is the notes' plus layout (a model without one is taken to be)."""
+    frame = getattr(model, "airframe", None)
+    plus = airframe.builtin("plus")
+    return frame is None or (frame.positions.shape == plus.positions.shape
+                             and (frame.positions == plus.positions).all() and (frame.spins == plus.spins).all())
+
+
 def claims(model: Model) -> list[Claim]:
+    """Every published final result of the chapter, read from the notes' LaTeX; for another
+    airframe than the notes', all but those about its rotors (τ, the thrust and W in σ: f, A, B,
+    R01 and the rest, in terms of u, are the same for every airframe)."""
+    made = published(model)
+    return made if in_the_notes_layout(model) else [c for c in made if c.key not in ROTOR_CLAIMS]
+
+
+def published(model: Model) -> list[Claim]:
     """Every published final result of the chapter, read from the notes' LaTeX."""
     table, linear = symbols(model), linear_symbols(model)
     states = tuple(v.name for v in model.groups["x"])

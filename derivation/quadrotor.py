@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from quadgen import airframes
-from quadgen.airframes import Rotor
+from quadgen import airframe as airframes
+from quadgen.airframe import Airframe, Rotor
 from quadgen.linearize import deviation, jacobians, solve_equilibrium
 from quadgen.model import Function, Model, Steps, Variable
 
@@ -28,7 +28,6 @@ w1, w2, w3 = sp.symbols("w1:4", real=True)
 u1, u2, u3, u4 = sp.symbols("u1:5", real=True)
 m, g, l, k_f, k_m = sp.symbols("m g l k_f k_m", positive=True)
 J1, J2, J3 = sp.symbols("J1:4", positive=True)
-sigma = sp.symbols("sigma1:5", nonnegative=True)
 
 STATES = (
     Variable(q1, "m", "position, world x"),
@@ -60,22 +59,32 @@ PARAMS = (
     Variable(J2, "kg*m^2", "moment of inertia about body y", "positive"),
     Variable(J3, "kg*m^2", "moment of inertia about body z", "positive"),
 )
-ROTOR_SPEEDS = tuple(Variable(s, "rad/s", f"speed of rotor {i}") for i, s in enumerate(sigma, 1))
 
-CONVENTIONS = """\
+FRAMES = """\
 World frame: z points down, so gravity is +g along z and thrust enters as −u4. Euler angles
 Z-Y-X: R01 = Rz(θ1) Ry(θ2) Rx(θ3) maps body vectors to the world (θ1 yaw, θ2 pitch, θ3 roll);
 θ̇ = S(θ) w is singular where cos θ2 = 0. The notes' picture of the body axes and rotors is lost:
-the layout is inferred from their torques τx, τy, τz of 1.2. Rotors in the "plus" layout: 1 at (+l, 0, 0),
-2 at (0, +l, 0), 3 at (−l, 0, 0), 4 at (0, −l, 0) in the body frame; 1 and 3 spin clockwise seen
-from above (reaction torque −k_m σ² about body z), 2 and 4 anticlockwise (+k_m σ²). The notes
-write c_i, s_i for cos θi, sin θi; so does this report."""
+their layout, "plus", is inferred from their torques τx, τy, τz of 1.2. The notes write c_i, s_i
+for cos θi, sin θi; so does this report."""
+
+
+def rotor_speed_symbols(airframe: Airframe) -> tuple[sp.Symbol, ...]:
+    return sp.symbols(f"sigma1:{airframe.rotor_count + 1}", nonnegative=True)
+
+
+def conventions(airframe: Airframe) -> str:
+    """The frames, then this airframe's rotors as the report states them."""
+    spin = {+1: "clockwise", -1: "anticlockwise"}
+    rotors = "; ".join(
+        f"{i} ({r.label or i}) at l·({', '.join(f'{c:.4g}' for c in r.position[:2])}, 0), {spin[r.spin]}"
+        for i, r in enumerate(airframe.rotors, 1))
+    return (f"{FRAMES}\n\nAirframe {airframe.name!r} ({airframe.description or airframe.source}): rotors "
+            f"in the body frame (x forward, y right, z down), spin seen from above (a clockwise rotor's "
+            f"reaction torque is −k_m σ² about body z): {rotors}.")
 
 X = sp.Matrix([v.symbol for v in STATES])
 U = sp.Matrix([v.symbol for v in INPUTS])
 E3 = sp.Matrix([0, 0, 1])
-
-
 
 def rotor_position(rotor: Rotor) -> sp.Matrix:
     """Where a rotor sits, l times its position in units of l; exact where it was given by an
@@ -86,56 +95,56 @@ def rotor_position(rotor: Rotor) -> sp.Matrix:
     return l * sp.Matrix([sp.nsimplify(c, rational=True) for c in rotor.position])
 
 
-# The geometry, the one physical input (notes 1.2, "plus" layout, body z down): rotor i sits at
-# ROTOR_POSITIONS[i] and spins about +body z (clockwise seen from above) where ROTOR_SPIN is +1.
-AIRFRAME = airframes.builtin("plus")
-ROTOR_POSITIONS = tuple(rotor_position(rotor) for rotor in AIRFRAME.rotors)
-ROTOR_SPIN = tuple(rotor.spin for rotor in AIRFRAME.rotors)
-
 
 # --- 1.2 forces and torques ------------------------------------------------------------------
 
-def rotor_forces() -> tuple[sp.Matrix, sp.Matrix]:
+def rotor_forces(airframe: Airframe) -> tuple[sp.Matrix, sp.Matrix]:
     """Total rotor force and torque in the body frame, as functions of the rotor speeds (1.2).
 
     Rotor i pushes with k_f σi² along body −z at r_i, so it adds r_i × F_i; the air's drag on its
-    blades adds a reaction torque k_m σi² against its spin. Returns (f_rotors, τ).
+    blades adds a reaction torque k_m σi² against its spin (+1: clockwise seen from above, i.e.
+    about +body z, so the reaction is about −z). Returns (f_rotors, τ).
     """
     force = sp.zeros(3, 1)
     torque = sp.zeros(3, 1)
-    for r_i, spin, s in zip(ROTOR_POSITIONS, ROTOR_SPIN, sigma):
+    for rotor, s in zip(airframe.rotors, rotor_speed_symbols(airframe)):
         thrust_i = -k_f * s**2 * E3
         force += thrust_i
-        torque += r_i.cross(thrust_i) - spin * k_m * s**2 * E3
+        torque += rotor_position(rotor).cross(thrust_i) - rotor.spin * k_m * s**2 * E3
     return force, torque
 
 
 # --- 1.3 inputs ------------------------------------------------------------------------------
 
-def mixer(force: sp.Matrix, torque: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
-    """W, the Jacobian of (τx, τy, τz, thrust) with respect to (σ1², …, σ4²), and W⁻¹ (1.3).
+def mixer(force: sp.Matrix, torque: sp.Matrix, sigma: tuple[sp.Symbol, ...]) -> tuple[sp.Matrix, sp.Matrix]:
+    """W, the Jacobian of (τx, τy, τz, thrust) with respect to (σ1², …, σn²), and its inverse
+    (1.3): W⁻¹ for four rotors; for more, the pseudo-inverse W⁺ = Wᵀ(WWᵀ)⁻¹, which gives the
+    σ² of least norm among those with W σ² = u (the allocation, where it is ≥ 0).
 
     The thrust u4 is the magnitude of the rotor force, which points along body −z.
     """
-    squares = sp.symbols("s1:5")
+    squares = sp.symbols(f"s1:{len(sigma) + 1}")
     to_squares = {s**2: sq for s, sq in zip(sigma, squares)}
     inputs = sp.Matrix([torque[0], torque[1], torque[2], -force[2]]).xreplace(to_squares)
     W = inputs.jacobian(sp.Matrix(squares))
     if (inputs - W * sp.Matrix(squares)).expand() != sp.zeros(4, 1):
         raise ValueError("the rotor inputs are not linear in the squared rotor speeds")
-    return W, W.inv().applyfunc(sp.factor)
+    inverse = W.inv() if W.is_square else W.T * (W * W.T).inv()
+    return W, inverse.applyfunc(sp.factor)
 
 
 def rotor_speeds(W_inv: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
     """σ = √(W⁻¹u) (1.3): (the squares W⁻¹u, σ). Real only where every square is ≥ 0 — which is
-    the feasibility condition every target checks."""
+    the feasibility condition every target checks (for more than four rotors, of W⁺u: where it
+    fails, the runtime's allocation looks for another σ² ≥ 0, see `quadgen.allocation`)."""
     squares = W_inv * U
     return squares, squares.applyfunc(sp.sqrt)
 
 
-def body_wrench_in_inputs(force: sp.Matrix, torque: sp.Matrix, W_inv: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+def body_wrench_in_inputs(force: sp.Matrix, torque: sp.Matrix, W_inv: sp.Matrix,
+                          sigma: tuple[sp.Symbol, ...]) -> tuple[sp.Matrix, sp.Matrix]:
     """f_rotors and τ in terms of u, by substituting σ² = W⁻¹u (1.3): "we write our equations of
-    motion in terms of inputs"."""
+    motion in terms of inputs" (any σ² with W σ² = u gives the same wrench, W⁺u among them)."""
     squares = W_inv * U
     by_square = {s**2: squares[i] for i, s in enumerate(sigma)}
     return force.xreplace(by_square).expand(), torque.xreplace(by_square).expand()
@@ -199,7 +208,7 @@ def hover_state() -> dict[sp.Symbol, sp.Expr]:
     return {v1: 0, v2: 0, v3: 0, theta2: 0, theta3: 0, w1: 0, w2: 0, w3: 0}
 
 
-def hover_equilibrium(f: sp.Matrix, W_inv: sp.Matrix) -> tuple[dict, dict]:
+def hover_equilibrium(f: sp.Matrix, W_inv: sp.Matrix, sigma: tuple[sp.Symbol, ...]) -> tuple[dict, dict]:
     """The hover input, solved from f(x*, u) = 0 on the branch with positive thrust, and the
     rotor speeds that produce it (positive roots of σ² = W⁻¹u*)."""
     u_star = solve_equilibrium(f, hover_state(), tuple(U), admissible=lambda s: s[u4].is_positive)
@@ -215,24 +224,29 @@ def hover_equilibrium(f: sp.Matrix, W_inv: sp.Matrix) -> tuple[dict, dict]:
 
 # --- the model -------------------------------------------------------------------------------
 
-def derive() -> Model:
-    """Run every step and hand the results to the toolchain as one `Model`. A step that cannot be
-    carried out raises `DerivationFailed` with the results of the steps before it, so that the
-    check still compares those with the notes."""
-    groups = {"x": STATES, "u": INPUTS, "p": PARAMS, "sigma": ROTOR_SPEEDS}
+def derive(airframe: Airframe | None = None) -> Model:
+    """Run every step for `airframe` (the notes' `plus` by default) and hand the results to the
+    toolchain as one `Model`, named after the airframe. A step that cannot be carried out raises
+    `DerivationFailed` with the results of the steps before it, so that the check still compares
+    those with the notes."""
+    airframe = airframe or airframes.builtin("plus")
+    sigma = rotor_speed_symbols(airframe)
+    rotor_speeds_group = tuple(Variable(s, "rad/s", f"speed of rotor {i}" + (f" ({r.label})" if r.label else ""))
+                               for i, (s, r) in enumerate(zip(sigma, airframe.rotors), 1))
+    groups = {"x": STATES, "u": INPUTS, "p": PARAMS, "sigma": rotor_speeds_group}
     steps = Steps(groups)
     record = steps.record
     with steps("rotor_forces", "1.2"):
-        force_sigma, torque_sigma = rotor_forces()
+        force_sigma, torque_sigma = rotor_forces(airframe)
         record("tau_x", torque_sigma[0], "torque about body x")
         record("tau_y", torque_sigma[1], "torque about body y")
         record("tau_z", torque_sigma[2], "torque about body z")
         record("thrust", -force_sigma[2], "total thrust (magnitude, along body −z)")
         record("f_rotors_sigma", force_sigma, "rotor force in the body frame")
     with steps("mixer", "1.3"):
-        W, W_inv = mixer(force_sigma, torque_sigma)
+        W, W_inv = mixer(force_sigma, torque_sigma, sigma)
         record("W", W, "the mixer W, u = W σ²")
-        record("W_inv", W_inv, "its inverse, σ² = W⁻¹ u")
+        record("W_inv", W_inv, "its inverse, σ² = W⁻¹ u" if W.is_square else "its pseudo-inverse W⁺ = Wᵀ(WWᵀ)⁻¹, σ² = W⁺ u")
     with steps("rotor_speeds", "1.3"):
         squares, speeds = rotor_speeds(W_inv)
         record("rotor_speeds", speeds, "rotor speeds σ = √(W⁻¹u), real where every W⁻¹u ≥ 0")
@@ -245,7 +259,7 @@ def derive() -> Model:
         record("det_E", det_E, "det E: S is singular where cos θ2 = 0")
         record("S", S, "Euler-rate map, θ̇ = S(θ) w")
     with steps("body_wrench_in_inputs", "1.4"):
-        force, torque = body_wrench_in_inputs(force_sigma, torque_sigma, W_inv)
+        force, torque = body_wrench_in_inputs(force_sigma, torque_sigma, W_inv, sigma)
         record("f_rotors", force, "rotor force in the body frame, in inputs")
         record("tau", torque, "body torque, in inputs")
     with steps("world_force", "1.4"):
@@ -255,7 +269,7 @@ def derive() -> Model:
         f = newton_euler(f_world, S, torque)
         record("f", f, "the 12 equations of motion ẋ = f(x, u, p)")
     with steps("hover_equilibrium", "1.5"):
-        u_star, sigma_star = hover_equilibrium(f, W_inv)
+        u_star, sigma_star = hover_equilibrium(f, W_inv, sigma)
         record("hover_input", U.xreplace(u_star), "hover input, from f(x*, u) = 0")
         record("hover_rotor_speeds", sp.Matrix(list(sigma_star.values())), "hover rotor speeds")
     with steps("jacobians", "1.5"):
@@ -271,27 +285,31 @@ def derive() -> Model:
         record("linear", A_hover * dx + B_hover * du, "the 12 linear equations δẋ = A δx + B δu")
 
     sigma_squared = sp.Matrix([s**2 for s in sigma])
+    inverse = "W⁻¹" if W.is_square else "W⁺"
     functions = (
         Function("f", ("x", "u", "p"), f, "state derivative ẋ = f(x, u, p), notes 1.4", "xdot"),
         Function("A", ("x", "u", "p"), A, "A = ∂f/∂x at (x, u, p), notes 1.5", "A"),
         Function("B", ("x", "u", "p"), B, "B = ∂f/∂u at (x, u, p), notes 1.5", "B"),
         Function("inputs_from_rotor_speeds", ("sigma", "p"), W * sigma_squared, "u = W σ², notes 1.3", "u"),
-        Function("rotor_speed_squares_from_inputs", ("u", "p"), squares, "σ² = W⁻¹ u, notes 1.3",
+        Function("rotor_speed_squares_from_inputs", ("u", "p"), squares, f"σ² = {inverse} u, notes 1.3",
                  "sigma_squared"),
-        Function("rotor_speeds_from_inputs", ("u", "p"), speeds, "σ = √(W⁻¹ u), notes 1.3", "sigma",
+        Function("rotor_speeds_from_inputs", ("u", "p"), speeds, f"σ = √({inverse} u), notes 1.3", "sigma",
                  domain=tuple(squares)),
         Function("hover_input", ("p",), U.xreplace(u_star), "u* holding hover, notes 1.5", "u"),
         Function("regularity", ("x",), sp.Matrix([-det_E]),
                  "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4",
                  "cos_theta2"),
+        Function("rotation", ("x",), R, "R01 = Rz(θ1) Ry(θ2) Rx(θ3), body vectors to the world frame, notes 1.4", "R01"),
     )
     return Model(
-        name="quadrotor",
+        name=airframe.name,
         source="derivation.quadrotor:derive",
         groups=groups,
         functions=functions,
         results=steps.results,
-        description=CONVENTIONS,
+        description=conventions(airframe),
+        airframe=airframe,
+        guarded=("f", "A", "B"),
         regularity="regularity",
         # Within 1e-6 rad of θ2 = ±90° S(θ) is ~1e6 times its size at hover: refuse, or stop there.
         min_regularity=1e-6,

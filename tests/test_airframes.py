@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from quadgen import airframes
-from quadgen.airframes import Airframe, AirframeError, Rotor
+from quadgen import airframe as airframes
+from quadgen.airframe import Airframe, AirframeError, Rotor
 from quadgen.params import Params
 
 

@@ -2,23 +2,26 @@
 // Do not edit: change the derivation or the template and run `make generate`.
 
 /*
- * What the explorer's application (explorer.js, the same for every model) reads of this model
- * besides its script (quadrotor.js: names, units, functions, rules): the global that script
- * defines, and the shipped parameter presets (src/quadgen/presets/), each with p in the model's
- * order (m, g, l, k_f, k_m, J1, J2, J3), the rotor-speed range [min, max] in rad/s (max null:
- * the preset sets none) and its source.
+ * What the explorer's application (explorer.js, the same for every model) reads besides the models'
+ * scripts (<model>.js, each adding itself to the global quadgenModels with its names, units,
+ * functions, rules and airframe): the models beside the page, in name order, and the shipped
+ * parameter presets (src/quadgen/presets/), each with p in the models' order
+ * (m, g, l, k_f, k_m, J1, J2, J3), the rotor-speed range [min, max] in rad/s (max null: the
+ * preset sets none), the airframe it belongs to and its source.
  */
 globalThis.explorerConfig = {
-    model: "quadrotor",
+    models: ["hexa", "plus", "x"],
     presets: {
         "crazyflie": {
             p: [0.027, 9.80665, 0.046, 2.8799e-08, 7.2385e-10, 1.395e-05, 1.436e-05, 2.173e-05],
             sigma: [0.0, 2618.0],
+            airframe: "x",
             source: "Luis & Le Ny, arXiv:1608.05786 (m, J, k_f, k_m); Bitcraze crazyflie-firmware (l); plus layout",
         },
         "hummingbird": {
             p: [0.68, 9.80665, 0.17, 8.54858e-06, 1.3677728e-07, 0.007, 0.007, 0.012],
             sigma: [0.0, 838.0],
+            airframe: "plus",
             source: "RotorS rotors_simulator, rotors_description/urdf/hummingbird.xacro (AscTec Hummingbird)",
         },
     },

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import pkgutil
 from importlib import import_module
 from types import MappingProxyType
 from typing import Callable, Mapping
@@ -29,29 +30,35 @@ from quadgen.errors import ParamsError, SingularStateError
 Backend = Mapping[str, Callable]
 
 
-def metadata():
-    """The generated model's metadata (`quadgen._metadata`): names, rules, signatures, sparsity."""
-    return import_module(f"quadgen._metadata.{import_module('quadgen._metadata').MODEL}")
+# The model quadgen.load() gives without airframe=: the notes' airframe.
+DEFAULT_MODEL = "plus"
 
 
-def generated(target: str):
-    """The generated Python module of `target` ("numpy", "casadi" or "jax")."""
-    return import_module(f"quadgen._{target}.{import_module('quadgen._metadata').MODEL}")
+def models() -> tuple[str, ...]:
+    """The generated models installed, by name (one per airframe), sorted."""
+    package = import_module("quadgen._metadata")
+    return tuple(sorted(m.name for m in pkgutil.iter_modules(package.__path__) if not m.ispkg))
 
 
-def names() -> Mapping[str, tuple[str, ...]]:
-    return metadata().NAMES
+def metadata(model: str = DEFAULT_MODEL):
+    """A generated model's metadata (`quadgen._metadata.<model>`): names, rules, signatures,
+    sparsity, airframe."""
+    if model not in models():
+        raise ValueError(f"no generated model {model!r}; the models are {', '.join(models())} "
+                         "(generate one with `quadgen generate --airframe FILE`)")
+    return import_module(f"quadgen._metadata.{model}")
 
 
-def sparsity() -> Mapping[str, tuple[tuple[int, ...], tuple[int, ...]]]:
-    """(rows, columns) of the entries of each matrix function that are not identically zero."""
-    return metadata().SPARSITY
+def generated(target: str, model: str = DEFAULT_MODEL):
+    """The generated Python module of `target` ("numpy", "casadi" or "jax") for `model`."""
+    metadata(model)
+    return import_module(f"quadgen._{target}.{model}")
 
 
-def extension() -> Backend:
-    module = import_module("quadgen._ext")
-    names = (*metadata().SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros", "linearize",
-             "linearize_nonzeros")
+def extension(model: str = DEFAULT_MODEL) -> Backend:
+    meta = metadata(model)
+    module = import_module(f"quadgen._ext_{model}")
+    names = (*meta.SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros", "linearize", "linearize_nonzeros")
     return {name: getattr(module, name) for name in names if hasattr(module, name)}
 
 
@@ -80,6 +87,10 @@ class ModelRules:
         self.parameters = meta.PARAMETER_RULES
         self.regularity = regularity
         self.singularity = meta.REGULARITY
+        # The A and B functions of `_linearize` are guarded where A and B are.
+        guarded = set(meta.GUARDED) | ({"A_nonzeros", "B_nonzeros", "linearize", "linearize_nonzeros"}
+                                       if "A" in meta.GUARDED else set())
+        self.guarded = frozenset(guarded) if meta.REGULARITY else frozenset()
 
     def check_parameters(self, p: np.ndarray) -> None:
         points = p.reshape(-1, len(self.parameters))
@@ -180,7 +191,7 @@ def _checked(name, signature, rules: ModelRules, evaluate, results: int = 1):
     each, `evaluate` returns a tuple and `out` is a tuple."""
     groups, shape = signature
     shapes = [shape] if results == 1 else list(shape)
-    guarded = "x" in groups and rules.singularity is not None and name != rules.singularity[0]
+    guarded = name in rules.guarded
     text = f"({', '.join(groups)}{', min_regularity=0, out=None' if guarded else ''})"
 
     def call(*args):
@@ -282,8 +293,8 @@ def _linearize(meta, rules: ModelRules, evaluate) -> Backend:
     return made
 
 
-def numpy() -> Backend:
-    module, meta = generated("numpy"), metadata()
+def numpy(model: str = DEFAULT_MODEL) -> Backend:
+    module, meta = generated("numpy", model), metadata(model)
     rules = ModelRules(meta, getattr(module, meta.REGULARITY[0]) if meta.REGULARITY else None)
     backend = {
         name: _checked(name, signature, rules, lambda n, arrays, fn=getattr(module, name): fn(*arrays))
@@ -306,8 +317,8 @@ def numpy() -> Backend:
     return backend
 
 
-def casadi() -> Backend:
-    module, meta = generated("casadi"), metadata()
+def casadi(model: str = DEFAULT_MODEL) -> Backend:
+    module, meta = generated("casadi", model), metadata(model)
     functions = module.functions()
 
     def columns(*arrays):
@@ -356,12 +367,12 @@ def casadi() -> Backend:
     return backend
 
 
-def jax() -> Backend:
+def jax(model: str = DEFAULT_MODEL) -> Backend:
     """The generated JAX functions, jit-compiled (once per shape of the arguments), run in float64
     whatever the caller's jax_enable_x64 (under `jax.enable_x64`, which is per thread), their
     results copied into new NumPy arrays. Every check happens here, on the NumPy arguments, before
     the compiled function is called: a traced function cannot raise on a value."""
-    library, module, meta = import_module("jax"), generated("jax"), metadata()
+    library, module, meta = import_module("jax"), generated("jax", model), metadata(model)
     compiled = {name: library.jit(getattr(module, name)) for name in (*meta.SIGNATURES, "step", "rollout")}
 
     def run(name, *arrays):
@@ -402,16 +413,16 @@ REQUIREMENTS = {
 }
 
 
-def raw_functions(backend: str) -> Mapping[str, Callable]:
+def raw_functions(backend: str, model: str = DEFAULT_MODEL) -> Mapping[str, Callable]:
     """The backend's own functions by name, as its target generates them: the extension's C
     functions; the NumPy module's (arrays broadcast over leading axes, no checks); CasADi's
     `casadi.Function`s with named inputs and outputs, for Opti, nlpsol and integrator; the JAX
     module's pure functions, rollout (a lax.scan) included, not jit-compiled, for jit, vmap, grad
     and scan (float64 under jax_enable_x64; no checks inside)."""
     if backend == "extension":
-        return MappingProxyType(extension())
-    module = generated(backend)
+        return MappingProxyType(extension(model))
+    module = generated(backend, model)
     if backend == "casadi":
         return MappingProxyType(module.functions())
     extra = ("step", "rollout") if backend == "jax" else ("step",)
-    return MappingProxyType({name: getattr(module, name) for name in (*metadata().SIGNATURES, *extra)})
+    return MappingProxyType({name: getattr(module, name) for name in (*metadata(model).SIGNATURES, *extra)})

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import os
 import shutil
 import subprocess
@@ -73,8 +74,10 @@ def _import(module: str, option: str):
                            f"(the folder with derivation/), or pass {option} MODULE") from None
 
 
-def load_model(spec: str):
-    """Call the `module:function` that builds a Model."""
+def load_models(spec: str, airframe_files: list[str] | None = None) -> list:
+    """Call the `module:function` that builds a Model: once per airframe when it takes one (the
+    built-in airframes, or the airframe files given), else once."""
+    from quadgen import airframe as airframes
     from quadgen.model import Model
 
     module, _, function = spec.partition(":")
@@ -83,25 +86,47 @@ def load_model(spec: str):
     build = getattr(_import(module, "--model"), function, None)
     if build is None:
         raise CommandError(f"--model: {module} has no function {function!r}")
-    model = build()
-    if not isinstance(model, Model):
-        raise CommandError(f"{spec} returned {type(model).__name__}, not a quadgen.Model")
-    return model
+    if not inspect.signature(build).parameters:
+        if airframe_files:
+            raise CommandError(f"--airframe: {spec} takes no airframe (it builds one model)")
+        built = [build()]
+    else:
+        try:
+            chosen = [airframes.from_toml(path) for path in airframe_files] if airframe_files else \
+                [airframes.builtin(name) for name in airframes.names()]
+        except airframes.AirframeError as error:
+            raise CommandError(str(error)) from None
+        if airframe_files:
+            taken = [a.name for a in chosen if a.name in airframes.names()]
+            if taken:
+                raise CommandError(f"--airframe: the name {taken[0]!r} is a built-in airframe's; "
+                                   "give your airframe another name")
+        names = [a.name for a in chosen]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise CommandError(f"--airframe: two airframes named {twice[0]!r}")
+        built = [build(a) for a in chosen]
+    for model in built:
+        if not isinstance(model, Model):
+            raise CommandError(f"{spec} returned {type(model).__name__}, not a quadgen.Model")
+    return built
 
 
-def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_spec: str | None = DEFAULT_IDENTITIES) -> dict[str, str]:
-    """Derive, generate the files of `targets` in memory, and compare the derivation with the
-    notes (whose LaTeX a second process parses meanwhile) and with the model's own identities;
-    the report comes last, as it shows the verdicts. Nothing is written here.
+def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_spec: str | None = DEFAULT_IDENTITIES,
+                     airframe_files: list[str] | None = None, tree_models=()) -> tuple[dict[str, str], list[str]]:
+    """Derive each model (one per airframe), generate the files of `targets` in memory, and
+    compare each derivation with the notes (whose LaTeX a second process parses meanwhile) and
+    with the model's own identities; the reports come last, as they show the verdicts. Returns
+    the files and the models' names; nothing is written here. `tree_models`: the models already in
+    the tree, which the write keeps where this run does not make them (the explorer's page lists
+    them too).
 
     A derivation that stops at a step, or code generation that fails, is reported through the
     check: the first result that differs from the notes, else the step that failed and why."""
-    from quadgen import codegen
-    from quadgen.check import require, require_partial
-    from quadgen.codegen import safe_names
+    from quadgen.check import require_partial
+    from quadgen.codegen import explorer
     from quadgen.latex import read_ahead
     from quadgen.model import DerivationFailed
-    from quadgen.report import report
 
     notes = _import(notes_spec, "--notes")
     identities = _import(identities_spec, "--identities") if identities_spec else None
@@ -117,9 +142,25 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
 
     try:
         with step(f"derive ({model_spec})"):
-            model = load_model(model_spec)
+            models = load_models(model_spec, airframe_files)
     except DerivationFailed as failure:
         require_partial(failure, notes_claims(failure))
+    files: dict[str, str] = {}
+    for model in models:
+        files.update(_model_files(model, targets, notes_claims, identities, notes))
+    names = [model.name for model in models]
+    if "explorer" in targets:
+        files.update(explorer.shared_files(sorted({*names, *tree_models}), models[0].names("p"), models[0].source))
+    return files, names
+
+
+def _model_files(model, targets, notes_claims, identities, notes) -> dict[str, str]:
+    """One model's files, after its check (see derive_and_check)."""
+    from quadgen import codegen
+    from quadgen.check import require
+    from quadgen.codegen import safe_names
+    from quadgen.report import report
+
     try:
         safe_names.validate(model)
     except safe_names.InvalidModel as error:
@@ -128,49 +169,67 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
     generation_failed = None
     try:
         if set(targets) & set(CODE_TARGETS):
-            with step("common-subexpression elimination"):
+            with step(f"{model.name}: common-subexpressions"):
                 code = codegen.straight_lines(model)
         for target in CODE_TARGETS:
             if target in targets:
-                with step(f"generate the {target} target"):
+                with step(f"{model.name}: generate {target}"):
                     files.update(codegen.files(target, model, code))
     except Exception as error:  # a wrong model can break a printer: the check names what is wrong
         generation_failed = error
     claims = notes_claims(model) + (identities.claims(model) if identities else [])
-    with step(f"check {len(claims)} claims"):
+    with step(f"{model.name}: check {len(claims)} claims"):
         verdicts = require(model, claims)
     if generation_failed is not None:
         raise generation_failed
     if "report" in targets:
-        with step("render the derivation report"):
-            files["report/derivation.md"] = report(model, verdicts, notes.errata())
+        with step(f"{model.name}: render the report"):
+            files[f"report/{model.name}.md"] = report(model, verdicts, notes.errata())
     return files
 
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Derive, compare with the notes, and check that `--out` holds what the derivation generates,
-    reading it under the lock that `generate` writes under."""
-    from quadgen.files import TreeError, folder, locked, read_tree, verify
+    reading it under the lock that `generate` writes under. Models generated from an airframe file
+    are checked with --airframe FILE; without it they are named as not checked."""
+    from quadgen.files import TreeError, folder, locked, model_of, models_in, read_tree, verify
 
     require_generate_extra("quadgen check")
-    expected = derive_and_check(args.model, args.notes, TARGETS, args.identities)
+    out = Path(args.out)
+    tree_models = _tree_models(out)
+    expected, names = derive_and_check(args.model, args.notes, TARGETS, args.identities, args.airframe, tree_models)
     print("every derived result equals the notes'")
     try:
-        out = folder(Path(args.out))
+        out = folder(out)
         with locked(out, exclusive=False, say=_say):
             problems = verify(out)
             present = read_tree(out)
     except (TreeError, OSError) as error:
         raise _refused(error) from None
+    others = models_in(present) - set(names)
     edited = {problem.split(":")[0] for problem in problems}
     for path in sorted(set(expected) | set(present)):
+        if path not in expected and model_of(path) in others:
+            continue
         if expected.get(path, "").encode() != present.get(path) and str(out / path) not in edited:
             problems.append(f"{out / path}: stale, not what the derivation generates now (run `make generate`)")
     for problem in problems:
         print(f"quadgen: {problem}", file=sys.stderr)
     if not problems:
-        print(f"{out}/ is what the derivation generates, file for file")
+        print(f"{out}/ is what the derivation generates, file for file" + (
+            f" (models {', '.join(sorted(names))}; not checked here: {', '.join(sorted(others))}, "
+            "made from airframe files: check each with --airframe FILE)" if others else ""))
     return 1 if problems else 0
+
+
+def _tree_models(out: Path) -> set[str]:
+    """The models the tree at `out` holds already (none where it holds no manifest yet)."""
+    from quadgen.files import TreeError, recorded_models
+
+    try:
+        return recorded_models(out)
+    except (TreeError, OSError):
+        return set()  # the write or the check names the problem with the tree
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
@@ -181,17 +240,19 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if unknown:
         raise CommandError(f"unknown targets {sorted(unknown)}; known: {', '.join(TARGETS)}")
     require_generate_extra("quadgen generate")
+    out = Path(args.out)
     try:
-        folder(Path(args.out))  # a file or a device at --out is refused before the derivation, untouched
+        folder(out)  # a file or a device at --out is refused before the derivation, untouched
     except TreeError as error:
         raise _refused(error) from None
-    files = derive_and_check(args.model, args.notes, targets, args.identities)
+    files, names = derive_and_check(args.model, args.notes, targets, args.identities, args.airframe, _tree_models(out))
     try:
         with step(f"write {len(files)} files to {args.out}"):
-            changed = write_tree(Path(args.out), files, replaced=targets, say=_say)
+            changed = write_tree(out, files, replaced=targets, say=_say, models=names)
     except TreeError as error:
         raise _refused(error) from None
-    print(f"{args.out}/: {len(changed)} of {len(files)} files changed" + "".join(f"\n  {p}" for p in changed))
+    print(f"{args.out}/: {len(changed)} of {len(files)} files changed, models {', '.join(names)}"
+          + "".join(f"\n  {p}" for p in changed))
     return 0
 
 
@@ -303,11 +364,17 @@ def cmd_explore(args: argparse.Namespace) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
+    from quadgen.airframe import names as airframe_names
+
     top = argparse.ArgumentParser(prog="quadgen", description=__doc__.split("\n\n")[0].replace("\n", " "))
     commands = top.add_subparsers(dest="command", required=True)
 
     def with_sources(sub: argparse.ArgumentParser) -> argparse.ArgumentParser:
-        sub.add_argument("--model", default=DEFAULT_MODEL, help="module:function that returns a quadgen.Model")
+        sub.add_argument("--model", default=DEFAULT_MODEL, help="module:function that returns a quadgen.Model "
+                                                                "(given an airframe, where it takes one)")
+        sub.add_argument("--airframe", action="append", metavar="FILE",
+                         help="an airframe file (TOML) to derive the model of, instead of the built-in airframes "
+                              f"({', '.join(airframe_names())}); repeatable. The other models in --out are kept")
         sub.add_argument("--notes", default=DEFAULT_NOTES, help="module with claims(model) and errata()")
         sub.add_argument("--identities", default=DEFAULT_IDENTITIES,
                          help="module with claims(model): what the model exports, against its own results")

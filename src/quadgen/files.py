@@ -24,6 +24,7 @@ in the file for whoever waits); `quadgen check` holds it shared while it reads.
 from __future__ import annotations
 
 import fcntl
+import functools
 import hashlib
 import json
 import os
@@ -282,14 +283,38 @@ def _remove_staging(staging: Path) -> None:
     shutil.rmtree(staging)
 
 
+def model_of(relative: str) -> str:
+    """The model a generated file belongs to: its name up to the first dot (`c/x.h`, `numpy/x.py`:
+    model x); a target's shared files (`__init__.py`, the explorer's page) belong to none."""
+    return PurePosixPath(relative).name.split(".")[0]
+
+
+def models_in(recorded: Iterable[str]) -> set[str]:
+    """The models a manifest records: each has its metadata module, metadata/<model>.py."""
+    return {model_of(p) for p in recorded
+            if PurePosixPath(p).parent == PurePosixPath("metadata") and p.endswith(".py") and not p.endswith("/__init__.py")}
+
+
+def recorded_models(out: Path) -> set[str]:
+    """The models whose files the manifest of the tree at `out` records (none without a manifest)."""
+    path = Path(out) / MANIFEST
+    if _lstat(path) is None:
+        return set()
+    return models_in(_parse_manifest(path, path.read_bytes()))
+
+
 def write_tree(out: Path, files: Mapping[str, str], replaced: Iterable[str],
-               say: Callable[[str], None] = _quiet) -> list[str]:
+               say: Callable[[str], None] = _quiet, models: Iterable[str] | None = None) -> list[str]:
     """Make the folders `replaced` of `out` hold `files` and nothing else, keeping the rest of `out`.
+
+    With `models`, the write regenerates those models only: the files of other models that the
+    manifest records (a user's airframe generated before) are kept, in the folders `replaced` too.
 
     Returns the paths whose content changed (deleted ones too). Unchanged files are not touched,
     so that builds from `out` (the extension) are not redone for nothing. Raises TreeError, having
     changed nothing, when anything in the way is not generation's own."""
     replaced = tuple(replaced)
+    models = None if models is None else frozenset(models)
     new = {}
     for relative, text in files.items():
         if _checked(relative).parts[0] not in replaced:
@@ -305,7 +330,7 @@ def write_tree(out: Path, files: Mapping[str, str], replaced: Iterable[str],
             _recover(out, say)
         with _reported(out, unchanged):
             out = folder(out)
-            plan, staged, changed = _plan(new, replaced, *_survey(out, replaced))
+            plan, staged, changed = _plan(new, *_survey(out, replaced, models))
             if plan is None:
                 return changed
             staging = _stage(out, plan, staged)
@@ -324,18 +349,23 @@ def _reported(out: Path, consequence: str) -> Iterator[None]:
         raise TreeError(f"{error.filename or out}: {error.strerror}; {consequence}") from None
 
 
-def _survey(out: Path, replaced: tuple[str, ...]) -> tuple[bytes | None, dict[str, str], dict[str, bytes]]:
-    """The old manifest, what it records, and the files generation owns in the folders `replaced`;
-    a TreeError naming whatever else is there."""
+def _survey(out: Path, replaced: tuple[str, ...], models: frozenset[str] | None
+            ) -> tuple[Callable[[str], bool], bytes | None, dict[str, str], dict[str, bytes]]:
+    """What this write replaces (a test of a path), the old manifest, what it records, and the
+    files this write owns in the folders `replaced`; a TreeError naming whatever else is there."""
+
+    def owns(relative: str, kept: frozenset[str] = frozenset()) -> bool:
+        return PurePosixPath(relative).parts[0] in replaced and model_of(relative) not in kept
+
     if _lstat(out) is None:
-        return None, {}, {}
+        return owns, None, {}, {}
     manifest_path = out / MANIFEST
     status = _lstat(manifest_path)
     if status is None:
         if os.listdir(out):
             raise TreeError(f"{out}: a folder that is not empty and has no {MANIFEST}, so not a tree quadgen "
                             "generate wrote; nothing was written: choose a new or empty folder for --out")
-        return None, {}, {}
+        return owns, None, {}, {}
     if not stat.S_ISREG(status.st_mode):
         raise TreeError(f"{manifest_path}: {_kind(status.st_mode)} where quadgen generate keeps its manifest; "
                         "nothing was written: move it away")
@@ -344,6 +374,8 @@ def _survey(out: Path, replaced: tuple[str, ...]) -> tuple[bytes | None, dict[st
         recorded = _parse_manifest(manifest_path, old_manifest)
     except TreeError as error:
         raise TreeError(f"{error}; nothing was written: restore it (e.g. with git) or choose another --out") from None
+    kept = frozenset(models_in(recorded) - models) if models is not None else frozenset()
+    owns = functools.partial(owns, kept=kept)
     folders = {str(parent) for path in recorded for parent in PurePosixPath(path).parents}
     owned, problems = {}, []
     for target in sorted(replaced):
@@ -358,19 +390,19 @@ def _survey(out: Path, replaced: tuple[str, ...]) -> tuple[bytes | None, dict[st
                 problems.append(f"{where}: {_kind(mode)}, not made by quadgen generate (not in {MANIFEST})")
             elif not stat.S_ISREG(mode):
                 problems.append(f"{where}: {_kind(mode)} where {MANIFEST} records a file that quadgen generate wrote")
-            else:
+            elif owns(relative):
                 owned[relative] = where.read_bytes()
     if problems:
         more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
         raise TreeError(f"{problems[0]}{more}; nothing was written: move it out of {out} or choose another --out")
-    return old_manifest, recorded, owned
+    return owns, old_manifest, recorded, owned
 
 
-def _plan(new: dict[str, bytes], replaced: tuple[str, ...], old_manifest: bytes | None, recorded: dict[str, str],
+def _plan(new: dict[str, bytes], owns: Callable[[str], bool], old_manifest: bytes | None, recorded: dict[str, str],
           owned: dict[str, bytes]) -> tuple[dict | None, dict[str, bytes], list[str]]:
     """The journal of the write (None when nothing changes), the files to stage, and what changes.
-    The manifest keeps the recorded hashes of the folders not regenerated."""
-    digests = {p: d for p, d in recorded.items() if PurePosixPath(p).parts[0] not in replaced}
+    The manifest keeps the recorded hashes of the files not regenerated."""
+    digests = {p: d for p, d in recorded.items() if not owns(p)}
     digests |= {p: _digest(data) for p, data in new.items()}
     staged = {p: data for p, data in new.items() if owned.get(p) != data}
     deleted = sorted(set(owned) - set(new))

@@ -10,7 +10,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Iterator, Mapping
+from typing import Any, Iterator, Mapping
 
 import sympy as sp
 
@@ -118,6 +118,10 @@ class Model:
     min_regularity: how near: the default of every target, below which |regularity| is too near
         the singularity for the numbers to mean anything.
     rounding: relative size below which a negative domain entry (a σ²) is rounding, taken as 0.
+    guarded: the functions that refuse to evaluate near the singularity (those that go through
+        it: a quadrotor's f, A, B); the others evaluate anywhere.
+    airframe: the vehicle's description the model was derived for (a `quadgen.airframe.Airframe`),
+        which the generated metadata carries, or None.
     """
 
     name: str
@@ -129,6 +133,8 @@ class Model:
     regularity: str | None = None
     min_regularity: float = 1e-6
     rounding: float = 1e-12
+    guarded: tuple[str, ...] = ()
+    airframe: Any = None
 
     def __post_init__(self) -> None:
         for required in ("x", "u", "p"):
@@ -140,6 +146,9 @@ class Model:
                 raise ValueError(f"model {self.name!r} has no function {required!r}")
         if len(set(names)) != len(names):
             raise ValueError(f"model {self.name!r} names a function twice: {names}")
+        unknown = [name for name in self.guarded if name not in names]
+        if unknown:
+            raise ValueError(f"model {self.name!r}: guarded names no function {unknown[0]!r}")
         if self.regularity is not None and self.function(self.regularity).args != ("x",):
             raise ValueError(f"model {self.name!r}: regularity {self.regularity!r} must be a function of x alone")
         object.__setattr__(self, "groups", MappingProxyType(dict(self.groups)))

@@ -76,9 +76,10 @@ class Params:
     sigma_max: float = math.inf
     name: str = "custom"
     source: str = ""
+    airframe: str = ""
 
     def __post_init__(self) -> None:
-        for field in ("name", "source"):
+        for field in ("name", "source", "airframe"):
             value = getattr(self, field)
             if not isinstance(value, str):
                 raise TypeError(f"Params: {field} must be a str, got {type(value).__name__} {shown(value)}")
@@ -140,9 +141,10 @@ class Params:
 
     @classmethod
     def _from_table(cls, data: dict, where: str) -> "Params":
-        unknown = set(data) - {"name", "source", "params", "rotor_speed"}
+        unknown = set(data) - {"name", "source", "airframe", "params", "rotor_speed"}
         if unknown:
-            raise ParamsError(f"{where}: unknown key {shown(sorted(unknown)[0])} (expected name, source, [params], [rotor_speed])")
+            raise ParamsError(f"{where}: unknown key {shown(sorted(unknown)[0])} "
+                              "(expected name, source, airframe, [params], [rotor_speed])")
         table = data.get("params")
         if not isinstance(table, dict):
             raise ParamsError(f"{where}: missing table [params] with {', '.join(NAMES)}")
@@ -158,7 +160,7 @@ class Params:
         for key, field in (("min", "sigma_min"), ("max", "sigma_max")):
             if key in speeds:
                 values[field] = _number(speeds[key], f"{where}: key 'rotor_speed.{key}'")
-        for key in ("name", "source"):
+        for key in ("name", "source", "airframe"):
             if key in data:
                 if not isinstance(data[key], str):
                     raise ParamsError(f"{where}: key {key!r}: expected a string")

@@ -1,14 +1,14 @@
 """`quadgen.load()`: the runtime API over any generated target.
 
-    model = quadgen.load()                      # the compiled extension; "numpy", "casadi", "jax" too
-    p = quadgen.Params.preset("crazyflie")
+    model, p = quadgen.vehicle("crazyflie")     # the preset and the model of its airframe (x)
+    model = quadgen.load(airframe="plus")       # the compiled extension; "numpy", "casadi", "jax" too
     xdot = model.f(x, u, p)                     # x (12,) or (N, 12); u (4,) or (N, 4); p Params, (8,) or (N, 8)
     A, B = model.A(x, u, p), model.B(x, u, p)   # (12, 12), (12, 4), batched with a leading N
     A, B = model.linearize(x, u, p)             # the same from one pass; nonzeros=True: entries only
     x1 = model.step(x, u, dt, p)                # one RK4 step
     X = model.rollout(x0, U, dt, p)             # U (T, 4) or (N, T, 4) -> (T + 1, 12) or (N, T + 1, 12)
-    u = model.inputs_from_rotor_speeds(sigma, p)
-    sigma = model.rotor_speeds_from_inputs(u, p)   # ValueError where a rotor would need σ² < 0
+    u = model.inputs_from_rotor_speeds(sigma, p)   # sigma (n,) or (N, n): the airframe's n rotors
+    sigma = model.rotor_speeds_from_inputs(u, p)   # ValueError where no σ² ≥ 0 makes u
 
 Every backend follows the same rules (see `quadgen.arrays`) and returns new arrays.
 """
@@ -21,11 +21,12 @@ import warnings
 import numpy as np
 
 from quadgen import backends
-from quadgen.errors import InfeasibleRotorCommand
+from quadgen.airframe import Airframe, Rotor
+from quadgen.errors import InfeasibleRotorCommand, ParamsError
 from quadgen.params import Params
 
 
-METADATA = backends.metadata()
+METADATA = backends.metadata(backends.DEFAULT_MODEL)
 # A negative σ² within this fraction of its point's largest is rounding, taken as 0 (the model's).
 ROUNDING = METADATA.ROUNDING
 # Nearer than this to gimbal lock (|cos θ2| below it), f, A, B and step refuse to evaluate and a
@@ -33,23 +34,19 @@ ROUNDING = METADATA.ROUNDING
 MIN_REGULARITY = METADATA.MIN_REGULARITY
 
 
-def _made(backend: str):
+def _made(backend: str, model: str):
     """The backend's checked functions; a missing requirement is one line saying what to install."""
     try:
-        return backends.BACKENDS[backend]()
+        return backends.BACKENDS[backend](model)
     except ModuleNotFoundError as error:
         module, remedy = backends.REQUIREMENTS.get(backend, (None, None))
-        if module is None or error.name is None or not module.startswith(error.name):
+        if module is None or error.name is None or not (module.startswith(error.name) or error.name.startswith(module)):
             raise
-        raise ModuleNotFoundError(f"load({backend!r}): {remedy}", name=error.name) from None
-
-
-def _p(p):
-    return p.array if isinstance(p, Params) else p
+        raise ModuleNotFoundError(f"load({backend!r}, airframe={model!r}): {remedy}", name=error.name) from None
 
 
 class Dynamics:
-    """The quadrotor model over one backend, with the API's names and shapes.
+    """A multirotor's model (one airframe's) over one backend, with the API's names and shapes.
 
     Every function of the model's signatures (f, A, B, the mixer and its inverse, hover_input,
     regularity) is a method, made from the generated metadata when this module loads; the
@@ -58,17 +55,35 @@ class Dynamics:
 
     min_regularity: how near gimbal lock (|cos θ2|) f, A, B and step evaluate and a rollout goes
     before raising SingularStateError; 0 turns the guard off.
+
+    airframe: the description the model was derived for (`quadgen.airframe.Airframe`: .name,
+    .positions (n, 3) in units of l, .spins (n,), +1 clockwise seen from above); rotor_count, n.
+    A `Params` of another airframe is refused (raw arrays carry none and are taken).
     """
 
-    def __init__(self, backend: str, min_regularity: float = MIN_REGULARITY):
+    def __init__(self, backend: str, min_regularity: float = MIN_REGULARITY, airframe: str = backends.DEFAULT_MODEL):
         if backend not in backends.BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(backends.BACKENDS)}")
+        meta = backends.metadata(airframe)
         self.backend, self.min_regularity = backend, backends.min_regularity(min_regularity)
-        self._functions = _made(backend)
-        names = backends.names()
-        self.sparsity = backends.sparsity()
-        self.state_names, self.input_names = names["x"], names["u"]
-        self.param_names, self.rotor_speed_names = names["p"], names["sigma"]
+        self.model_name = airframe
+        self._functions = _made(backend, airframe)
+        self._accepted = frozenset(("", airframe))
+        self.sparsity = meta.SPARSITY
+        self.airframe = _airframe(meta.AIRFRAME)
+        self.rotor_count = len(meta.NAMES["sigma"])
+        self.state_names, self.input_names = meta.NAMES["x"], meta.NAMES["u"]
+        self.param_names, self.rotor_speed_names = meta.NAMES["p"], meta.NAMES["sigma"]
+
+    def _p(self, p):
+        """p as the array the functions take; a Params of another airframe refused."""
+        if isinstance(p, Params):
+            if p.airframe not in self._accepted:
+                raise ParamsError(f"Params {p.name!r} belongs to the airframe {p.airframe!r}, and this model is "
+                                  f"the {self.model_name!r} airframe's: load(airframe={p.airframe!r}), or "
+                                  f"quadgen.vehicle({p.name!r})")
+            return p.array
+        return p
 
     @functools.cached_property
     def functions(self):
@@ -78,29 +93,29 @@ class Dynamics:
         (rollout a lax.scan) to jit, vmap, grad and scan, unchecked inside (parameters, the
         singularity, rotor feasibility: see quadgen._jax), in float64 under jax_enable_x64 and
         float32 for float32 arrays; for "extension", its C functions."""
-        return backends.raw_functions(self.backend)
+        return backends.raw_functions(self.backend, self.model_name)
 
     def __repr__(self) -> str:
-        return f"quadgen.load({self.backend!r}, min_regularity={self.min_regularity!r})"
+        return f"quadgen.load({self.backend!r}, min_regularity={self.min_regularity!r}, airframe={self.model_name!r})"
 
     def step(self, x, u, dt, p, out=None):
         """One classical Runge-Kutta (RK4) step of size dt, u held constant; `out` may be x."""
-        return self._functions["step"](x, u, dt, _p(p), self.min_regularity, out)
+        return self._functions["step"](x, u, dt, self._p(p), self.min_regularity, out)
 
     def linearize(self, x, u, p, nonzeros: bool = False, out=None):
         """(A, B) at (x, u, p) from one pass over the points (notes 1.5); with nonzeros=True, the
         entries of each at A_sparsity and B_sparsity. `out`: a tuple of two float64 arrays of the
         results' shapes to write into."""
         name = "linearize_nonzeros" if nonzeros else "linearize"
-        return self._functions[name](x, u, _p(p), self.min_regularity, out)
+        return self._functions[name](x, u, self._p(p), self.min_regularity, out)
 
     def A_nonzeros(self, x, u, p, out=None):
         """The entries of A that are not identically zero, at `A_sparsity` (rows, columns)."""
-        return self._functions["A_nonzeros"](x, u, _p(p), self.min_regularity, out)
+        return self._functions["A_nonzeros"](x, u, self._p(p), self.min_regularity, out)
 
     def B_nonzeros(self, x, u, p, out=None):
         """The entries of B that are not identically zero, at `B_sparsity` (rows, columns)."""
-        return self._functions["B_nonzeros"](x, u, _p(p), self.min_regularity, out)
+        return self._functions["B_nonzeros"](x, u, self._p(p), self.min_regularity, out)
 
     @property
     def A_sparsity(self):
@@ -114,7 +129,7 @@ class Dynamics:
         """RK4 steps from x0 under the inputs U; the states from x0 on, with no Python per step.
         At a state within min_regularity of gimbal lock it stops: SingularStateError names the
         vehicle and the step, and carries the states (NaN after that one) as `.states`."""
-        return self._functions["rollout"](x0, U, dt, _p(p), self.min_regularity)
+        return self._functions["rollout"](x0, U, dt, self._p(p), self.min_regularity)
 
     def rotor_speeds_from_inputs(self, u, p, clip: bool = False):
         """σ = √(W⁻¹u). Raises InfeasibleRotorCommand naming the rotors and by how much some
@@ -147,11 +162,13 @@ def _describe(squares: np.ndarray, infeasible: np.ndarray) -> str:
 
 def _facade(name: str, groups: tuple[str, ...], doc: str, output: str, guarded: bool):
     """The method `name` of Dynamics, from the model's signature: the group names as parameters,
-    a `Params` taken as its array, and for functions of x guarded by the singularity the model's
-    min_regularity and an `out=`. Written as source, like dataclasses' __init__, so that its
-    parameters have their names (keywords, help()) and a call costs one lookup."""
+    a `Params` of the model's airframe taken as its array, and for the functions the singularity
+    guards the model's min_regularity and an `out=`. Written as source, like dataclasses'
+    __init__, so that its parameters have their names (keywords, help()) and a call costs one
+    lookup."""
     parameters = ", ".join(groups) + (", out=None" if guarded else "")
-    arguments = ", ".join("(p._array if p.__class__ is Params else p)" if g == "p" else g for g in groups)
+    arguments = ", ".join("(p._array if p.__class__ is Params and p.airframe in self._accepted else self._p(p))"
+                          if g == "p" else g for g in groups)
     tail = ", self.min_regularity, out" if guarded else ""
     source = f"def {name}(self, {parameters}):\n    return self._functions[{name!r}]({arguments}{tail})\n"
     namespace = {"Params": Params}
@@ -163,22 +180,47 @@ def _facade(name: str, groups: tuple[str, ...], doc: str, output: str, guarded: 
     return method
 
 
-def _build_facade() -> None:
-    """Every function of the model's signatures a method of Dynamics, unless Dynamics gives it
+@functools.cache
+def _model_class(model: str) -> type:
+    """Dynamics for `model`: every function of its signatures a method, unless Dynamics gives it
     more behaviour of its own (rotor_speeds_from_inputs checks feasibility)."""
-    singular = METADATA.REGULARITY[0] if METADATA.REGULARITY else None
-    for name, (groups, _) in METADATA.SIGNATURES.items():
+    meta = backends.metadata(model)
+    methods = {}
+    for name, (groups, _) in meta.SIGNATURES.items():
         if name not in vars(Dynamics):
-            doc, output = METADATA.DOCS[name]
-            guarded = "x" in groups and name != singular
-            setattr(Dynamics, name, _facade(name, groups, doc, output, guarded))
+            doc, output = meta.DOCS[name]
+            methods[name] = _facade(name, groups, doc, output, name in meta.GUARDED and meta.REGULARITY is not None)
+    made = type("Dynamics", (Dynamics,), {**methods, "__doc__": Dynamics.__doc__, "__module__": __name__})
+    made.__qualname__ = "Dynamics"
+    return made
 
 
-_build_facade()
+def _airframe(table):
+    """The airframe of the generated metadata as an `Airframe` (None for a model without one)."""
+    if table is None:
+        return None
+    rotors = tuple(Rotor(tuple(position), spin, label)
+                   for position, spin, label in zip(table["positions"], table["spins"], table["labels"]))
+    return Airframe(table["name"], rotors, table["description"], table["source"])
 
 
-def load(backend: str = "extension", min_regularity: float = MIN_REGULARITY) -> Dynamics:
-    """The generated model over `backend`: "extension" (compiled C, the fastest), "numpy" (pure
-    Python, no compiler needed), "casadi" (needs the casadi extra) or "jax" (jit-compiled JAX in
-    float64, needs the jax extra)."""
-    return Dynamics(backend, min_regularity)
+def load(backend: str = "extension", min_regularity: float = MIN_REGULARITY, airframe: str = backends.DEFAULT_MODEL) -> Dynamics:
+    """The generated model of `airframe` (one of `quadgen.airframes()`; the notes' "plus" by
+    default) over `backend`: "extension" (compiled C, the fastest), "numpy" (pure Python, no
+    compiler needed), "casadi" (needs the casadi extra) or "jax" (jit-compiled JAX in float64,
+    needs the jax extra)."""
+    if not isinstance(airframe, str):
+        raise TypeError(f"load: airframe must be a model's name (one of {', '.join(backends.models())}), "
+                        f"got {type(airframe).__name__}")
+    return _model_class(backends.metadata(airframe).__name__.rpartition(".")[2])(backend, min_regularity, airframe)
+
+
+def airframes() -> tuple[str, ...]:
+    """The names of the generated models installed, one per airframe: what load(airframe=) takes."""
+    return backends.models()
+
+
+def vehicle(preset: str, backend: str = "extension", min_regularity: float = MIN_REGULARITY) -> tuple[Dynamics, Params]:
+    """(model, params) of a preset: its parameters and the model of the airframe it belongs to."""
+    params = Params.preset(preset)
+    return load(backend, min_regularity, params.airframe or backends.DEFAULT_MODEL), params

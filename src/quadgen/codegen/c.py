@@ -6,6 +6,7 @@ the Python API stores them, (n, width), with a stride per argument (0 broadcasts
 
 from __future__ import annotations
 
+import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from quadgen.codegen.printing import ExactFloats, SmallPowers, header_lines, template_context
@@ -15,7 +16,14 @@ from quadgen.render import render
 
 
 class CPrinter(SmallPowers, ExactFloats, C99CodePrinter):
-    """C99 with small integer powers as products, floats printed exactly."""
+    """C99 with small integer powers as products, floats printed exactly, and irrational numbers
+    (√2 of a rotor at 45°, π) as the doubles nearest them: SymPy would write M_SQRT2 and M_PI,
+    which C99 does not define."""
+
+    def _print(self, expr, **settings):
+        if isinstance(expr, sp.Expr) and expr.is_number and not expr.is_Rational and not expr.is_Float:
+            return super()._print(sp.Float(expr.evalf(40), 40), **settings)
+        return super()._print(expr, **settings)
 
 
 def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
@@ -24,7 +32,10 @@ def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
     shared = template_context(model, printer, code)
     return {
         **shared,
-        "prefix": model.name,
+        # quadgen_<model>_f ...: several models link into one program.
+        "prefix": f"quadgen_{model.name}",
+        "header_file": f"{model.name}.h",
+        "module_name": f"_ext_{model.name}",
         "f": next(fn for fn in shared["functions"] if fn["name"] == "f"),
         # The shortest text that reads back as the same float64, which C reads as a double too.
         "min_regularity": repr(float(model.min_regularity)),
@@ -35,6 +46,6 @@ def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
 def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
     shared = context(model, CPrinter(), code)
     out = {}
-    for template, path in (("c/model.h.jinja", f"c/{model.name}.h"), ("c/model.c.jinja", f"c/{model.name}.c")):
+    for template, path in (("c/model.h.jinja", f"c/{shared['header_file']}"), ("c/model.c.jinja", f"c/{model.name}.c")):
         out[path] = render(template, header=header_lines(model, f"templates/{template}"), **shared)
     return out

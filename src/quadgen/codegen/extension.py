@@ -1,8 +1,8 @@
-"""The Python extension target: a C module over the C library, compiled as `quadgen._ext`.
+"""The Python extension target: a C module over the C library, compiled as `quadgen._ext_<model>`.
 
-Two generated files, what differs per model: `module.c`, a descriptor of the model and of each
+Two generated files per model, what differs per model: `<model>.c`, a descriptor of the model and of each
 function of the module (its arguments, results, and the library function or kernel that computes
-it), and `kernels.h`, the batched kernels the speed lives in. What is the same for every model is
+it), and `<model>.kernels.h`, the batched kernels the speed lives in. What is the same for every model is
 ordinary C in src/quadgen/ext/ (setup.py's EXTENSION_SOURCES): one entry point that takes the
 arguments and runs any descriptor, the thread pool, and the kernels' building blocks. A kernel
 works on tiles of TILE points transposed to structure-of-arrays, so that the compiler vectorizes
@@ -23,7 +23,8 @@ from quadgen.codegen.straight_line import StraightLine, arguments, straight_line
 from quadgen.model import Model
 from quadgen.render import render
 
-TEMPLATES = (("extension/module.c.jinja", "extension/module.c"), ("extension/kernels.h.jinja", "extension/kernels.h"))
+# One module per model, quadgen._ext_<model>, from extension/<model>.c (setup.py finds them).
+TEMPLATES = (("extension/module.c.jinja", "extension/{model}.c"), ("extension/kernels.h.jinja", "extension/{model}.kernels.h"))
 # The tile kernels and the functions each computes in its one pass. A and B share one (one
 # gather, one set of sines and cosines), which A, B, their nonzeros and linearize all run, so
 # that each of them gives the same bits as the others.
@@ -209,7 +210,8 @@ def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
         kernels[model.regularity] = kernel_context(code[model.regularity])
     entries = descriptors(model, shared, kernels)
     return {
-        path: render(template, header=header_lines(model, f"templates/{template}"), kernels=kernels,
-                     entries=entries, **shared)
+        path.format(model=model.name): render(template, header=header_lines(model, f"templates/{template}"),
+                                              kernels=kernels, entries=entries,
+                                              kernels_file=f"{model.name}.kernels.h", **shared)
         for template, path in TEMPLATES
     }

@@ -2,14 +2,15 @@
 // Do not edit: change the derivation or the template and run `make generate`.
 
 /*
- * The quadrotor model in JavaScript: a classic script (no modules, so that it loads from
- * file:// too). In a browser it defines the global `quadrotor`; in Node, require() returns it.
+ * The hexa model in JavaScript: a classic script (no modules, so that it loads from
+ * file:// too). In a browser it adds itself to the global `quadgenModels` as
+ * quadgenModels["hexa"], beside any other model's script; in Node, require() returns it.
  *
  * Vectors are arrays of numbers, matrices arrays of rows. Argument order, as in every target:
  *     x (12): q1, q2, q3, v1, v2, v3, theta1, theta2, theta3, w1, w2, w3
  *     u (4): u1, u2, u3, u4
  *     p (8): m, g, l, k_f, k_m, J1, J2, J3
- *     sigma (4): sigma1, sigma2, sigma3, sigma4
+ *     sigma (6): sigma1, sigma2, sigma3, sigma4, sigma5, sigma6
  * f, A, B and step evaluate anywhere (NaN and infinities propagate); rollout stops near the
  * singularity like quadgen.load().rollout.
  */
@@ -17,7 +18,7 @@
     if (typeof module === "object" && module.exports) {
         module.exports = factory();
     } else {
-        root.quadrotor = factory();
+        (root.quadgenModels = root.quadgenModels || {})["hexa"] = factory();
     }
 })(typeof globalThis !== "undefined" ? globalThis : this, function () {
     "use strict";
@@ -26,13 +27,13 @@
         x: ["q1", "q2", "q3", "v1", "v2", "v3", "theta1", "theta2", "theta3", "w1", "w2", "w3"],
         u: ["u1", "u2", "u3", "u4"],
         p: ["m", "g", "l", "k_f", "k_m", "J1", "J2", "J3"],
-        sigma: ["sigma1", "sigma2", "sigma3", "sigma4"],
+        sigma: ["sigma1", "sigma2", "sigma3", "sigma4", "sigma5", "sigma6"],
     };
     const UNITS = {
         x: ["m", "m", "m", "m/s", "m/s", "m/s", "rad", "rad", "rad", "rad/s", "rad/s", "rad/s"],
         u: ["N*m", "N*m", "N*m", "N"],
         p: ["kg", "m/s^2", "m", "N/(rad/s)^2", "N*m/(rad/s)^2", "kg*m^2", "kg*m^2", "kg*m^2"],
-        sigma: ["rad/s", "rad/s", "rad/s", "rad/s"],
+        sigma: ["rad/s", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s"],
     };
     // What each parameter admits at run time: [name, unit, "real" | "positive" | "nonnegative"].
     const PARAMETER_RULES = [
@@ -48,6 +49,9 @@
     // A negative entry of a vector that should be >= 0 (a rotor's σ²) within this fraction of the
     // vector's largest magnitude is rounding, taken as 0: the model's rounding, as quadgen's runtime's.
     const ROUNDING = 1e-12;
+    // The airframe: rotors in order, positions in units of l (body frame: x forward, y right,
+    // z down), spins +1 clockwise / -1 anticlockwise seen from above.
+    const AIRFRAME = {"name": "hexa", "description": "the AscTec Firefly hexacopter: rotor 1 front-left, then round to the left and back", "source": "RotorS (ETH Zurich ASL), rotors_description/urdf/firefly.xacro", "labels": ["rotor 0, front left", "rotor 1, left", "rotor 2, back left", "rotor 3, back right", "rotor 4, right", "rotor 5, front right"], "positions": [[0.8660254037844387, -0.49999999999999994, 0.0], [0.0, -1.0, 0.0], [-0.8660254037844387, -0.49999999999999994, 0.0], [-0.8660254037844387, 0.49999999999999994, 0.0], [0.0, 1.0, 0.0], [0.8660254037844387, 0.49999999999999994, 0.0]], "spins": [-1, 1, -1, 1, -1, 1]};
     // Nearer than this to the singularity a state is singular: the model's min_regularity, the
     // default of quadgen.load().rollout too.
     const MIN_REGULARITY = 1e-06;
@@ -211,31 +215,44 @@
         return out;
     }
 
-    /** u = W σ², notes 1.3. Returns u (4). 25 operations after CSE. */
+    /** u = W σ², notes 1.3. Returns u (4). 49 operations after CSE. */
     function inputs_from_rotor_speeds(sigma, p) {
         const sigma1 = sigma[0];
         const sigma2 = sigma[1];
         const sigma3 = sigma[2];
         const sigma4 = sigma[3];
+        const sigma5 = sigma[4];
+        const sigma6 = sigma[5];
         const l = p[2];
         const k_f = p[3];
         const k_m = p[4];
         const t0 = sigma2*sigma2;
         const t1 = k_f*t0;
-        const t2 = sigma4*sigma4;
-        const t3 = sigma1*sigma1;
-        const t4 = k_f*t3;
-        const t5 = sigma3*sigma3;
-        const t6 = k_f*t5;
+        const t2 = sigma1*sigma1;
+        const t3 = k_f*t2;
+        const t4 = (1/2)*l;
+        const t5 = t3*t4;
+        const t6 = sigma3*sigma3;
+        const t7 = k_f*t6;
+        const t8 = t4*t7;
+        const t9 = sigma4*sigma4;
+        const t10 = k_f*t9;
+        const t11 = t10*t4;
+        const t12 = sigma5*sigma5;
+        const t13 = k_f*t12;
+        const t14 = sigma6*sigma6;
+        const t15 = k_f*t14;
+        const t16 = t15*t4;
+        const t17 = Math.sqrt(3);
         const out = zeros(4);
-        out[0] = k_f*l*t2 - l*t1;
-        out[1] = l*t4 - l*t6;
-        out[2] = k_m*t0 + k_m*t2 - k_m*t3 - k_m*t5;
-        out[3] = k_f*t2 + t1 + t4 + t6;
+        out[0] = l*t1 - l*t13 - t11 - t16 + t5 + t8;
+        out[1] = -t11*t17 + t16*t17 + t17*t5 - t17*t8;
+        out[2] = -k_m*t0 + k_m*t12 - k_m*t14 + k_m*t2 + k_m*t6 - k_m*t9;
+        out[3] = t1 + t10 + t13 + t15 + t3 + t7;
         return out;
     }
 
-    /** σ² = W⁻¹ u, notes 1.3. Returns sigma_squared (4). 18 operations after CSE. */
+    /** σ² = W⁺ u, notes 1.3. Returns sigma_squared (6). 31 operations after CSE. */
     function rotor_speed_squares_from_inputs(u, p) {
         const u1 = u[0];
         const u2 = u[1];
@@ -244,22 +261,30 @@
         const l = p[2];
         const k_f = p[3];
         const k_m = p[4];
-        const t0 = 1/k_f;
-        const t1 = (1/4)*t0*u4;
-        const t2 = (1/4)*u3/k_m;
-        const t3 = (1/2)*t0/l;
-        const t4 = t3*u2;
-        const t5 = t3*u1;
-        const t6 = t1 + t2;
-        const out = zeros(4);
-        out[0] = t1 - t2 + t4;
-        out[1] = -t5 + t6;
-        out[2] = (1/4)*t0*u4 - t2 - t4;
-        out[3] = t5 + t6;
+        const t0 = 1/l;
+        const t1 = 1/k_f;
+        const t2 = (1/6)*t1;
+        const t3 = Math.sqrt(3)*t0*t2*u2;
+        const t4 = t0*u1;
+        const t5 = t2*t4;
+        const t6 = t2*u4;
+        const t7 = (1/6)*u3/k_m;
+        const t8 = t6 + t7;
+        const t9 = t5 + t8;
+        const t10 = (1/3)*t1*t4;
+        const t11 = -t3;
+        const t12 = -1/6*t1*u4 + t5 + t7;
+        const out = zeros(6);
+        out[0] = t3 + t9;
+        out[1] = t10 + t6 - t7;
+        out[2] = t11 + t9;
+        out[3] = -t12 - t3;
+        out[4] = -t10 + t8;
+        out[5] = -t11 - t12;
         return out;
     }
 
-    /** σ = √(W⁻¹ u), notes 1.3. Returns sigma (4). 26 operations after CSE. */
+    /** σ = √(W⁺ u), notes 1.3. Returns sigma (6). 43 operations after CSE. */
     function rotor_speeds_from_inputs(u, p) {
         const u1 = u[0];
         const u2 = u[1];
@@ -268,22 +293,32 @@
         const l = p[2];
         const k_f = p[3];
         const k_m = p[4];
-        const t0 = 1/k_f;
-        const t1 = (1/4)*t0*u4;
-        const t2 = (1/4)*u3/k_m;
-        const t3 = (1/2)*t0/l;
-        const t4 = t3*u2;
-        const t5 = t1 - t2 + t4;
-        const t6 = t3*u1;
-        const t7 = t1 + t2;
-        const t8 = -t6 + t7;
-        const t9 = (1/4)*t0*u4 - t2 - t4;
-        const t10 = t6 + t7;
-        const out = zeros(4);
-        out[0] = Math.sqrt(t5);
-        out[1] = Math.sqrt(t8);
-        out[2] = Math.sqrt(t9);
-        out[3] = Math.sqrt(t10);
+        const t0 = 1/l;
+        const t1 = 1/k_f;
+        const t2 = (1/6)*t1;
+        const t3 = Math.sqrt(3)*t0*t2*u2;
+        const t4 = t0*u1;
+        const t5 = t2*t4;
+        const t6 = t2*u4;
+        const t7 = (1/6)*u3/k_m;
+        const t8 = t6 + t7;
+        const t9 = t5 + t8;
+        const t10 = t3 + t9;
+        const t11 = (1/3)*t1*t4;
+        const t12 = t11 + t6 - t7;
+        const t13 = -t3;
+        const t14 = t13 + t9;
+        const t15 = -1/6*t1*u4 + t5 + t7;
+        const t16 = -t15 - t3;
+        const t17 = -t11 + t8;
+        const t18 = -t13 - t15;
+        const out = zeros(6);
+        out[0] = Math.sqrt(t10);
+        out[1] = Math.sqrt(t12);
+        out[2] = Math.sqrt(t14);
+        out[3] = Math.sqrt(t16);
+        out[4] = Math.sqrt(t17);
+        out[5] = Math.sqrt(t18);
         return out;
     }
 
@@ -301,6 +336,33 @@
         const theta2 = x[7];
         const out = zeros(1);
         out[0] = Math.cos(theta2);
+        return out;
+    }
+
+    /** R01 = Rz(θ1) Ry(θ2) Rx(θ3), body vectors to the world frame, notes 1.4. Returns R01 (3 x 3, rows). 24 operations after CSE. */
+    function rotation(x) {
+        const theta1 = x[6];
+        const theta2 = x[7];
+        const theta3 = x[8];
+        const cos_theta1 = Math.cos(theta1);
+        const cos_theta2 = Math.cos(theta2);
+        const sin_theta1 = Math.sin(theta1);
+        const cos_theta3 = Math.cos(theta3);
+        const t0 = cos_theta3*sin_theta1;
+        const sin_theta2 = Math.sin(theta2);
+        const sin_theta3 = Math.sin(theta3);
+        const t1 = sin_theta1*sin_theta3;
+        const t2 = cos_theta1*cos_theta3;
+        const out = zeros(3, 3);
+        out[0][0] = cos_theta1*cos_theta2;
+        out[0][1] = cos_theta1*sin_theta2*sin_theta3 - t0;
+        out[0][2] = sin_theta2*t2 + t1;
+        out[1][0] = cos_theta2*sin_theta1;
+        out[1][1] = sin_theta2*t1 + t2;
+        out[1][2] = -cos_theta1*sin_theta3 + sin_theta2*t0;
+        out[2][0] = -sin_theta2;
+        out[2][1] = cos_theta2*sin_theta3;
+        out[2][2] = cos_theta2*cos_theta3;
         return out;
     }
 
@@ -381,7 +443,7 @@
     }
 
     return {
-        NAMES, UNITS, PARAMETER_RULES, ROUNDING, MIN_REGULARITY, REGULARITY, SingularStateError,
+        NAME: "hexa", AIRFRAME, NAMES, UNITS, PARAMETER_RULES, ROUNDING, MIN_REGULARITY, REGULARITY, SingularStateError,
         f,
         A,
         B,
@@ -390,6 +452,7 @@
         rotor_speeds_from_inputs,
         hover_input,
         regularity,
+        rotation,
         rk4, step, singular, rollout, infeasible, invalidParameter,
     };
 });

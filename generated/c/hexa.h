@@ -3,8 +3,8 @@
  * Do not edit: change the derivation or the template and run `make generate`.
  */
 
-#ifndef QUADROTOR_H
-#define QUADROTOR_H
+#ifndef QUADGEN_HEXA_H
+#define QUADGEN_HEXA_H
 
 #include <math.h>
 #include <stddef.h>
@@ -14,7 +14,7 @@ extern "C" {
 #endif
 
 /*
- * The quadrotor model, ẋ = f(x, u, p), as straight-line C99 that needs libm alone.
+ * The quadgen_hexa model, ẋ = f(x, u, p), as straight-line C99 that needs libm alone.
  *
  * x[12]:
  *   x[0] q1 (m): position, world x
@@ -43,104 +43,110 @@ extern "C" {
  *   p[5] J1 (kg*m^2): moment of inertia about body x
  *   p[6] J2 (kg*m^2): moment of inertia about body y
  *   p[7] J3 (kg*m^2): moment of inertia about body z
- * sigma[4]:
- *   sigma[0] sigma1 (rad/s): speed of rotor 1
- *   sigma[1] sigma2 (rad/s): speed of rotor 2
- *   sigma[2] sigma3 (rad/s): speed of rotor 3
- *   sigma[3] sigma4 (rad/s): speed of rotor 4
+ * sigma[6]:
+ *   sigma[0] sigma1 (rad/s): speed of rotor 1 (rotor 0, front left)
+ *   sigma[1] sigma2 (rad/s): speed of rotor 2 (rotor 1, left)
+ *   sigma[2] sigma3 (rad/s): speed of rotor 3 (rotor 2, back left)
+ *   sigma[3] sigma4 (rad/s): speed of rotor 4 (rotor 3, back right)
+ *   sigma[4] sigma5 (rad/s): speed of rotor 5 (rotor 4, right)
+ *   sigma[5] sigma6 (rad/s): speed of rotor 6 (rotor 5, front right)
  *
  * Matrices are stored row-major. A batched function evaluates n points: argument `a` of width w
  * holds point i at a + i * a_stride, so a_stride = w for (n, w) row-major arrays and 0 to use one
  * point for all; `out` holds n results back to back. No function allocates, and none keeps state.
  */
-#define QUADROTOR_NX 12
-#define QUADROTOR_NU 4
-#define QUADROTOR_NP 8
-#define QUADROTOR_NSIGMA 4
+#define QUADGEN_HEXA_NX 12
+#define QUADGEN_HEXA_NU 4
+#define QUADGEN_HEXA_NP 8
+#define QUADGEN_HEXA_NSIGMA 6
 
 /* The model's default min_regularity, the guard every target applies unless told otherwise:
  * nearer the singularity than this (|cos_theta2| below it), the numbers mean nothing. */
-#define QUADROTOR_MIN_REGULARITY 1e-06
+#define QUADGEN_HEXA_MIN_REGULARITY 1e-06
 /* Relative size below which a negative domain entry is rounding, taken as 0 (quadgen's runtime
  * scales it by the point's largest entry). */
-#define QUADROTOR_ROUNDING 1e-12
+#define QUADGEN_HEXA_ROUNDING 1e-12
 
 /*
- * The singularity rule, the one every target applies to each entry m of quadrotor_regularity(x)
+ * The singularity rule, the one every target applies to each entry m of quadgen_hexa_regularity(x)
  * (cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4): a state is singular where |m| < min_regularity, and a state a step
  * reached (`stepped`) also where m has changed sign since `previous`, the same entry of the state
  * before (the step crossed the singularity). NaN is regular; min_regularity = 0 turns the rule off.
  */
-static inline int quadrotor_singular(double margin, double min_regularity, int stepped, double previous)
+static inline int quadgen_hexa_singular(double margin, double min_regularity, int stepped, double previous)
 {
     const int crossed = stepped && margin * previous < 0.0;  /* first: a loop over points then vectorizes */
     return min_regularity > 0.0 && (fabs(margin) < min_regularity || crossed);
 }
 
 /* state derivative ẋ = f(x, u, p), notes 1.4: xdot, 12 x 1. */
-void quadrotor_f(const double x[12], const double u[4], const double p[8], double out[12]);
-void quadrotor_f_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
+void quadgen_hexa_f(const double x[12], const double u[4], const double p[8], double out[12]);
+void quadgen_hexa_f_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
 
 /* A = ∂f/∂x at (x, u, p), notes 1.5: A, 12 x 12. */
-void quadrotor_A(const double x[12], const double u[4], const double p[8], double out[144]);
-void quadrotor_A_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
+void quadgen_hexa_A(const double x[12], const double u[4], const double p[8], double out[144]);
+void quadgen_hexa_A_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
 
 /* B = ∂f/∂u at (x, u, p), notes 1.5: B, 12 x 4. */
-void quadrotor_B(const double x[12], const double u[4], const double p[8], double out[48]);
-void quadrotor_B_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
+void quadgen_hexa_B(const double x[12], const double u[4], const double p[8], double out[48]);
+void quadgen_hexa_B_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
 
 /* u = W σ², notes 1.3: u, 4 x 1. */
-void quadrotor_inputs_from_rotor_speeds(const double sigma[4], const double p[8], double out[4]);
-void quadrotor_inputs_from_rotor_speeds_batch(size_t n, const double *sigma, size_t sigma_stride, const double *p, size_t p_stride, double *out);
+void quadgen_hexa_inputs_from_rotor_speeds(const double sigma[6], const double p[8], double out[4]);
+void quadgen_hexa_inputs_from_rotor_speeds_batch(size_t n, const double *sigma, size_t sigma_stride, const double *p, size_t p_stride, double *out);
 
-/* σ² = W⁻¹ u, notes 1.3: sigma_squared, 4 x 1. */
-void quadrotor_rotor_speed_squares_from_inputs(const double u[4], const double p[8], double out[4]);
-void quadrotor_rotor_speed_squares_from_inputs_batch(size_t n, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
+/* σ² = W⁺ u, notes 1.3: sigma_squared, 6 x 1. */
+void quadgen_hexa_rotor_speed_squares_from_inputs(const double u[4], const double p[8], double out[6]);
+void quadgen_hexa_rotor_speed_squares_from_inputs_batch(size_t n, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
 
-/* σ = √(W⁻¹ u), notes 1.3: sigma, 4 x 1; real only where every domain condition holds. */
+/* σ = √(W⁺ u), notes 1.3: sigma, 6 x 1; real only where every domain condition holds. */
 /* Returns a bit mask of the violated domain conditions (bit i: condition i < 0); 0 when real. */
-int quadrotor_rotor_speeds_from_inputs(const double u[4], const double p[8], double out[4]);
+int quadgen_hexa_rotor_speeds_from_inputs(const double u[4], const double p[8], double out[6]);
 /* Returns how many of the n points violate a domain condition. */
-size_t quadrotor_rotor_speeds_from_inputs_batch(size_t n, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
+size_t quadgen_hexa_rotor_speeds_from_inputs_batch(size_t n, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out);
 
 /* u* holding hover, notes 1.5: u, 4 x 1. */
-void quadrotor_hover_input(const double p[8], double out[4]);
-void quadrotor_hover_input_batch(size_t n, const double *p, size_t p_stride, double *out);
+void quadgen_hexa_hover_input(const double p[8], double out[4]);
+void quadgen_hexa_hover_input_batch(size_t n, const double *p, size_t p_stride, double *out);
 
 /* cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4: cos_theta2, 1 x 1. */
-void quadrotor_regularity(const double x[12], double out[1]);
-void quadrotor_regularity_batch(size_t n, const double *x, size_t x_stride, double *out);
+void quadgen_hexa_regularity(const double x[12], double out[1]);
+void quadgen_hexa_regularity_batch(size_t n, const double *x, size_t x_stride, double *out);
+
+/* R01 = Rz(θ1) Ry(θ2) Rx(θ3), body vectors to the world frame, notes 1.4: R01, 3 x 3. */
+void quadgen_hexa_rotation(const double x[12], double out[9]);
+void quadgen_hexa_rotation_batch(size_t n, const double *x, size_t x_stride, double *out);
 
 /* One classical Runge-Kutta (RK4) step of size dt with u held constant. out may alias x. */
-void quadrotor_step(const double x[12], const double u[4], double dt, const double p[8], double out[12]);
-void quadrotor_step_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, double dt,
+void quadgen_hexa_step(const double x[12], const double u[4], double dt, const double p[8], double out[12]);
+void quadgen_hexa_step_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, double dt,
     const double *p, size_t p_stride, double *out);
 
 /*
  * Returns 0 when every parameter is admissible (finite; m > 0, g >= 0, l > 0, k_f > 0, k_m > 0, J1 > 0, J2 > 0, J3 > 0),
  * else 1 + the index of the first that is not. No other function checks p.
  */
-int quadrotor_invalid_parameter(const double p[8]);
+int quadgen_hexa_invalid_parameter(const double p[8]);
 
 /*
  * `steps` RK4 steps from x0 under the inputs u[steps][4]: writes the states
  * x[steps + 1][12], starting with x0, and returns how many leading states are regular
  * (steps + 1 when all are).
- * It stops at the first state that is singular by quadrotor_singular (|cos_theta2| <
+ * It stops at the first state that is singular by quadgen_hexa_singular (|cos_theta2| <
  * min_regularity, or a change of sign since the previous state): that state is kept and the ones
  * after it are NaN. A NaN state does not stop it (NaN propagates); min_regularity = 0 never stops;
- * QUADROTOR_MIN_REGULARITY is the model's default.
+ * QUADGEN_HEXA_MIN_REGULARITY is the model's default.
  * The batched form runs n vehicles; u_stride is steps * 4 (one schedule per
  * vehicle) or 0 (one for all). It returns how many vehicles met a singular state and, unless
  * `regular_states` is NULL, writes each vehicle's count there.
  */
-size_t quadrotor_rollout(size_t steps, const double x0[12], const double *u, double dt, const double p[8],
+size_t quadgen_hexa_rollout(size_t steps, const double x0[12], const double *u, double dt, const double p[8],
     double min_regularity, double *x);
-size_t quadrotor_rollout_batch(size_t n, size_t steps, const double *x0, size_t x0_stride, const double *u, size_t u_stride,
+size_t quadgen_hexa_rollout_batch(size_t n, size_t steps, const double *x0, size_t x0_stride, const double *u, size_t u_stride,
     double dt, const double *p, size_t p_stride, double min_regularity, double *x, size_t *regular_states);
 
 #ifdef __cplusplus
 }
 #endif
 
-#endif /* QUADROTOR_H */
+#endif /* QUADGEN_HEXA_H */

@@ -3,12 +3,12 @@
  * Do not edit: change the derivation or the template and run `make generate`.
  */
 
-#include "quadrotor.h"
+#include "hexa.h"
 
 #include <math.h>
 
 /* state derivative ẋ = f(x, u, p), notes 1.4. 53 operations after common-subexpression elimination. */
-void quadrotor_f(const double x[12], const double u[4], const double p[8], double out[12])
+void quadgen_hexa_f(const double x[12], const double u[4], const double p[8], double out[12])
 {
     const double v1 = x[3];
     const double v2 = x[4];
@@ -58,15 +58,15 @@ void quadrotor_f(const double x[12], const double u[4], const double p[8], doubl
     out[11] = (J1*t9 - J2*t9 + u3)/J3;
 }
 
-void quadrotor_f_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
+void quadgen_hexa_f_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
 {
     for (size_t i = 0; i < n; ++i) {
-        quadrotor_f(x + i * x_stride, u + i * u_stride, p + i * p_stride, out + i * 12);
+        quadgen_hexa_f(x + i * x_stride, u + i * u_stride, p + i * p_stride, out + i * 12);
     }
 }
 
 /* A = ∂f/∂x at (x, u, p), notes 1.5. 86 operations after common-subexpression elimination. */
-void quadrotor_A(const double x[12], const double u[4], const double p[8], double out[144])
+void quadgen_hexa_A(const double x[12], const double u[4], const double p[8], double out[144])
 {
     const double theta1 = x[6];
     const double theta2 = x[7];
@@ -255,15 +255,15 @@ void quadrotor_A(const double x[12], const double u[4], const double p[8], doubl
     out[143] = 0;
 }
 
-void quadrotor_A_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
+void quadgen_hexa_A_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
 {
     for (size_t i = 0; i < n; ++i) {
-        quadrotor_A(x + i * x_stride, u + i * u_stride, p + i * p_stride, out + i * 144);
+        quadgen_hexa_A(x + i * x_stride, u + i * u_stride, p + i * p_stride, out + i * 144);
     }
 }
 
 /* B = ∂f/∂u at (x, u, p), notes 1.5. 23 operations after common-subexpression elimination. */
-void quadrotor_B(const double x[12], const double u[4], const double p[8], double out[48])
+void quadgen_hexa_B(const double x[12], const double u[4], const double p[8], double out[48])
 {
     (void)u;
     const double theta1 = x[6];
@@ -329,45 +329,58 @@ void quadrotor_B(const double x[12], const double u[4], const double p[8], doubl
     out[47] = 0;
 }
 
-void quadrotor_B_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
+void quadgen_hexa_B_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
 {
     for (size_t i = 0; i < n; ++i) {
-        quadrotor_B(x + i * x_stride, u + i * u_stride, p + i * p_stride, out + i * 48);
+        quadgen_hexa_B(x + i * x_stride, u + i * u_stride, p + i * p_stride, out + i * 48);
     }
 }
 
-/* u = W σ², notes 1.3. 25 operations after common-subexpression elimination. */
-void quadrotor_inputs_from_rotor_speeds(const double sigma[4], const double p[8], double out[4])
+/* u = W σ², notes 1.3. 49 operations after common-subexpression elimination. */
+void quadgen_hexa_inputs_from_rotor_speeds(const double sigma[6], const double p[8], double out[4])
 {
     const double sigma1 = sigma[0];
     const double sigma2 = sigma[1];
     const double sigma3 = sigma[2];
     const double sigma4 = sigma[3];
+    const double sigma5 = sigma[4];
+    const double sigma6 = sigma[5];
     const double l = p[2];
     const double k_f = p[3];
     const double k_m = p[4];
     const double t0 = sigma2*sigma2;
     const double t1 = k_f*t0;
-    const double t2 = sigma4*sigma4;
-    const double t3 = sigma1*sigma1;
-    const double t4 = k_f*t3;
-    const double t5 = sigma3*sigma3;
-    const double t6 = k_f*t5;
-    out[0] = k_f*l*t2 - l*t1;
-    out[1] = l*t4 - l*t6;
-    out[2] = k_m*t0 + k_m*t2 - k_m*t3 - k_m*t5;
-    out[3] = k_f*t2 + t1 + t4 + t6;
+    const double t2 = sigma1*sigma1;
+    const double t3 = k_f*t2;
+    const double t4 = (1.0/2.0)*l;
+    const double t5 = t3*t4;
+    const double t6 = sigma3*sigma3;
+    const double t7 = k_f*t6;
+    const double t8 = t4*t7;
+    const double t9 = sigma4*sigma4;
+    const double t10 = k_f*t9;
+    const double t11 = t10*t4;
+    const double t12 = sigma5*sigma5;
+    const double t13 = k_f*t12;
+    const double t14 = sigma6*sigma6;
+    const double t15 = k_f*t14;
+    const double t16 = t15*t4;
+    const double t17 = 1.7320508075688772;
+    out[0] = l*t1 - l*t13 - t11 - t16 + t5 + t8;
+    out[1] = -t11*t17 + t16*t17 + t17*t5 - t17*t8;
+    out[2] = -k_m*t0 + k_m*t12 - k_m*t14 + k_m*t2 + k_m*t6 - k_m*t9;
+    out[3] = t1 + t10 + t13 + t15 + t3 + t7;
 }
 
-void quadrotor_inputs_from_rotor_speeds_batch(size_t n, const double *sigma, size_t sigma_stride, const double *p, size_t p_stride, double *out)
+void quadgen_hexa_inputs_from_rotor_speeds_batch(size_t n, const double *sigma, size_t sigma_stride, const double *p, size_t p_stride, double *out)
 {
     for (size_t i = 0; i < n; ++i) {
-        quadrotor_inputs_from_rotor_speeds(sigma + i * sigma_stride, p + i * p_stride, out + i * 4);
+        quadgen_hexa_inputs_from_rotor_speeds(sigma + i * sigma_stride, p + i * p_stride, out + i * 4);
     }
 }
 
-/* σ² = W⁻¹ u, notes 1.3. 18 operations after common-subexpression elimination. */
-void quadrotor_rotor_speed_squares_from_inputs(const double u[4], const double p[8], double out[4])
+/* σ² = W⁺ u, notes 1.3. 31 operations after common-subexpression elimination. */
+void quadgen_hexa_rotor_speed_squares_from_inputs(const double u[4], const double p[8], double out[6])
 {
     const double u1 = u[0];
     const double u2 = u[1];
@@ -376,28 +389,36 @@ void quadrotor_rotor_speed_squares_from_inputs(const double u[4], const double p
     const double l = p[2];
     const double k_f = p[3];
     const double k_m = p[4];
-    const double t0 = 1.0/k_f;
-    const double t1 = (1.0/4.0)*t0*u4;
-    const double t2 = (1.0/4.0)*u3/k_m;
-    const double t3 = (1.0/2.0)*t0/l;
-    const double t4 = t3*u2;
-    const double t5 = t3*u1;
-    const double t6 = t1 + t2;
-    out[0] = t1 - t2 + t4;
-    out[1] = -t5 + t6;
-    out[2] = (1.0/4.0)*t0*u4 - t2 - t4;
-    out[3] = t5 + t6;
+    const double t0 = 1.0/l;
+    const double t1 = 1.0/k_f;
+    const double t2 = (1.0/6.0)*t1;
+    const double t3 = 1.7320508075688772*t0*t2*u2;
+    const double t4 = t0*u1;
+    const double t5 = t2*t4;
+    const double t6 = t2*u4;
+    const double t7 = (1.0/6.0)*u3/k_m;
+    const double t8 = t6 + t7;
+    const double t9 = t5 + t8;
+    const double t10 = (1.0/3.0)*t1*t4;
+    const double t11 = -t3;
+    const double t12 = -1.0/6.0*t1*u4 + t5 + t7;
+    out[0] = t3 + t9;
+    out[1] = t10 + t6 - t7;
+    out[2] = t11 + t9;
+    out[3] = -t12 - t3;
+    out[4] = -t10 + t8;
+    out[5] = -t11 - t12;
 }
 
-void quadrotor_rotor_speed_squares_from_inputs_batch(size_t n, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
+void quadgen_hexa_rotor_speed_squares_from_inputs_batch(size_t n, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
 {
     for (size_t i = 0; i < n; ++i) {
-        quadrotor_rotor_speed_squares_from_inputs(u + i * u_stride, p + i * p_stride, out + i * 4);
+        quadgen_hexa_rotor_speed_squares_from_inputs(u + i * u_stride, p + i * p_stride, out + i * 6);
     }
 }
 
-/* σ = √(W⁻¹ u), notes 1.3. 26 operations after common-subexpression elimination. */
-int quadrotor_rotor_speeds_from_inputs(const double u[4], const double p[8], double out[4])
+/* σ = √(W⁺ u), notes 1.3. 43 operations after common-subexpression elimination. */
+int quadgen_hexa_rotor_speeds_from_inputs(const double u[4], const double p[8], double out[6])
 {
     const double u1 = u[0];
     const double u2 = u[1];
@@ -406,38 +427,50 @@ int quadrotor_rotor_speeds_from_inputs(const double u[4], const double p[8], dou
     const double l = p[2];
     const double k_f = p[3];
     const double k_m = p[4];
-    const double t0 = 1.0/k_f;
-    const double t1 = (1.0/4.0)*t0*u4;
-    const double t2 = (1.0/4.0)*u3/k_m;
-    const double t3 = (1.0/2.0)*t0/l;
-    const double t4 = t3*u2;
-    const double t5 = t1 - t2 + t4;
-    const double t6 = t3*u1;
-    const double t7 = t1 + t2;
-    const double t8 = -t6 + t7;
-    const double t9 = (1.0/4.0)*t0*u4 - t2 - t4;
-    const double t10 = t6 + t7;
-    out[0] = sqrt(t5);
-    out[1] = sqrt(t8);
-    out[2] = sqrt(t9);
-    out[3] = sqrt(t10);
-    return ((t5) < 0.0) << 0
-        | ((t8) < 0.0) << 1
-        | ((t9) < 0.0) << 2
-        | ((t10) < 0.0) << 3;
+    const double t0 = 1.0/l;
+    const double t1 = 1.0/k_f;
+    const double t2 = (1.0/6.0)*t1;
+    const double t3 = 1.7320508075688772*t0*t2*u2;
+    const double t4 = t0*u1;
+    const double t5 = t2*t4;
+    const double t6 = t2*u4;
+    const double t7 = (1.0/6.0)*u3/k_m;
+    const double t8 = t6 + t7;
+    const double t9 = t5 + t8;
+    const double t10 = t3 + t9;
+    const double t11 = (1.0/3.0)*t1*t4;
+    const double t12 = t11 + t6 - t7;
+    const double t13 = -t3;
+    const double t14 = t13 + t9;
+    const double t15 = -1.0/6.0*t1*u4 + t5 + t7;
+    const double t16 = -t15 - t3;
+    const double t17 = -t11 + t8;
+    const double t18 = -t13 - t15;
+    out[0] = sqrt(t10);
+    out[1] = sqrt(t12);
+    out[2] = sqrt(t14);
+    out[3] = sqrt(t16);
+    out[4] = sqrt(t17);
+    out[5] = sqrt(t18);
+    return ((t10) < 0.0) << 0
+        | ((t12) < 0.0) << 1
+        | ((t14) < 0.0) << 2
+        | ((t16) < 0.0) << 3
+        | ((t17) < 0.0) << 4
+        | ((t18) < 0.0) << 5;
 }
 
-size_t quadrotor_rotor_speeds_from_inputs_batch(size_t n, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
+size_t quadgen_hexa_rotor_speeds_from_inputs_batch(size_t n, const double *u, size_t u_stride, const double *p, size_t p_stride, double *out)
 {
     size_t violations = 0;
     for (size_t i = 0; i < n; ++i) {
-        violations += quadrotor_rotor_speeds_from_inputs(u + i * u_stride, p + i * p_stride, out + i * 4) != 0;
+        violations += quadgen_hexa_rotor_speeds_from_inputs(u + i * u_stride, p + i * p_stride, out + i * 6) != 0;
     }
     return violations;
 }
 
 /* u* holding hover, notes 1.5. 1 operations after common-subexpression elimination. */
-void quadrotor_hover_input(const double p[8], double out[4])
+void quadgen_hexa_hover_input(const double p[8], double out[4])
 {
     const double m = p[0];
     const double g = p[1];
@@ -447,49 +480,82 @@ void quadrotor_hover_input(const double p[8], double out[4])
     out[3] = g*m;
 }
 
-void quadrotor_hover_input_batch(size_t n, const double *p, size_t p_stride, double *out)
+void quadgen_hexa_hover_input_batch(size_t n, const double *p, size_t p_stride, double *out)
 {
     for (size_t i = 0; i < n; ++i) {
-        quadrotor_hover_input(p + i * p_stride, out + i * 4);
+        quadgen_hexa_hover_input(p + i * p_stride, out + i * 4);
     }
 }
 
 /* cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4. 1 operations after common-subexpression elimination. */
-void quadrotor_regularity(const double x[12], double out[1])
+void quadgen_hexa_regularity(const double x[12], double out[1])
 {
     const double theta2 = x[7];
     out[0] = cos(theta2);
 }
 
-void quadrotor_regularity_batch(size_t n, const double *x, size_t x_stride, double *out)
+void quadgen_hexa_regularity_batch(size_t n, const double *x, size_t x_stride, double *out)
 {
     for (size_t i = 0; i < n; ++i) {
-        quadrotor_regularity(x + i * x_stride, out + i * 1);
+        quadgen_hexa_regularity(x + i * x_stride, out + i * 1);
     }
 }
 
-void quadrotor_step(const double x[12], const double u[4], double dt, const double p[8], double out[12])
+/* R01 = Rz(θ1) Ry(θ2) Rx(θ3), body vectors to the world frame, notes 1.4. 24 operations after common-subexpression elimination. */
+void quadgen_hexa_rotation(const double x[12], double out[9])
+{
+    const double theta1 = x[6];
+    const double theta2 = x[7];
+    const double theta3 = x[8];
+    const double cos_theta1 = cos(theta1);
+    const double cos_theta2 = cos(theta2);
+    const double sin_theta1 = sin(theta1);
+    const double cos_theta3 = cos(theta3);
+    const double t0 = cos_theta3*sin_theta1;
+    const double sin_theta2 = sin(theta2);
+    const double sin_theta3 = sin(theta3);
+    const double t1 = sin_theta1*sin_theta3;
+    const double t2 = cos_theta1*cos_theta3;
+    out[0] = cos_theta1*cos_theta2;
+    out[1] = cos_theta1*sin_theta2*sin_theta3 - t0;
+    out[2] = sin_theta2*t2 + t1;
+    out[3] = cos_theta2*sin_theta1;
+    out[4] = sin_theta2*t1 + t2;
+    out[5] = -cos_theta1*sin_theta3 + sin_theta2*t0;
+    out[6] = -sin_theta2;
+    out[7] = cos_theta2*sin_theta3;
+    out[8] = cos_theta2*cos_theta3;
+}
+
+void quadgen_hexa_rotation_batch(size_t n, const double *x, size_t x_stride, double *out)
+{
+    for (size_t i = 0; i < n; ++i) {
+        quadgen_hexa_rotation(x + i * x_stride, out + i * 9);
+    }
+}
+
+void quadgen_hexa_step(const double x[12], const double u[4], double dt, const double p[8], double out[12])
 {
     double k1[12], k2[12], k3[12], k4[12], stage[12];
-    quadrotor_f(x, u, p, k1);
+    quadgen_hexa_f(x, u, p, k1);
     for (int i = 0; i < 12; ++i) stage[i] = x[i] + 0.5 * dt * k1[i];
-    quadrotor_f(stage, u, p, k2);
+    quadgen_hexa_f(stage, u, p, k2);
     for (int i = 0; i < 12; ++i) stage[i] = x[i] + 0.5 * dt * k2[i];
-    quadrotor_f(stage, u, p, k3);
+    quadgen_hexa_f(stage, u, p, k3);
     for (int i = 0; i < 12; ++i) stage[i] = x[i] + dt * k3[i];
-    quadrotor_f(stage, u, p, k4);
+    quadgen_hexa_f(stage, u, p, k4);
     for (int i = 0; i < 12; ++i) out[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-void quadrotor_step_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, double dt,
+void quadgen_hexa_step_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, double dt,
     const double *p, size_t p_stride, double *out)
 {
     for (size_t i = 0; i < n; ++i) {
-        quadrotor_step(x + i * x_stride, u + i * u_stride, dt, p + i * p_stride, out + i * 12);
+        quadgen_hexa_step(x + i * x_stride, u + i * u_stride, dt, p + i * p_stride, out + i * 12);
     }
 }
 
-int quadrotor_invalid_parameter(const double p[8])
+int quadgen_hexa_invalid_parameter(const double p[8])
 {
     if (!isfinite(p[0]) || !(p[0] > 0.0)) return 1;  /* m */
     if (!isfinite(p[1]) || !(p[1] >= 0.0)) return 2;  /* g */
@@ -502,20 +568,20 @@ int quadrotor_invalid_parameter(const double p[8])
     return 0;
 }
 
-/* Whether no entry of x's regularity is singular by quadrotor_singular, against `previous`, the
+/* Whether no entry of x's regularity is singular by quadgen_hexa_singular, against `previous`, the
  * margins of the state before (none when `first`). Updates `previous`. */
 static int regular(const double x[12], double min_regularity, double previous[1], int first)
 {
     double margin[1];
-    quadrotor_regularity(x, margin);
+    quadgen_hexa_regularity(x, margin);
     for (int j = 0; j < 1; ++j) {
-        if (quadrotor_singular(margin[j], min_regularity, !first, previous[j])) return 0;
+        if (quadgen_hexa_singular(margin[j], min_regularity, !first, previous[j])) return 0;
     }
     for (int j = 0; j < 1; ++j) previous[j] = margin[j];
     return 1;
 }
 
-size_t quadrotor_rollout(size_t steps, const double x0[12], const double *u, double dt, const double p[8],
+size_t quadgen_hexa_rollout(size_t steps, const double x0[12], const double *u, double dt, const double p[8],
     double min_regularity, double *x)
 {
     for (int i = 0; i < 12; ++i) x[i] = x0[i];
@@ -526,16 +592,16 @@ size_t quadrotor_rollout(size_t steps, const double x0[12], const double *u, dou
             return t;
         }
         if (t == steps) return steps + 1;
-        quadrotor_step(x + t * 12, u + t * 4, dt, p, x + (t + 1) * 12);
+        quadgen_hexa_step(x + t * 12, u + t * 4, dt, p, x + (t + 1) * 12);
     }
 }
 
-size_t quadrotor_rollout_batch(size_t n, size_t steps, const double *x0, size_t x0_stride, const double *u, size_t u_stride,
+size_t quadgen_hexa_rollout_batch(size_t n, size_t steps, const double *x0, size_t x0_stride, const double *u, size_t u_stride,
     double dt, const double *p, size_t p_stride, double min_regularity, double *x, size_t *regular_states)
 {
     size_t singular = 0;
     for (size_t i = 0; i < n; ++i) {
-        const size_t count = quadrotor_rollout(steps, x0 + i * x0_stride, u + i * u_stride, dt, p + i * p_stride,
+        const size_t count = quadgen_hexa_rollout(steps, x0 + i * x0_stride, u + i * u_stride, dt, p + i * p_stride,
             min_regularity, x + i * (steps + 1) * 12);
         if (regular_states != NULL) regular_states[i] = count;
         singular += count <= steps;

@@ -4,7 +4,7 @@
  */
 
 /*
- * The tile kernels of quadgen._ext for the quadrotor model. A kernel takes TILE points at a
+ * The tile kernels of quadgen._ext_x for the quadgen_x model. A kernel takes TILE points at a
  * time, transposed to structure-of-arrays tiles (tile[j][k]: entry j of lane k), and loops over
  * the lanes with straight-line code and no calls, so that the compiler vectorizes across points;
  * each angle's sine and cosine come from one branch-free qg_sincos. The building blocks (tiles,
@@ -13,10 +13,10 @@
  * loader picks one at run time. The C library in generated/c stays scalar and portable; these are
  * for batches.
  */
-#ifndef QUADROTOR_KERNELS_H
-#define QUADROTOR_KERNELS_H
+#ifndef QUADGEN_X_KERNELS_H
+#define QUADGEN_X_KERNELS_H
 
-#include "quadrotor.h"
+#include "x.h"
 #include "tiles.h"
 
 /* f on a tile: rows 0 to 11 hold the entries of f, then the 1 margins of the regularity. */
@@ -329,13 +329,13 @@ QG_INLINE int qg_large_angles(double x[][TILE], int lanes)
     return qg_large(x[6], lanes) | qg_large(x[7], lanes) | qg_large(x[8], lanes);
 }
 
-/* Record the batch's first point (from `first`) that is singular by quadrotor_singular, from the
+/* Record the batch's first point (from `first`) that is singular by quadgen_x_singular, from the
  * tile's margin rows (a kernel computes them with its own outputs). */
 QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first, size_t count)
 {
     for (size_t k = 0; k < count; ++k) {
         for (int j = 0; j < 1; ++j) {
-            if (quadrotor_singular(margin[j][k], b->min_regularity, 0, 0.0) && first + k < b->singular) {
+            if (quadgen_x_singular(margin[j][k], b->min_regularity, 0, 0.0) && first + k < b->singular) {
                 b->singular = first + k;
                 b->margin = margin[j][k];
             }
@@ -440,7 +440,7 @@ QG_INLINE void qg_step_run(qg_batch *b, size_t begin, size_t end, const int lane
 QG_WORK(step)
 
 /* `steps` RK4 steps of the vehicles [begin, end): states to out (vehicle, step, entry), and per
- * vehicle how many leading states are regular, as quadrotor_rollout does it: the first state
+ * vehicle how many leading states are regular, as quadgen_x_rollout does it: the first state
  * too near the singularity (or whose regularity changed sign) is kept, those after it are NaN. */
 QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
@@ -463,7 +463,7 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
                 qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
                 for (int k = 0; k < lanes; ++k) {
                     for (int j = 0; j < 1; ++j) {
-                        const int singular = quadrotor_singular(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
+                        const int singular = quadgen_x_singular(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
                         if (regular[k] > steps && singular) regular[k] = t;
                         previous[j][k] = margin[j][k];
                     }
@@ -484,4 +484,4 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
 
 QG_WORK(rollout)
 
-#endif /* QUADROTOR_KERNELS_H */
+#endif /* QUADGEN_X_KERNELS_H */

@@ -4,15 +4,15 @@
  */
 
 /*
- * The Python extension quadgen._ext over the C library quadrotor.h and the tile kernels of
- * kernels.h: what differs per model, a descriptor of the model and one of each function. Every
- * Python function is the one entry point, qg_call (src/quadgen/ext/entry_point.h), with its
+ * The Python extension quadgen._ext_hexa over the C library hexa.h and the tile
+ * kernels of hexa.kernels.h: what differs per model, a descriptor of the model and one of each
+ * function. Every Python function is the one entry point, qg_call (src/quadgen/ext/entry_point.h), with its
  * descriptor; that code takes the arguments, runs the library or a kernel, and raises the errors.
  */
 #include "entry_point.h"
 
-#include "quadrotor.h"
-#include "kernels.h"
+#include "hexa.h"
+#include "hexa.kernels.h"
 
 /* What each parameter admits, as a ParamsError says it. */
 static const char *const parameter_rules[] = {
@@ -27,42 +27,47 @@ static const char *const parameter_rules[] = {
 };
 
 static const qg_model model = {
-    .name = "quadrotor",
-    .invalid_parameter = quadrotor_invalid_parameter,
+    .name = "quadgen_hexa",
+    .invalid_parameter = quadgen_hexa_invalid_parameter,
     .parameter_rules = parameter_rules,
-    .regularity = quadrotor_regularity,
+    .regularity = quadgen_hexa_regularity,
     .regularity_size = 1,
-    .singular = quadrotor_singular,
+    .singular = quadgen_hexa_singular,
     .regularity_output = "cos_theta2",
     .regularity_doc = "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4",
-    .min_regularity = QUADROTOR_MIN_REGULARITY,
-    .rounding = QUADROTOR_ROUNDING,
+    .min_regularity = QUADGEN_HEXA_MIN_REGULARITY,
+    .rounding = QUADGEN_HEXA_ROUNDING,
 };
 
 /* The C library's batched functions, in the one form qg_call calls them. */
 static void library_inputs_from_rotor_speeds(size_t n, const double *const in[], const size_t stride[], double *out)
 {
-    quadrotor_inputs_from_rotor_speeds_batch(n, in[0], stride[0], in[1], stride[1], out);
+    quadgen_hexa_inputs_from_rotor_speeds_batch(n, in[0], stride[0], in[1], stride[1], out);
 }
 
 static void library_rotor_speed_squares_from_inputs(size_t n, const double *const in[], const size_t stride[], double *out)
 {
-    quadrotor_rotor_speed_squares_from_inputs_batch(n, in[0], stride[0], in[1], stride[1], out);
+    quadgen_hexa_rotor_speed_squares_from_inputs_batch(n, in[0], stride[0], in[1], stride[1], out);
 }
 
 static void library_rotor_speeds_from_inputs(size_t n, const double *const in[], const size_t stride[], double *out)
 {
-    (void)quadrotor_rotor_speeds_from_inputs_batch(n, in[0], stride[0], in[1], stride[1], out);
+    (void)quadgen_hexa_rotor_speeds_from_inputs_batch(n, in[0], stride[0], in[1], stride[1], out);
 }
 
 static void library_hover_input(size_t n, const double *const in[], const size_t stride[], double *out)
 {
-    quadrotor_hover_input_batch(n, in[0], stride[0], out);
+    quadgen_hexa_hover_input_batch(n, in[0], stride[0], out);
 }
 
 static void library_regularity(size_t n, const double *const in[], const size_t stride[], double *out)
 {
-    quadrotor_regularity_batch(n, in[0], stride[0], out);
+    quadgen_hexa_regularity_batch(n, in[0], stride[0], out);
+}
+
+static void library_rotation(size_t n, const double *const in[], const size_t stride[], double *out)
+{
+    quadgen_hexa_rotation_batch(n, in[0], stride[0], out);
 }
 
 /* Each function: its descriptor, its docstring, and py_NAME, the entry point with the descriptor. */
@@ -102,7 +107,7 @@ ENTRY_POINT(B)
 
 static const qg_function function_inputs_from_rotor_speeds = {
     .name = "inputs_from_rotor_speeds", .signature = "(sigma, p)", .method = QG_LIBRARY,
-    .input_count = 2, .inputs = {{"sigma", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
+    .input_count = 2, .inputs = {{"sigma", QG_POINTS, 6}, {"p", QG_PARAMETERS, 8}},
     .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {4}}},
     .library = library_inputs_from_rotor_speeds,
 };
@@ -112,19 +117,19 @@ ENTRY_POINT(inputs_from_rotor_speeds)
 static const qg_function function_rotor_speed_squares_from_inputs = {
     .name = "rotor_speed_squares_from_inputs", .signature = "(u, p)", .method = QG_LIBRARY,
     .input_count = 2, .inputs = {{"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
-    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {4}}},
+    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {6}}},
     .library = library_rotor_speed_squares_from_inputs,
 };
-PyDoc_STRVAR(doc_rotor_speed_squares_from_inputs, "rotor_speed_squares_from_inputs(u, p)\n--\n\nσ² = W⁻¹ u, notes 1.3. Returns sigma_squared, shape (4,) per point.");
+PyDoc_STRVAR(doc_rotor_speed_squares_from_inputs, "rotor_speed_squares_from_inputs(u, p)\n--\n\nσ² = W⁺ u, notes 1.3. Returns sigma_squared, shape (6,) per point.");
 ENTRY_POINT(rotor_speed_squares_from_inputs)
 
 static const qg_function function_rotor_speeds_from_inputs = {
     .name = "rotor_speeds_from_inputs", .signature = "(u, p)", .method = QG_LIBRARY,
     .input_count = 2, .inputs = {{"u", QG_POINTS, 4}, {"p", QG_PARAMETERS, 8}},
-    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {4}}},
+    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 1, {6}}},
     .library = library_rotor_speeds_from_inputs,
 };
-PyDoc_STRVAR(doc_rotor_speeds_from_inputs, "rotor_speeds_from_inputs(u, p)\n--\n\nσ = √(W⁻¹ u), notes 1.3. Returns sigma, shape (4,) per point.");
+PyDoc_STRVAR(doc_rotor_speeds_from_inputs, "rotor_speeds_from_inputs(u, p)\n--\n\nσ = √(W⁺ u), notes 1.3. Returns sigma, shape (6,) per point.");
 ENTRY_POINT(rotor_speeds_from_inputs)
 
 static const qg_function function_hover_input = {
@@ -144,6 +149,15 @@ static const qg_function function_regularity = {
 };
 PyDoc_STRVAR(doc_regularity, "regularity(x)\n--\n\ncos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4. Returns cos_theta2, shape (1,) per point.");
 ENTRY_POINT(regularity)
+
+static const qg_function function_rotation = {
+    .name = "rotation", .signature = "(x)", .method = QG_LIBRARY,
+    .input_count = 1, .inputs = {{"x", QG_POINTS, 12}},
+    .guarded = 0, .takes_out = 0, .result_count = 1, .results = {{0, 2, {3, 3}}},
+    .library = library_rotation,
+};
+PyDoc_STRVAR(doc_rotation, "rotation(x)\n--\n\nR01 = Rz(θ1) Ry(θ2) Rx(θ3), body vectors to the world frame, notes 1.4. Returns R01, shape (3, 3) per point.");
+ENTRY_POINT(rotation)
 
 static const qg_function function_A_nonzeros = {
     .name = "A_nonzeros", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
@@ -208,6 +222,7 @@ static PyMethodDef methods[] = {
     {"rotor_speeds_from_inputs", (PyCFunction)(void (*)(void))py_rotor_speeds_from_inputs, METH_FASTCALL, doc_rotor_speeds_from_inputs},
     {"hover_input", (PyCFunction)(void (*)(void))py_hover_input, METH_FASTCALL, doc_hover_input},
     {"regularity", (PyCFunction)(void (*)(void))py_regularity, METH_FASTCALL, doc_regularity},
+    {"rotation", (PyCFunction)(void (*)(void))py_rotation, METH_FASTCALL, doc_rotation},
     {"A_nonzeros", (PyCFunction)(void (*)(void))py_A_nonzeros, METH_FASTCALL, doc_A_nonzeros},
     {"B_nonzeros", (PyCFunction)(void (*)(void))py_B_nonzeros, METH_FASTCALL, doc_B_nonzeros},
     {"linearize", (PyCFunction)(void (*)(void))py_linearize, METH_FASTCALL, doc_linearize},
@@ -218,11 +233,11 @@ static PyMethodDef methods[] = {
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_ext", "The quadrotor model, compiled from the generated C library.", -1, methods,
+    PyModuleDef_HEAD_INIT, "_ext_hexa", "The quadgen_hexa model, compiled from the generated C library.", -1, methods,
     NULL, NULL, NULL, NULL,
 };
 
-PyMODINIT_FUNC PyInit__ext(void)
+PyMODINIT_FUNC PyInit__ext_hexa(void)
 {
     return qg_module_create(&module, &model);
 }
