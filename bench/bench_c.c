@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <time.h>
 
-#include "quadrotor.h"
+#include "plus.h"
 
 static double now(void)
 {
@@ -40,12 +40,12 @@ int main(int argc, char **argv)
         double samples[7];
         for (int r = 0; r < 7; ++r) {
             const double start = now();
-            if (work == 0) quadrotor_f_batch(n, x, 12, u, 4, p, 0, out);
+            if (work == 0) quadgen_plus_f_batch(n, x, 12, u, 4, p, 0, out);
             if (work == 1) {
-                quadrotor_A_batch(n, x, 12, u, 4, p, 0, out);
-                quadrotor_B_batch(n, x, 12, u, 4, p, 0, out_b);
+                quadgen_plus_A_batch(n, x, 12, u, 4, p, 0, out);
+                quadgen_plus_B_batch(n, x, 12, u, 4, p, 0, out_b);
             }
-            if (work == 2) quadrotor_step_batch(n, x, 12, u, 4, 0.002, p, 0, out);
+            if (work == 2) quadgen_plus_step_batch(n, x, 12, u, 4, 0.002, p, 0, out);
             samples[r] = (now() - start) / n * 1e9;
         }
         qsort(samples, 7, sizeof samples[0], by_value);

@@ -264,7 +264,7 @@ def c_library(n: int, workdir: Path) -> dict[str, float]:
     """The C library timed from C (bench/bench_c.c), no Python in the loop."""
     binary = workdir / "bench_c"
     subprocess.run(["gcc", "-std=c99", "-O3", f"-I{ROOT / 'generated/c'}", str(ROOT / "bench/bench_c.c"),
-                    str(ROOT / "generated/c/quadrotor.c"), "-lm", "-o", str(binary)], check=True)
+                    str(ROOT / "generated/c/plus.c"), "-lm", "-o", str(binary)], check=True)
     done = subprocess.run([str(binary), str(n)], capture_output=True, text=True, check=True)
     return {line.split()[0]: float(line.split()[1]) for line in done.stdout.splitlines()}
 
@@ -400,7 +400,7 @@ def main() -> None:
         rows.append((f"{work} (C library, from C)", n_c, {"quadgen": value}))
 
     model = quadgen.load()
-    ext = __import__("quadgen._ext", fromlist=["_ext"])
+    ext = __import__("quadgen._ext_plus", fromlist=["_ext"])
     X, U = points(sizes[-2] if args.tiny else 100_000)
     nonzeros = {"quadgen": lambda: model.linearize(X, U, P.array, nonzeros=True),
                 "CasADi map→C": lambda: paths["CasADi map→C"]["A+B nonzeros"](X, U)}

@@ -20,6 +20,7 @@ import numpy as np
 import sympy as sp
 
 from derivation.quadrotor import derive
+from quadgen import airframe as airframes
 
 DIGITS = 40
 RELATIVE = 1e-12
@@ -28,8 +29,9 @@ UNDERFLOW = np.finfo(np.float64).tiny
 
 
 @functools.lru_cache(maxsize=None)
-def model():
-    return derive()
+def model(airframe: str = "plus"):
+    """The derivation for a built-in airframe (f, A, B are the same for all; the mixer is its own)."""
+    return derive(airframes.builtin(airframe))
 
 
 def magnitude(expr: sp.Expr) -> sp.Expr:
@@ -70,17 +72,17 @@ def flush_bound(expr: sp.Expr) -> sp.Expr:
 
 
 @functools.lru_cache(maxsize=None)
-def compiled(name: str):
-    fn = model().function(name)
-    args = [s for group in fn.args for s in model().symbols(group)]
+def compiled(name: str, airframe: str = "plus"):
+    fn = model(airframe).function(name)
+    args = [s for group in fn.args for s in model(airframe).symbols(group)]
     value = sp.lambdify(args, fn.expr, modules="mpmath")
     size = sp.lambdify(args, fn.expr.applyfunc(magnitude), modules="mpmath")
     return fn, value, size
 
 
-def evaluate(name: str, *arrays) -> tuple[np.ndarray, np.ndarray]:
+def evaluate(name: str, *arrays, airframe: str = "plus") -> tuple[np.ndarray, np.ndarray]:
     """(value, magnitude) of model function `name` at one point, as float64 of the exact values."""
-    fn, value, size = compiled(name)
+    fn, value, size = compiled(name, airframe)
     flat = [mpmath.mpf(float(v)) for a in arrays for v in np.ravel(a)]
     with mpmath.workdps(DIGITS):
         exact = np.array(mpmath.matrix(value(*flat)).tolist(), dtype=float)
@@ -90,16 +92,16 @@ def evaluate(name: str, *arrays) -> tuple[np.ndarray, np.ndarray]:
 
 
 @functools.lru_cache(maxsize=None)
-def flushed(name: str):
-    fn = model().function(name)
-    args = [s for group in fn.args for s in model().symbols(group)]
+def flushed(name: str, airframe: str = "plus"):
+    fn = model(airframe).function(name)
+    args = [s for group in fn.args for s in model(airframe).symbols(group)]
     return sp.lambdify(args, fn.expr.applyfunc(flush_bound), modules="numpy")
 
 
-def flushing(name: str, *arrays) -> np.ndarray:
+def flushing(name: str, *arrays, airframe: str = "plus") -> np.ndarray:
     """What flushing subnormal numbers to zero may add to the error of each entry of `name`."""
-    fn = model().function(name)
-    bound = np.array(flushed(name)(*(float(v) for a in arrays for v in np.ravel(a))), dtype=float)
+    fn = model(airframe).function(name)
+    bound = np.array(flushed(name, airframe)(*(float(v) for a in arrays for v in np.ravel(a))), dtype=float)
     return bound.reshape((fn.expr.rows,) if fn.expr.cols == 1 else fn.expr.shape)
 
 

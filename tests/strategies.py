@@ -29,7 +29,8 @@ def state(near_gimbal: bool = False):
 
 
 inputs = st.tuples(*[st.floats(-0.5, 0.5, **finite)] * 3, st.floats(0, 30, **finite)).map(np.array)
-rotor_speeds = st.tuples(*[st.floats(0, 3000, **finite)] * 4).map(np.array)
+def rotor_speeds(rotors: int = 4):
+    return st.tuples(*[st.floats(0, 3000, **finite)] * rotors).map(np.array)
 params = st.tuples(
     st.floats(0.01, 5),  # m
     st.floats(0, 20, **finite),  # g
@@ -40,7 +41,8 @@ params = st.tuples(
 ).map(np.array)
 
 
-def points(count: int, near_gimbal: bool = False):
-    """`count` points (x, u, p, sigma) as stacked arrays, so one example tests a batch."""
-    point = st.tuples(state(near_gimbal), inputs, params, rotor_speeds)
+def points(count: int, near_gimbal: bool = False, rotors: int = 4):
+    """`count` points (x, u, p, sigma) as stacked arrays, so one example tests a batch; sigma for
+    an airframe of `rotors` rotors."""
+    point = st.tuples(state(near_gimbal), inputs, params, rotor_speeds(rotors))
     return st.lists(point, min_size=count, max_size=count).map(lambda ps: tuple(np.stack(c) for c in zip(*ps)))

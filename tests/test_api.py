@@ -51,7 +51,7 @@ def readme_calls() -> set[str]:
 
 @pytest.fixture(scope="module", params=BACKENDS)
 def model(request):
-    return quadgen.load(request.param)
+    return quadgen.load(request.param, airframe=P.airframe)
 
 
 def test_the_readme_names_only_what_exists():
@@ -74,7 +74,7 @@ def test_every_function_answers_in_every_backend(model, name):
 def test_every_function_agrees_across_backends(name):
     groups, _ = SIGNATURES.get(name) or BEYOND[name]
     args = [argument(g) for g in groups]
-    results = [getattr(quadgen.load(b), name)(*args) for b in BACKENDS]
+    results = [getattr(quadgen.load(b, airframe=P.airframe), name)(*args) for b in BACKENDS]
     for other in results[1:]:
         for a, b in zip(np.atleast_1d(results[0]) if not isinstance(results[0], tuple) else results[0],
                         np.atleast_1d(other) if not isinstance(other, tuple) else other):

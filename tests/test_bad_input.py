@@ -16,7 +16,7 @@ HOVER = np.array([0.0, 0.0, 0.0, P.m * P.g])
 
 @pytest.fixture(scope="module")
 def everyone():
-    return [quadgen.load(b) for b in BACKENDS]
+    return [quadgen.load(b, airframe=P.airframe) for b in BACKENDS]
 
 
 def messages(everyone, call, error):
@@ -79,13 +79,13 @@ def test_gimbal_lock_refused_by_f_a_b_and_step_with_the_same_message(everyone):
 def test_the_guard_is_a_threshold_of_the_loaded_model():
     x = np.zeros(12)
     x[7] = math.pi / 2 - 1e-4  # |cos θ2| = 1e-4
-    assert np.isfinite(quadgen.load().f(x, HOVER, P)).all()
+    assert np.isfinite(quadgen.load(airframe=P.airframe).f(x, HOVER, P)).all()
     with pytest.raises(SingularStateError):
-        quadgen.load(min_regularity=1e-3).f(x, HOVER, P)
+        quadgen.load(airframe=P.airframe, min_regularity=1e-3).f(x, HOVER, P)
     x[7] = math.pi / 2
-    assert quadgen.load(min_regularity=0).f(x, HOVER, P)[6] == 0  # off: evaluates (w = 0 here)
+    assert quadgen.load(airframe=P.airframe, min_regularity=0).f(x, HOVER, P)[6] == 0  # off: evaluates (w = 0 here)
     with pytest.raises(ValueError, match="min_regularity: must be >= 0"):
-        quadgen.load(min_regularity=-1)
+        quadgen.load(airframe=P.airframe, min_regularity=-1)
 
 
 def test_rollout_stops_at_the_step_that_crosses_gimbal_lock(everyone):

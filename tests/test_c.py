@@ -21,23 +21,51 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 @pytest.fixture(scope="module")
 def program(tmp_path_factory):
     binary = tmp_path_factory.mktemp("c") / "exercise"
-    subprocess.run(["gcc", *STRICT, "-O2", f"-I{ROOT / 'generated/c'}", str(ROOT / "generated/c/quadrotor.c"),
+    subprocess.run(["gcc", *STRICT, "-O2", f"-I{ROOT / 'generated/c'}", str(ROOT / "generated/c/plus.c"),
                     str(ROOT / "tests/c/exercise.c"), "-lm", "-o", str(binary)], check=True, capture_output=True, text=True)
     return binary
 
 
+@pytest.mark.parametrize("model", ["plus", "x", "hexa"])
 @pytest.mark.parametrize("flags", [["-O0"], ["-O3"], ["-Os", "-ffp-contract=off"]])
-def test_library_compiles_warning_free_with_strict_flags(tmp_path, flags):
-    done = subprocess.run(["gcc", *STRICT, *flags, "-c", str(ROOT / "generated/c/quadrotor.c"), "-o", str(tmp_path / "q.o")],
+def test_library_compiles_warning_free_with_strict_flags(tmp_path, flags, model):
+    done = subprocess.run(["gcc", *STRICT, *flags, "-c", str(ROOT / f"generated/c/{model}.c"), "-o", str(tmp_path / "q.o")],
                           capture_output=True, text=True)
     assert done.returncode == 0 and done.stderr == "", done.stderr
+
+
+def test_every_model_links_into_one_program_with_its_own_prefix(tmp_path):
+    """A program flying a plus, an X and a hexacopter at once: the hover thrust of each is m g,
+    and each model's hover input is the same in u (the dynamics in u are the airframe's own
+    only through the mixer)."""
+    source = tmp_path / "three.c"
+    source.write_text("""#include <stdio.h>
+#include "plus.h"
+#include "x.h"
+#include "hexa.h"
+int main(void) {
+    const double p[8] = {0.68, 9.80665, 0.17, 8.54858e-06, 1.3677728e-07, 0.007, 0.007, 0.012};
+    double a[4], b[4], c[4], sigma[6], u[4];
+    quadgen_plus_hover_input(p, a); quadgen_x_hover_input(p, b); quadgen_hexa_hover_input(p, c);
+    quadgen_hexa_rotor_speeds_from_inputs(c, p, sigma);
+    quadgen_hexa_inputs_from_rotor_speeds(sigma, p, u);
+    printf("%d %d %d %.17g %.17g %.17g\\n", QUADGEN_PLUS_NSIGMA, QUADGEN_X_NSIGMA, QUADGEN_HEXA_NSIGMA, a[3], b[3], u[3]);
+    return 0;
+}
+""")
+    binary = tmp_path / "three"
+    subprocess.run(["gcc", *STRICT, f"-I{ROOT / 'generated/c'}", str(source), *(str(ROOT / f"generated/c/{m}.c") for m in ("plus", "x", "hexa")),
+                    "-lm", "-o", str(binary)], check=True, capture_output=True, text=True)
+    counts_and_thrusts = subprocess.run([str(binary)], check=True, capture_output=True, text=True).stdout.split()
+    assert counts_and_thrusts[:3] == ["4", "4", "6"]
+    np.testing.assert_allclose([float(t) for t in counts_and_thrusts[3:]], 0.68 * 9.80665, rtol=1e-15)
 
 
 def test_header_compiles_as_cpp(tmp_path):
     if shutil.which("g++") is None:
         pytest.skip("needs g++")
     source = tmp_path / "use.cpp"
-    source.write_text('#include "quadrotor.h"\nint main() { double o[4]; const double p[8] = {1, 9.8, 1, 1, 1, 1, 1, 1}; quadrotor_hover_input(p, o); return o[3] > 0 ? 0 : 1; }\n')
+    source.write_text('#include "plus.h"\nint main() { double o[4]; const double p[8] = {1, 9.8, 1, 1, 1, 1, 1, 1}; quadgen_plus_hover_input(p, o); return o[3] > 0 ? 0 : 1; }\n')
     done = subprocess.run(["g++", "-Wall", "-Wextra", "-Werror", f"-I{ROOT / 'generated/c'}", "-c", str(source), "-o", str(tmp_path / "use.o")],
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr

@@ -68,8 +68,8 @@ def stopped_generation(tmp_path, operation, stop_at):
     fresh tree into it killed before its `stop_at`-th `os.<operation>`."""
     out = tmp_path / "generated"
     shutil.copytree(ROOT / "generated", out)
-    (out / "c" / "quadrotor.c").write_text("garbled")
-    (out / "numpy" / "quadrotor.py").unlink()
+    (out / "c" / "plus.c").write_text("garbled")
+    (out / "numpy" / "plus.py").unlink()
     writer = Path(__file__).with_name("interrupted_write.py")
     done = subprocess.run([sys.executable, str(writer), str(out), str(ROOT / "generated"), str(stop_at), "die", operation],
                           capture_output=True, text=True)
@@ -80,13 +80,13 @@ def stopped_generation(tmp_path, operation, stop_at):
 def test_a_stopped_write_is_reported_by_check_and_completed_by_generate(tmp_path, capsys):
     # the first rename puts the journal in, the third would replace the second file: one is in place
     out, staging = stopped_generation(tmp_path, "replace", 3)
-    assert (out / "c" / "quadrotor.c").read_bytes() == (ROOT / "generated" / "c" / "quadrotor.c").read_bytes()
-    assert not (out / "numpy" / "quadrotor.py").exists()
+    assert (out / "c" / "plus.c").read_bytes() == (ROOT / "generated" / "c" / "plus.c").read_bytes()
+    assert not (out / "numpy" / "plus.py").exists()
     capsys.readouterr()
     assert main(["check", "--out", str(out)]) == 1
     error = capsys.readouterr().err
     assert f"quadgen: {staging}: left by a quadgen generate that was stopped; the next quadgen generate completes its write\n" in error
-    assert f"quadgen: {out / 'numpy' / 'quadrotor.py'}: missing\n" in error
+    assert f"quadgen: {out / 'numpy' / 'plus.py'}: missing\n" in error
     assert main(["generate", "--out", str(out)]) == 0
     assert f"completed the write to {out} that a stopped quadgen generate had begun\n" in capsys.readouterr().out
     assert not staging.exists()
@@ -95,7 +95,7 @@ def test_a_stopped_write_is_reported_by_check_and_completed_by_generate(tmp_path
 
 def test_a_write_stopped_before_its_journal_changed_nothing_and_its_staging_folder_is_removed(tmp_path, capsys):
     out, staging = stopped_generation(tmp_path, "fsync", 2)  # while the files are staged
-    assert (out / "c" / "quadrotor.c").read_text() == "garbled"
+    assert (out / "c" / "plus.c").read_text() == "garbled"
     assert staging.is_dir() and not (staging / "journal.json").exists()
     assert f"{staging}: left by a quadgen generate that was stopped; the next quadgen generate removes it" in files.verify(out)
     capsys.readouterr()

@@ -88,7 +88,7 @@ def test_the_application_is_an_ordinary_script_copied_as_it_is():
     text = APPLICATION.read_text(encoding="utf-8")
     assert "{{" not in text and "{%" not in text and "{#" not in text  # no template syntax
     assert (FOLDER / "explorer.js").read_bytes() == APPLICATION.read_bytes()
-    for script in (APPLICATION, FOLDER / "explorer-config.js", FOLDER / "quadrotor.js"):
+    for script in (APPLICATION, FOLDER / "explorer-config.js", FOLDER / "plus.js"):
         done = subprocess.run([NODE, "--check", str(script)], capture_output=True, text=True, timeout=60)
         assert done.returncode == 0, f"{script.name}: {done.stderr}"
 

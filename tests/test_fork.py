@@ -16,7 +16,7 @@ import json, os, signal, sys, threading, time
 import numpy as np
 import quadgen
 
-model = quadgen.load()
+model = quadgen.load(airframe="x")  # the crazyflie preset's airframe
 P = quadgen.Params.preset("crazyflie")
 rng = np.random.default_rng(5)
 N = 300_000
@@ -167,9 +167,9 @@ def test_a_signal_handler_that_forks_during_a_batch():
     batch's own thread. The parent's result is right; the child, which lacks the workers that
     computed part of it, gets a RuntimeError, not a result with rows never computed."""
     result = run("""
-        import quadgen._ext
+        import quadgen._ext_plus
 
-        quadgen._ext.threads(2)  # the pool, whatever the CPUs
+        quadgen._ext_plus.threads(2)  # the pool, whatever the CPUs
         forked = []
         signal.signal(signal.SIGALRM, lambda signum, frame: forked.append(os.fork()))
         x = np.zeros((1_500_000, 12))  # pages of zeros: read, they take no memory

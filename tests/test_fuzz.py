@@ -123,6 +123,6 @@ def test_extension_never_crashes_and_matches_numpy(call):
 
 @pytest.mark.skipif(os.environ.get("QUADGEN_ASAN") != "1", reason="only under make asan-test")
 def test_running_the_sanitized_extension():
-    import quadgen._ext
+    import quadgen._ext_plus
 
-    assert "build/asan" in quadgen._ext.__file__
+    assert "build/asan" in quadgen._ext_plus.__file__

@@ -33,7 +33,7 @@ def lines_until(process, wanted):
 def test_a_generate_and_a_check_wait_for_a_write_in_progress_and_say_whose(tmp_path):
     out = tmp_path / "generated"
     shutil.copytree(ROOT / "generated", out)
-    for path in ("c/quadrotor.c", "numpy/quadrotor.py", "report/derivation.md"):
+    for path in ("c/plus.c", "numpy/plus.py", "report/plus.md"):
         (out / path).write_text("garbled")
     # a real write of the fresh tree, paused between its file renames: the tree is half new
     writer = subprocess.Popen([sys.executable, str(WRITER), str(out), str(ROOT / "generated"), "3", "pause", "replace"],

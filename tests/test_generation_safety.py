@@ -39,7 +39,7 @@ def test_float_constants_are_printed_to_read_back_exactly(tmp_path):
     assert main(["generate", "--model", "tests.hostile:float_constant", "--identities", "", "--out", str(tmp_path),
                  "--targets", "c,numpy,casadi"]) == 0
     literal = repr(1 / 3)  # 0.3333333333333333, which 15 digits would round
-    for path in ("c/quadrotor.c", "numpy/quadrotor.py", "casadi/quadrotor.py"):
+    for path in ("c/plus.c", "numpy/plus.py", "casadi/plus.py"):
         text = (tmp_path / path).read_text()
         assert literal in text, path
         assert "0.333333333333333*" not in text and "0.333333333333333 " not in text
@@ -107,11 +107,11 @@ def test_an_interrupted_write_leaves_the_old_or_the_new_tree(tmp_path):
 def test_check_finds_edited_and_stale_files_by_name(tmp_path, capsys):
     out, _ = previous_generation(tmp_path)
     assert main(["check", "--out", str(out)]) == 0
-    edited = out / "c" / "quadrotor.h"
+    edited = out / "c" / "plus.h"
     edited.write_text(edited.read_text() + "/* a hand edit */\n")
-    stale = out / "numpy" / "quadrotor.py"
+    stale = out / "numpy" / "plus.py"
     stale.write_text(stale.read_text().replace("notes 1.4", "notes 1.3"))
-    (out / files.MANIFEST).write_text(files.manifest(files.read_tree(out) | {"c/quadrotor.h": (ROOT / "generated/c/quadrotor.h").read_bytes()}))
+    (out / files.MANIFEST).write_text(files.manifest(files.read_tree(out) | {"c/plus.h": (ROOT / "generated/c/plus.h").read_bytes()}))
     capsys.readouterr()
     assert main(["check", "--out", str(out)]) == 1
     error = capsys.readouterr().err
@@ -210,16 +210,16 @@ def test_what_generation_does_not_own_is_kept_as_it_is(tmp_path, capsys):
     (out / "NOTES.md").write_text("mine")
     (out / "numpy" / "mine.py").write_text("mine too")
     out.chmod(0o700)
-    generated = out / "c" / "quadrotor.c"
+    generated = out / "c" / "plus.c"
     generated.write_text("garbled")
     generated.chmod(0o640)
     before = snapshot(out)
     assert main(["generate", "--out", str(out), "--targets", "c"]) == 0
     after = snapshot(out)
-    assert generated.read_bytes() == (ROOT / "generated" / "c" / "quadrotor.c").read_bytes()
+    assert generated.read_bytes() == (ROOT / "generated" / "c" / "plus.c").read_bytes()
     assert stat.S_IMODE(generated.stat().st_mode) == 0o640  # a replaced file keeps its permissions
     assert after.pop("c")[:3] == before.pop("c")[:3]  # the same folder (a file was renamed into it), its mode kept
-    assert {p: e for p, e in after.items() if p != "c/quadrotor.c"} == {p: e for p, e in before.items() if p != "c/quadrotor.c"}
+    assert {p: e for p, e in after.items() if p != "c/plus.c"} == {p: e for p, e in before.items() if p != "c/plus.c"}
     capsys.readouterr()
     assert main(["check", "--out", str(out)]) == 1  # check names each, and only these
     assert sorted(capsys.readouterr().err.splitlines()) == sorted(
@@ -237,13 +237,13 @@ def in_the_way_of_c(out):
         "a user's file": (lambda: (c / "mine.c").write_text("mine"), c / "mine.c", "a file, not made by quadgen generate"),
         "an empty folder": (lambda: (c / "empty").mkdir(), c / "empty", "a folder that quadgen generate did not make"),
         "a FIFO": (lambda: os.mkfifo(c / "fifo"), c / "fifo", "a FIFO, not made by quadgen generate"),
-        "a link": (lambda: (c / "link.h").symlink_to("quadrotor.h"), c / "link.h", "a symbolic link, not made by"),
+        "a link": (lambda: (c / "link.h").symlink_to("plus.h"), c / "link.h", "a symbolic link, not made by"),
         "a generated file now a link": (
-            lambda: ((out / "mine.h").write_bytes((c / "quadrotor.h").read_bytes()), (c / "quadrotor.h").unlink(),
-                     (c / "quadrotor.h").symlink_to(out / "mine.h")),
-            c / "quadrotor.h", "a symbolic link where MANIFEST.sha256 records a file that quadgen generate wrote"),
-        "a generated file now a FIFO": (lambda: ((c / "quadrotor.h").unlink(), os.mkfifo(c / "quadrotor.h")),
-                                        c / "quadrotor.h", "a FIFO where MANIFEST.sha256 records a file"),
+            lambda: ((out / "mine.h").write_bytes((c / "plus.h").read_bytes()), (c / "plus.h").unlink(),
+                     (c / "plus.h").symlink_to(out / "mine.h")),
+            c / "plus.h", "a symbolic link where MANIFEST.sha256 records a file that quadgen generate wrote"),
+        "a generated file now a FIFO": (lambda: ((c / "plus.h").unlink(), os.mkfifo(c / "plus.h")),
+                                        c / "plus.h", "a FIFO where MANIFEST.sha256 records a file"),
         "the folder now a link": (lambda: (c.rename(out / "mine"), c.symlink_to("mine")), c,
                                   "a symbolic link, not made by quadgen generate"),
         "the manifest a link": (lambda: ((out / "MANIFEST.sha256").rename(out / "mine.sha256"),
@@ -262,7 +262,7 @@ def test_anything_in_the_way_is_refused_by_name_and_nothing_is_touched(tmp_path,
     out, fresh = generated_tree(tmp_path)
     make, named, words = in_the_way_of_c(out)[situation]
     make()
-    (out / "c" / "quadrotor.c").write_text("garbled")  # so that the write would have work to do
+    (out / "c" / "plus.c").write_text("garbled")  # so that the write would have work to do
     before, beside = snapshot(out), set(os.listdir(tmp_path))
     with pytest.raises(files.TreeError) as refusal:
         files.write_tree(out, fresh, replaced=["c"])
@@ -293,7 +293,7 @@ def test_a_users_file_in_a_regenerated_folder_fails_the_command_in_one_line(tmp_
 def test_its_own_names_beside_the_tree_are_not_taken_from_the_user(tmp_path, name, make, words):
     out, fresh = generated_tree(tmp_path)
     make(tmp_path / name)
-    (out / "c" / "quadrotor.c").write_text("garbled")
+    (out / "c" / "plus.c").write_text("garbled")
     before, theirs = snapshot(out), snapshot(tmp_path / name)
     with pytest.raises(files.TreeError, match=f"^{tmp_path / name}: {words}"):
         files.write_tree(out, fresh, replaced=["c"])

@@ -19,7 +19,7 @@ import json, os, sys, time, tracemalloc
 import numpy as np
 import quadgen
 
-model = quadgen.load()
+model = quadgen.load(airframe="x")  # the crazyflie preset's airframe
 P = quadgen.Params.preset("crazyflie")
 hover = model.hover_input(P)
 rng = np.random.default_rng(3)
@@ -63,7 +63,7 @@ leaked = tracemalloc.get_traced_memory()[0] - held
 cpu = time.process_time()
 time.sleep(0.5)
 after = model.step(X, U, 0.01, P), model.rollout(X[:30], U[:20], 0.01, P)
-reference = quadgen.load("numpy")
+reference = quadgen.load("numpy", airframe="x")
 print(json.dumps({
     "cpu_seconds_while_idle": time.process_time() - cpu,
     "threads": [threads_before, threads()],

@@ -1,6 +1,6 @@
 """The JavaScript target run by Node: the same numbers as the compiled extension, point for point.
 
-The script is the committed generated/javascript/quadrotor.js; quadgen.load() is the independent
+The script is the committed generated/javascript/plus.js; quadgen.load() is the independent
 reference (itself checked against the derivation in 40 digits by test_targets).
 """
 
@@ -18,7 +18,7 @@ from quadgen.cli import main
 from quadgen.codegen import javascript, straight_lines
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "generated" / "javascript" / "quadrotor.js"
+SCRIPT = ROOT / "generated" / "javascript" / "plus.js"
 NODE = shutil.which("node")
 pytestmark = pytest.mark.skipif(NODE is None, reason="needs Node.js (`node`) to run the generated JavaScript")
 
@@ -87,7 +87,7 @@ def test_every_function_agrees_with_the_extension():
 
 def test_rollout_is_the_extensions_rollout_and_step_by_step():
     model = quadgen.load()
-    p = quadgen.Params.preset("crazyflie")
+    p = quadgen.Params.preset("crazyflie").array
     sigma = np.array([1600.0, 1500.0, 1450.0, 1530.0])
     U = np.tile(model.inputs_from_rotor_speeds(sigma, p), (300, 1))
     x0 = np.r_[0.1, -0.2, -1.0, 0, 0, 0, 0.3, 0.05, -0.02, 0, 0, 0]
@@ -157,10 +157,10 @@ def test_float_constants_are_printed_to_read_back_exactly(tmp_path):
     # The constant changes the exported f, which the model's identities refuse: this is about printing.
     assert main(["generate", "--model", "tests.hostile:float_constant", "--identities", "", "--out", str(tmp_path),
                  "--targets", "javascript"]) == 0
-    text = (tmp_path / "javascript" / "quadrotor.js").read_text()
+    text = (tmp_path / "javascript" / "plus.js").read_text()
     assert repr(1 / 3) in text and "0.333333333333333*" not in text
     x, u, p = [0.0] * 12, [0.0, 0, 0, 0], quadgen.Params.preset("crazyflie").array.tolist()
-    xdot, = node([["f", x, u, p]], script=tmp_path / "javascript" / "quadrotor.js")
+    xdot, = node([["f", x, u, p]], script=tmp_path / "javascript" / "plus.js")
     assert xdot[5] == p[1] * (1 / 3)
 
 

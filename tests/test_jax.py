@@ -131,7 +131,7 @@ def test_the_scan_rollout_is_repeated_steps_and_vmaps_over_vehicles(x64):
         np.testing.assert_allclose(X[:, k + 1], np.asarray(x), rtol=1e-14, atol=1e-14)
     mapped = jax.jit(jax.vmap(FUNCTIONS["rollout"], in_axes=(0, 0, None, None)))(x0, U, dt, p)
     np.testing.assert_array_equal(np.asarray(mapped), X)
-    np.testing.assert_array_equal(quadgen.load("jax").rollout(x0, U, dt, CRAZYFLIE), X)
+    np.testing.assert_array_equal(quadgen.load("jax", airframe="x").rollout(x0, U, dt, CRAZYFLIE), X)
 
 
 def test_the_raw_functions_check_nothing_and_the_backend_checks_outside(x64):
@@ -140,7 +140,7 @@ def test_the_raw_functions_check_nothing_and_the_backend_checks_outside(x64):
     u = np.asarray(FUNCTIONS["hover_input"](CRAZYFLIE.array))
     assert np.abs(np.asarray(jax.jit(f)(x, u, CRAZYFLIE.array))).max() > 1e15  # evaluated: 1/cos θ2
     with pytest.raises(quadgen.SingularStateError):
-        quadgen.load("jax").f(x, u, CRAZYFLIE)
+        quadgen.load("jax", airframe="x").f(x, u, CRAZYFLIE)
     bad = CRAZYFLIE.array.copy()
     bad[0] = -1.0
     assert np.isfinite(np.asarray(f(np.zeros(12), u, bad))).all()
@@ -151,9 +151,9 @@ def test_the_backend_is_float64_whatever_the_callers_x64():
     assert not jax.config.x64_enabled  # JAX's default in this process
     x = np.linspace(0.1, 1.2, 12)
     u = np.array([1e-5, -2e-5, 3e-6, 0.3])
-    value = quadgen.load("jax").f(x, u, CRAZYFLIE)
+    value = quadgen.load("jax", airframe="x").f(x, u, CRAZYFLIE)
     assert value.dtype == np.float64 and value.flags.writeable
-    np.testing.assert_allclose(value, quadgen.load().f(x, u, CRAZYFLIE), rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(value, quadgen.load(airframe="x").f(x, u, CRAZYFLIE), rtol=1e-14, atol=1e-14)
     assert f(x, u, CRAZYFLIE.array).dtype == jnp.float32  # the raw functions follow JAX's setting
 
 

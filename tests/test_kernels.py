@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import quadgen
-import quadgen._ext as ext
+import quadgen._ext_plus as ext
 
 ROOT = Path(__file__).resolve().parents[1]
 LIMIT = 1.0e6  # QG_SINCOS_LIMIT: beyond it the kernels use libm
@@ -63,14 +63,13 @@ def test_sincos_gives_nan_for_nan_and_infinities(sincos):
 
 
 def test_huge_angles_fall_back_to_libm_and_stay_exact():
-    model = quadgen.load()
-    p = quadgen.Params.preset("crazyflie")
+    model, p = quadgen.vehicle("crazyflie")
     X = np.zeros((9, 12))
     X[:, 6] = [0.1, 2e6, -3e7, 1e15, 0.2, 0.3, 0.4, 0.5, 0.6]  # yaw: one tile, some lanes huge
     X[:, 11] = 1.0
     u = model.hover_input(p) * 1.1
     fast = model.f(X, u, p)
-    point_by_point = np.stack([quadgen.load("numpy").f(x, u, p) for x in X])
+    point_by_point = np.stack([quadgen.load("numpy", airframe=p.airframe).f(x, u, p) for x in X])
     np.testing.assert_allclose(fast, point_by_point, rtol=1e-15, atol=1e-300)
 
 
@@ -93,11 +92,12 @@ def test_results_do_not_depend_on_the_thread_count():
 
 
 def extension_sources():
-    """setup.py's lists of what the extension is compiled from."""
+    """setup.py's lists of what the extensions are compiled from, every model's (each file once)."""
     spec = importlib.util.spec_from_file_location("setup", ROOT / "setup.py")
     setup = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(setup)  # not run as __main__: the lists alone, no build
-    return setup.EXTENSION_SOURCES, setup.EXTENSION_INCLUDE_DIRS
+    every = [source for model in setup.MODELS for source in setup.extension_sources(model)]
+    return list(dict.fromkeys(every)), setup.EXTENSION_INCLUDE_DIRS
 
 
 # The extension's code that is the same for every model is linted beyond -Wall -Wextra.
@@ -115,7 +115,7 @@ def test_the_extension_compiles_warning_free_with_strict_flags(tmp_path, level):
     sources, include_dirs = extension_sources()
     includes = [f"-isystem{sysconfig.get_paths()['include']}", f"-isystem{np.get_include()}",
                 *(f"-I{ROOT / d}" for d in include_dirs)]
-    assert "generated/extension/module.c" in sources and any(s.startswith("src/quadgen/ext/") for s in sources)
+    assert {"generated/extension/plus.c", "generated/extension/x.c", "generated/extension/hexa.c"} <= set(sources) and any(s.startswith("src/quadgen/ext/") for s in sources)
     for source in sources:
         strict = LINT if source.startswith("src/") else []
         done = subprocess.run(["gcc", "-std=c99", level, "-ffp-contract=off", "-pthread", "-Wall", "-Wextra", "-Werror",
@@ -127,8 +127,7 @@ def test_the_extension_compiles_warning_free_with_strict_flags(tmp_path, level):
 def test_one_point_alone_gives_the_bits_it_gets_in_a_tile():
     """A batch of one point runs in one lane, not a tile of repeats: the same arithmetic, so the
     same bits, for ordinary and huge (libm) angles, in f, A and B, a step and a rollout."""
-    model = quadgen.load()
-    p = quadgen.Params.preset("crazyflie")
+    model, p = quadgen.vehicle("crazyflie")
     rng = np.random.default_rng(10)
     X, U = rng.uniform(-3, 3, (11, 12)), rng.normal(size=(11, 4)) * 0.01 + [0, 0, 0, 0.3]
     X[:, 7] = rng.uniform(-1.5, 1.5, len(X))
@@ -147,11 +146,10 @@ def test_one_point_alone_gives_the_bits_it_gets_in_a_tile():
 
 def test_kernels_equal_the_portable_c_library():
     # The C library is scalar and uses libm's sin and cos; the kernels agree to rounding.
-    model = quadgen.load()
-    p = quadgen.Params.preset("crazyflie")
+    model, p = quadgen.vehicle("crazyflie")
     rng = np.random.default_rng(9)
     X, U = rng.uniform(-3, 3, (1000, 12)), rng.normal(size=(1000, 4)) * 0.01
     U[:, 3] += 0.3
     for name in ("f", "A", "B"):
-        np.testing.assert_allclose(getattr(model, name)(X, U, p), getattr(quadgen.load("numpy"), name)(X, U, p),
+        np.testing.assert_allclose(getattr(model, name)(X, U, p), getattr(quadgen.load("numpy", airframe=p.airframe), name)(X, U, p),
                                    rtol=1e-13, atol=1e-13)

@@ -72,7 +72,7 @@ def inputs(rng, n):
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("name, layout, label", CASES, ids=[case[2] for case in CASES])
 def test_out_sharing_memory_with_an_input_gets_the_fresh_result(backend, name, layout, label):
-    model = quadgen.load(backend)
+    model = quadgen.load(backend, airframe=P.airframe)
     rng = np.random.default_rng(zlib.crc32(label.encode()))
     outs = layout["out"] if isinstance(layout["out"], list) else [layout["out"]]
     n = max(points for _, points in [*outs, *(layout.get(a, (0, 0)) for a in WIDTH)])

@@ -79,7 +79,7 @@ def test_the_c_program_compiles_warning_free_and_runs(tmp_path):
     program = tmp_path / "program.c"
     program.write_text(source)
     built = subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{ROOT / 'generated/c'}",
-                            str(program), str(ROOT / "generated/c/quadrotor.c"), "-lm", "-o", str(tmp_path / "program")],
+                            str(program), str(ROOT / "generated/c/plus.c"), "-lm", "-o", str(tmp_path / "program")],
                            capture_output=True, text=True)
     assert built.returncode == 0, built.stderr
     ran = subprocess.run([str(tmp_path / "program")], capture_output=True, text=True)

@@ -17,12 +17,12 @@ P = Params.preset("crazyflie")
 
 @pytest.fixture(scope="module", params=BACKENDS)
 def model(request):
-    return quadgen.load(request.param)
+    return quadgen.load(request.param, airframe=P.airframe)
 
 
 @pytest.fixture(scope="module")
 def everyone():
-    return [quadgen.load(b) for b in BACKENDS]
+    return [quadgen.load(b, airframe=P.airframe) for b in BACKENDS]
 
 
 def test_names_are_the_notes(model):
@@ -75,16 +75,43 @@ def test_mixer_round_trip_and_hover_speeds(model):
 
 
 def test_infeasible_rotor_command_names_rotor_and_amount(model):
-    u = np.array([0.0, 0.0, 0.01, 0.0])  # pure yaw torque with no thrust: rotors 1 and 3 negative
-    with pytest.raises(InfeasibleRotorCommand, match=r"rotor 1 needs σ² = -3\.45\d*e\+06 \(rad/s\)² < 0; rotor 3") as caught:
+    # Pure yaw torque with no thrust on the X: only the clockwise M2 and M4 turn the body
+    # against +z, so they would need σ² < 0.
+    u = np.array([0.0, 0.0, 0.01, 0.0])
+    with pytest.raises(InfeasibleRotorCommand, match=r"rotor 2 needs σ² = -3\.45\d*e\+06 \(rad/s\)² < 0; rotor 4") as caught:
         model.rotor_speeds_from_inputs(u, P)
     assert "clip=True" in str(caught.value)
-    with pytest.warns(UserWarning, match="rotor 1 needs σ².*; clipped to the nearest feasible speeds$") as warned:
+    with pytest.warns(UserWarning, match="rotor 2 needs σ².*; clipped to the speeds of the nearest feasible command$") as warned:
         sigma = model.rotor_speeds_from_inputs(u, P, clip=True)
     assert "clip=True" not in str(warned[0].message)  # the warning says what was done, not what to pass
-    assert sigma[0] == 0 and sigma[2] == 0 and sigma[1] > 0 and sigma[3] > 0
-    with pytest.raises(InfeasibleRotorCommand, match="point 1, rotor 1"):
+    assert sigma[1] == 0 and sigma[3] == 0 and sigma[0] > 0 and sigma[2] > 0
+    # The nearest feasible command in (u1/l, u2/l, u3 k_f/k_m, u4): the anticlockwise pair M1, M3
+    # makes yaw and thrust in equal parts, so (0, 0, a, 0) projects onto (0, 0, a/2, a/2).
+    a = 0.01 * P.k_f / P.k_m
+    np.testing.assert_allclose(model.inputs_from_rotor_speeds(sigma, P), [0, 0, 0.005, a / 2], rtol=1e-12, atol=1e-18)
+    with pytest.raises(InfeasibleRotorCommand, match="point 1, rotor 2"):
         model.rotor_speeds_from_inputs(np.stack([model.hover_input(P), u]), P)
+
+
+def test_more_rotors_than_four_take_the_least_norm_allocation_beyond_the_pseudo_inverse():
+    """The Firefly rolling hard: W⁺u has a rotor below zero, yet six rotors can still make u;
+    the allocation is then the σ² ≥ 0 of least norm (checked against the optimality conditions
+    of min ‖s‖² s.t. W s = u, s ≥ 0 written here), and beyond what they can make the error names
+    W⁺u's negative rotors."""
+    model, p = quadgen.vehicle("firefly", "numpy")
+    u = model.hover_input(p) + [2.0, 0.0, 0.0, 0.0]  # N·m of roll; the six can make at most about 2.1
+    assert (model.rotor_speed_squares_from_inputs(u, p) < 0).any()
+    s = model.rotor_speeds_from_inputs(u, p) ** 2
+    W = model.inputs_from_rotor_speeds(np.eye(6), p).T
+    np.testing.assert_allclose(W @ s, u, rtol=1e-12, atol=1e-12)
+    # KKT: s = Wᵀλ + μ with μ ≥ 0 where s = 0 and μ = 0 where s > 0, i.e. s is Wᵀλ on its
+    # support and Wᵀλ ≤ 0 off it.
+    support = s > 1e-9 * s.max()
+    lam, *_ = np.linalg.lstsq(W[:, support].T, s[support], rcond=None)
+    np.testing.assert_allclose(W[:, support].T @ lam, s[support], rtol=1e-9)
+    assert (W[:, ~support].T @ lam <= 1e-9 * s.max()).all() and (~support).any()
+    with pytest.raises(InfeasibleRotorCommand, match=r"no σ² ≥ 0 makes it; in W⁺u\): rotor 5 needs σ²"):
+        model.rotor_speeds_from_inputs(model.hover_input(p) + [3.0, 0, 0, 0], p)
 
 
 ACCEPTED = {
@@ -157,7 +184,7 @@ def test_results_are_new_arrays(model):
 
 
 def test_extension_releases_the_gil_and_is_thread_safe():
-    model = quadgen.load()
+    model = quadgen.load(airframe=P.airframe)
     rng = np.random.default_rng(0)
     X, U = rng.normal(size=(20000, 12)), rng.normal(size=(20000, 4))
     expected = model.step(X, U, 0.01, P)

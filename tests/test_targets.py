@@ -10,6 +10,7 @@ from importlib import import_module
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
 
 import quadgen
 from reference import assert_close, evaluate, flushing, step, step_flushing
@@ -42,10 +43,11 @@ def check_batch(model, X, U, P, S, label):
     dt = min(0.01, 0.1 / (1 + np.abs(f).max()))
     x1 = model.step(X, U, dt, P)
     flushes = model.backend in FLUSHES_SUBNORMALS
+    airframe = model.model_name
 
     def check(actual, name, *point, what):
-        flush = flushing(name, *point) if flushes else 0.0
-        assert_close(actual, *evaluate(name, *point), f"{label} {what} at point {i}", flush)
+        flush = flushing(name, *point, airframe=airframe) if flushes else 0.0
+        assert_close(actual, *evaluate(name, *point, airframe=airframe), f"{label} {what} at point {i}", flush)
 
     for i in range(len(X)):
         x, u, p, s = X[i], U[i], P[i], S[i]
@@ -94,7 +96,7 @@ def test_one_parameter_set_broadcasts_over_a_batch(backend):
 
 def test_rollout_is_repeated_steps(backend):
     rng = np.random.default_rng(4)
-    p = quadgen.Params.preset("crazyflie")
+    p = quadgen.Params.preset("hummingbird")
     X0 = rng.normal(scale=0.3, size=(3, 12))
     U = backend.hover_input(p) + rng.normal(scale=1e-3, size=(3, 25, 4))
     X = backend.rollout(X0, U, 0.002, p)
@@ -114,12 +116,40 @@ def test_rollout_is_repeated_steps(backend):
 def test_backends_agree_with_each_other_to_the_last_bits():
     rng = np.random.default_rng(5)
     X, U = rng.normal(size=(50, 12)), rng.normal(size=(50, 4))
-    p = quadgen.Params.preset("crazyflie")
-    results = [quadgen.load(b) for b in BACKENDS]
+    model, p = quadgen.vehicle("crazyflie")
+    results = [quadgen.load(b, airframe=model.model_name) for b in BACKENDS]
     for name in ("f", "A", "B"):
         values = [getattr(m, name)(X, U, p) for m in results]
         for other in values[1:]:
             np.testing.assert_allclose(other, values[0], rtol=1e-13, atol=1e-13 * np.abs(values[0]).max())
+
+
+@pytest.fixture(scope="module", params=[(b, a) for a in ("x", "hexa") for b in BACKENDS], ids=lambda pair: "-".join(pair))
+def other_airframe(request):
+    backend, airframe = request.param
+    return quadgen.load(backend, airframe=airframe)
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=BATCHES, phases=NO_SHRINK)
+@given(st.data())
+def test_every_airframes_model_agrees_with_its_own_derivation(other_airframe, data):
+    """The x and hexa models as the plus model is tested above (fewer examples: f, A, B and the
+    step are the same expressions in u for every airframe; the mixer and its inverse are each
+    airframe's own)."""
+    X, U, P, S = data.draw(points(COUNT, rotors=other_airframe.rotor_count))
+    check_batch(other_airframe, X, U, P, S, f"{other_airframe.backend} {other_airframe.model_name}")
+
+
+def test_the_dynamics_in_u_are_the_same_for_every_quadrotor_airframe():
+    """f(x, u, p) is the airframe's only through W: in terms of u, plus, x (and hexa) agree bit for bit."""
+    rng = np.random.default_rng(8)
+    X, U, P = rng.normal(size=(40, 12)), rng.normal(size=(40, 4)), np.abs(rng.normal(size=(40, 8))) + 0.1
+    plus = quadgen.load(airframe="plus")
+    for airframe in ("x", "hexa"):
+        other = quadgen.load(airframe=airframe)
+        for name in ("f", "A", "B", "hover_input"):
+            args = (P,) if name == "hover_input" else (X, U, P)
+            np.testing.assert_array_equal(getattr(other, name)(*args), getattr(plus, name)(*args))
 
 
 def test_the_target_table_drives_the_cli_the_runtime_and_the_tests():

@@ -93,7 +93,7 @@ def load_models(spec: str, airframe_files: list[str] | None = None) -> list:
     else:
         try:
             chosen = [airframes.from_toml(path) for path in airframe_files] if airframe_files else \
-                [airframes.builtin(name) for name in airframes.names()]
+                [airframes.builtin(name) for name in sorted(airframes.names(), key=lambda n: (n != airframes.NOTES_LAYOUT, n))]
         except airframes.AirframeError as error:
             raise CommandError(str(error)) from None
         if airframe_files:

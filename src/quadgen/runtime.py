@@ -42,7 +42,8 @@ def _made(backend: str, model: str):
         module, remedy = backends.REQUIREMENTS.get(backend, (None, None))
         if module is None or error.name is None or not (module.startswith(error.name) or error.name.startswith(module)):
             raise
-        raise ModuleNotFoundError(f"load({backend!r}, airframe={model!r}): {remedy}", name=error.name) from None
+        call = f"{backend!r}, airframe={model!r}" if backend == "extension" else repr(backend)
+        raise ModuleNotFoundError(f"load({call}): {remedy}", name=error.name) from None
 
 
 class Dynamics:
@@ -132,32 +133,69 @@ class Dynamics:
         return self._functions["rollout"](x0, U, dt, self._p(p), self.min_regularity)
 
     def rotor_speeds_from_inputs(self, u, p, clip: bool = False):
-        """σ = √(W⁻¹u). Raises InfeasibleRotorCommand naming the rotors and by how much some
-        σi² < 0 (beyond rounding: 1e-12 of the point's largest σ²); with clip=True returns the
-        nearest feasible speeds (those σi set to 0, and, for a `Params` with a rotor-speed range,
-        every σ clipped into it) with a warning."""
-        squares = self.rotor_speed_squares_from_inputs(u, p)
+        """σ for the command u (notes 1.3): √(W⁻¹u) for four rotors; for more, the σ² ≥ 0 of least
+        norm that makes u — W⁺u where that is ≥ 0, else the solution of that small convex problem
+        (`quadgen.allocation`). Raises InfeasibleRotorCommand where no σ² ≥ 0 makes u, naming
+        the rotors W⁻¹u (W⁺u) needs below zero and by how much (beyond rounding: 1e-12 of the
+        point's largest σ²). With clip=True, the speeds of the nearest command some σ² ≥ 0 makes,
+        nearest in ‖(Δu1 / l, Δu2 / l, Δu3 k_f / k_m, Δu4)‖ (each in newtons of rotor thrust),
+        and, for a `Params` with a rotor-speed range, every σ clipped into it, with a warning."""
+        squares = self.rotor_speed_squares_from_inputs(u, p)  # the arguments checked there
         # A σ² below zero by less than the rounding of the largest σ² of its point is zero.
         rounding = ROUNDING * np.abs(squares).max(axis=-1, keepdims=True)
-        infeasible = squares < -rounding
-        if infeasible.any():
-            if not clip:
-                raise InfeasibleRotorCommand(f"{_describe(squares, infeasible)} (pass clip=True for the nearest feasible speeds)")
-            warnings.warn(f"{_describe(squares, infeasible)}; clipped to the nearest feasible speeds", stacklevel=2)
+        negative = (squares < -rounding).any(axis=-1)
+        if negative.any():
+            squares = self._allocated(u, p, squares, negative, clip)
         sigma = np.sqrt(np.maximum(squares, 0.0))
         if clip and isinstance(p, Params):
             sigma = np.clip(sigma, p.sigma_min, p.sigma_max)
         return sigma
 
+    def _allocated(self, u, p, squares, negative, clip):
+        """σ² where W⁻¹u (W⁺u) has a negative entry: the least-norm σ² ≥ 0 making u where one
+        exists, else an InfeasibleRotorCommand, or with clip that of the nearest feasible command."""
+        scale = self._thrust_scale(u, p, squares.shape)
+        points = np.flatnonzero(np.broadcast_to(negative, squares.shape[:-1]).reshape(-1))
+        flat, v = squares.reshape(-1, self.rotor_count).copy(), scale.reshape(-1, 4)[points]
+        allocated, feasible = self._allocation.squares(v)
+        if not feasible.all():
+            where = np.zeros(flat.shape, dtype=bool)
+            where[points[~feasible]] = flat[points[~feasible]] < 0
+            described = _describe(squares, where.reshape(squares.shape), self.rotor_count > 4)
+            if not clip:
+                raise InfeasibleRotorCommand(f"{described} (pass clip=True for the nearest feasible speeds)")
+            warnings.warn(f"{described}; clipped to the speeds of the nearest feasible command", stacklevel=3)
+            _, allocated[~feasible] = self._allocation.nearest(v[~feasible])
+        flat[points] = allocated
+        return flat.reshape(squares.shape)
 
-def _describe(squares: np.ndarray, infeasible: np.ndarray) -> str:
+    def _thrust_scale(self, u, p, shape):
+        """The command in the allocation's units, v = D⁻¹u with D = (l k_f, l k_f, k_m, k_f) per
+        point (W = D W0, see quadgen.allocation), broadcast to the batch of `shape`."""
+        array = np.asarray(self._p(p), dtype=np.float64)
+        l, k_f, k_m = (array[..., self.param_names.index(name)] for name in ("l", "k_f", "k_m"))
+        D = np.stack(np.broadcast_arrays(l * k_f, l * k_f, k_m, k_f), axis=-1)
+        return np.broadcast_to(np.asarray(u, dtype=np.float64) / D, (*shape[:-1], 4))
+
+    @functools.cached_property
+    def _allocation(self):
+        """The allocation of this airframe, its geometry W0 read off the generated mixer: u at
+        σ = e_i with l = k_f = k_m = 1 is W0's column i."""
+        from quadgen.allocation import Allocation
+
+        unit = np.ones(len(self.param_names))
+        return Allocation(self.inputs_from_rotor_speeds(np.eye(self.rotor_count), unit).T)
+
+
+def _describe(squares: np.ndarray, infeasible: np.ndarray, pseudo_inverse: bool = False) -> str:
     points = np.argwhere(infeasible)
     shown = []
     for index in points[:4]:
         where = f"point {index[0]}, " if squares.ndim == 2 else ""
         shown.append(f"{where}rotor {index[-1] + 1} needs σ² = {squares[tuple(index)]:.6g} (rad/s)² < 0")
     more = f" and {len(points) - 4} more" if len(points) > 4 else ""
-    return "infeasible rotor command: " + "; ".join(shown) + more
+    what = "infeasible rotor command (no σ² ≥ 0 makes it; in W⁺u" if pseudo_inverse else "infeasible rotor command"
+    return what + (": " if not pseudo_inverse else "): ") + "; ".join(shown) + more
 
 
 def _facade(name: str, groups: tuple[str, ...], doc: str, output: str, guarded: bool):

@@ -9,7 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "quadrotor.h"
+#include "plus.h"
 
 #define MAX_POINTS 64
 
@@ -43,18 +43,18 @@ int main(void)
         if (read != 28) break;
         ++n;
     }
-    quadrotor_f_batch((size_t)n, &x[0][0], 12, &u[0][0], 4, &p[0][0], 8, &batch_f[0][0]);
-    quadrotor_A_batch((size_t)n, &x[0][0], 12, &u[0][0], 4, &p[0][0], 8, &batch_A[0][0]);
-    quadrotor_step_batch((size_t)n, &x[0][0], 12, &u[0][0], 4, dt, &p[0][0], 8, &batch_step[0][0]);
+    quadgen_plus_f_batch((size_t)n, &x[0][0], 12, &u[0][0], 4, &p[0][0], 8, &batch_f[0][0]);
+    quadgen_plus_A_batch((size_t)n, &x[0][0], 12, &u[0][0], 4, &p[0][0], 8, &batch_A[0][0]);
+    quadgen_plus_step_batch((size_t)n, &x[0][0], 12, &u[0][0], 4, dt, &p[0][0], 8, &batch_step[0][0]);
     for (int k = 0; k < n; ++k) {
         double f[12], A[144], B[48], next[12], mixed[4], squares[4], speeds[4];
-        quadrotor_f(x[k], u[k], p[k], f);
-        quadrotor_A(x[k], u[k], p[k], A);
-        quadrotor_B(x[k], u[k], p[k], B);
-        quadrotor_step(x[k], u[k], dt, p[k], next);
-        quadrotor_inputs_from_rotor_speeds(sigma[k], p[k], mixed);
-        quadrotor_rotor_speed_squares_from_inputs(u[k], p[k], squares);
-        const int mask = quadrotor_rotor_speeds_from_inputs(u[k], p[k], speeds);
+        quadgen_plus_f(x[k], u[k], p[k], f);
+        quadgen_plus_A(x[k], u[k], p[k], A);
+        quadgen_plus_B(x[k], u[k], p[k], B);
+        quadgen_plus_step(x[k], u[k], dt, p[k], next);
+        quadgen_plus_inputs_from_rotor_speeds(sigma[k], p[k], mixed);
+        quadgen_plus_rotor_speed_squares_from_inputs(u[k], p[k], squares);
+        const int mask = quadgen_plus_rotor_speeds_from_inputs(u[k], p[k], speeds);
         print("f", f, 12);
         print("A", A, 144);
         print("B", B, 48);
@@ -72,11 +72,11 @@ int main(void)
         }
         double path[4][12], again[12];
         const double schedule[3][4] = {{u[k][0], u[k][1], u[k][2], u[k][3]}, {0, 0, 0, 0}, {u[k][0], 0, 0, u[k][3]}};
-        ok &= quadrotor_rollout(3, x[k], &schedule[0][0], dt, p[k], 0.0, &path[0][0]) == 4;
+        ok &= quadgen_plus_rollout(3, x[k], &schedule[0][0], dt, p[k], 0.0, &path[0][0]) == 4;
         memcpy(again, x[k], sizeof again);
         ok &= same("rollout start", path[0], x[k], 12);
         for (int t = 0; t < 3; ++t) {
-            quadrotor_step(again, schedule[t], dt, p[k], again);  /* in place: out may alias x */
+            quadgen_plus_step(again, schedule[t], dt, p[k], again);  /* in place: out may alias x */
             ok &= same("rollout step", path[t + 1], again, 12);
         }
     }
@@ -85,18 +85,18 @@ int main(void)
     const double hover[2][4] = {{0, 0, 0, 0.3}, {0, 0, 0, 0.3}};
     const double p0[8] = {0.027, 9.81, 0.046, 2.88e-8, 7.2e-10, 1.4e-5, 1.4e-5, 2.2e-5};
     locked[7] = 1.5707963;  /* cos θ2 = 2.7e-8 */
-    if (quadrotor_rollout(2, locked, &hover[0][0], 0.01, p0, 1e-6, &path[0][0]) != 0 || path[1][0] == path[1][0]
-        || quadrotor_rollout(2, locked, &hover[0][0], 0.01, p0, 0.0, &path[0][0]) != 3) {
+    if (quadgen_plus_rollout(2, locked, &hover[0][0], 0.01, p0, 1e-6, &path[0][0]) != 0 || path[1][0] == path[1][0]
+        || quadgen_plus_rollout(2, locked, &hover[0][0], 0.01, p0, 0.0, &path[0][0]) != 3) {
         fprintf(stderr, "check failed: gimbal-lock guard of rollout\n");
         ok = 0;
     }
     /* Parameters: 0 when admissible, else 1 + the index of the first that is not. */
     double bad[8];
     memcpy(bad, p0, sizeof bad);
-    ok &= quadrotor_invalid_parameter(p0) == 0;
+    ok &= quadgen_plus_invalid_parameter(p0) == 0;
     bad[5] = -1.0;
-    ok &= quadrotor_invalid_parameter(bad) == 6;
+    ok &= quadgen_plus_invalid_parameter(bad) == 6;
     bad[1] = 0.0;  /* g = 0 is admissible */
-    ok &= quadrotor_invalid_parameter(bad) == 6;
+    ok &= quadgen_plus_invalid_parameter(bad) == 6;
     return ok ? 0 : 1;
 }

@@ -29,6 +29,8 @@ SPINS = {"clockwise": +1, "anticlockwise": -1}
 INPUTS = ("a torque about body x (u1)", "a torque about body y (u2)", "a torque about body z (u3)",
           "a thrust along body −z (u4)")
 MIN_ROTORS = 4
+# The notes' own layout: its model is the one checked against everything the notes publish.
+NOTES_LAYOUT = "plus"
 # Two rotors nearer than this (in units of l) stand in one place.
 SAME_PLACE = 1e-9
 
