@@ -1,9 +1,11 @@
 """`quadgen simulate` as a user runs it: the example scenarios, the files written, malformed scenarios.
 
 The reference trajectory is flown here from the example's own numbers (read with tomllib), with
-quadgen.load().rollout; the CSV must hold it.
+the rollout of the model of its airframe; the CSV must hold it. Airframes' geometry is checked
+against the airframes' own sources, written out here (LAYOUTS).
 """
 
+import itertools
 import os
 import subprocess
 import sys
@@ -20,13 +22,34 @@ from quadgen.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
 STATES = ("q1", "q2", "q3", "v1", "v2", "v3", "theta1", "theta2", "theta3", "w1", "w2", "w3")
+# Each built-in airframe's rotors in order, as its source gives them: the angle in degrees from
+# body x (forward) towards body y (right), at distance l, and the spin seen from above (+1
+# clockwise). plus: the notes 1.2; x: Bitcraze's Crazyflie 2.x motor map (M1 front-right
+# anticlockwise, M2 rear-right, M3 rear-left, M4 front-left); hexa: RotorS firefly.xacro, its
+# y-left angles negated.
+LAYOUTS = {
+    "plus": ((0, 90, 180, 270), (1, -1, 1, -1)),
+    "x": ((45, 135, 225, 315), (-1, 1, -1, 1)),
+    "hexa": ((-30, -90, -150, 150, 90, 30), (-1, 1, -1, 1, -1, 1)),
+}
+# The airframe each example flies.
+EXAMPLE_AIRFRAMES = {"hover": "x", "one_rotor_step": "plus", "one_rotor_step_x": "x", "yaw_spin": "plus"}
+# A [params] table: the Hummingbird's numbers, which name no airframe.
+TABLE = ("[params]\nm = 0.68\ng = 9.80665\nl = 0.17\nk_f = 8.54858e-06\nk_m = 1.3677728e-07\n"
+         "J1 = 0.007\nJ2 = 0.007\nJ3 = 0.012\n")
+
+
+def ring(angles):
+    """(n, 3) points at distance 1 in the body's x-y plane, at `angles` degrees from x towards y."""
+    radians = np.radians(angles)
+    return np.column_stack([np.cos(radians), np.sin(radians), np.zeros(len(radians))])
 
 
 def reference(path):
     """(t, X, U) of an example, flown step by step from its file's numbers."""
     data = tomllib.loads(path.read_text())
-    model = quadgen.load()
     p = quadgen.Params.preset(data["params"])
+    model = quadgen.load(airframe=data.get("airframe", p.airframe))
     dt, steps = data["dt"], round(data["duration"] / data["dt"])
     hover = model.hover_input(p)
     U = []
@@ -49,8 +72,9 @@ def read_csv(path):
     return header, np.loadtxt(path, delimiter=",", skiprows=1)
 
 
-def test_three_examples_ship():
-    assert [p.name for p in EXAMPLES] == ["hover.toml", "one_rotor_step.toml", "yaw_spin.toml"]
+def test_four_examples_ship_each_on_its_airframe():
+    assert [p.stem for p in EXAMPLES] == list(EXAMPLE_AIRFRAMES)
+    assert {p.stem: simulate.load(p).airframe for p in EXAMPLES} == EXAMPLE_AIRFRAMES
 
 
 @pytest.mark.parametrize("example", EXAMPLES, ids=[p.stem for p in EXAMPLES])
@@ -69,13 +93,21 @@ def test_each_example_writes_the_rollout_and_a_figure(example, tmp_path, capsys)
 
 
 def test_what_the_examples_show(tmp_path):
-    """Hover stays put; rotor 1 faster pitches the nose up (θ2 > 0), drifting to −x; a yaw torque spins it."""
-    final = {}
+    """What each example's comment says: hover (on the X) stays put; rotor 1 faster on the plus
+    pitches the nose up (θ2 > 0) without rolling, drifting to −x while it climbs and yawing
+    anticlockwise from above (θ1 < 0); M1 faster on the X rolls left (θ3 < 0) and pitches up
+    alike, drifting back and left, and yaws clockwise from above (θ1 > 0); a yaw torque spins
+    the plus in place."""
+    final, climbed = {}, {}
     for example in EXAMPLES:
         t, X, U = reference(example)
-        final[example.stem] = X[-1]
+        final[example.stem], climbed[example.stem] = X[-1], -X[:, 2].min() - 1.0
     assert np.abs(final["hover"] - np.r_[0, 0, -1.0, [0] * 9]).max() < 1e-12
-    assert final["one_rotor_step"][7] > 0.5 and final["one_rotor_step"][0] < -0.1
+    plus = final["one_rotor_step"]
+    assert plus[7] > 0.5 and abs(plus[8]) < 0.02 * plus[7] and plus[0] < -0.1 and plus[6] < 0
+    assert climbed["one_rotor_step"] > 0.01
+    x = final["one_rotor_step_x"]
+    assert x[8] < -0.2 and x[7] > 0.2 and abs(x[7] + x[8]) < 0.1 * x[7] and x[0] < 0 and x[1] < 0 and x[6] > 0
     yaw = final["yaw_spin"]
     assert yaw[11] > 1.0 and np.abs(yaw[[7, 8, 9, 10]]).max() < 1e-9 and abs(yaw[2] + 2.0) < 1e-3
 
@@ -88,17 +120,22 @@ def test_the_numpy_backend_flies_the_same_path(tmp_path):
     np.testing.assert_allclose(table[:, 1:13], X, rtol=1e-12, atol=1e-12)
 
 
-def test_animate_writes_a_gif_of_the_vehicle(tmp_path):
+@pytest.mark.parametrize("airframe, vehicle, speeds, frames", [
+    ("x", 'params = "crazyflie"\n', "[1.02, 1.0, 0.98, 1.0]", 21),
+    ("hexa", f'airframe = "hexa"\n{TABLE}', "[1.02, 1.0, 0.98, 1.0, 1.0, 1.0]", 11),
+])
+def test_animate_writes_a_gif_of_the_vehicle(airframe, vehicle, speeds, frames, tmp_path):
     from PIL import Image
 
     scenario = tmp_path / "short.toml"
-    scenario.write_text('dt = 0.01\nduration = 0.2\nparams = "crazyflie"\n[[schedule]]\nat = 0.0\n'
-                        'sigma_hover_factor = [1.02, 1.0, 0.98, 1.0]\n')
+    scenario.write_text(f'dt = 0.01\nduration = {(frames - 1) / 100}\n{vehicle}[[schedule]]\nat = 0.0\n'
+                        f'sigma_hover_factor = {speeds}\n')
     done = subprocess.run([sys.executable, "-m", "quadgen.cli", "simulate", str(scenario), "--out", str(tmp_path / "out"),
                            "--animate"], cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+    assert f"on the {airframe} airframe" in done.stdout
     gif = Image.open(tmp_path / "out" / "short.gif")
-    assert gif.n_frames == 21  # every state, t = 0 … 0.2 s
+    assert gif.n_frames == frames  # every state, from t = 0
     first, last = np.asarray(gif.convert("RGB")), None
     gif.seek(gif.n_frames - 1)
     last = np.asarray(gif.convert("RGB"))
@@ -124,7 +161,23 @@ MALFORMED = {
                      "key 'schedule[1].at'"),
     "two commands": ('dt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\nhover = true\nu = [0, 0, 0, 1]\n',
                      "key 'schedule[0]': needs exactly one of"),
-    "three speeds": ('dt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\nsigma = [1, 2, 3]\n', "key 'schedule[0].sigma': expected 4 numbers"),
+    "three speeds": ('dt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\nsigma = [1, 2, 3]\n',
+                     "key 'schedule[0].sigma': expected 4 numbers (one per rotor of the x airframe), got [1, 2, 3]"),
+    "four speeds on the hexa": (f'airframe = "hexa"\ndt = 0.01\nduration = 1.0\n{TABLE}[[schedule]]\nat = 0.0\n'
+                                'sigma_hover_factor = [1, 1, 1, 1]\n',
+                                "key 'schedule[0].sigma_hover_factor': expected 6 numbers (one per rotor of the hexa airframe), "
+                                "got [1, 1, 1, 1]"),
+    "six inputs on the hexa": (f'airframe = "hexa"\ndt = 0.01\nduration = 1.0\n{TABLE}[[schedule]]\nat = 0.0\n'
+                               'u = [0, 0, 0, 1, 1, 1]\n',
+                               "key 'schedule[0].u': expected 4 numbers (u1 … u4, on every airframe), got [0, 0, 0, 1, 1, 1]"),
+    "airframe of another preset": ('airframe = "plus"\nparams = "crazyflie"\ndt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\n'
+                                   'hover = true\n',
+                                   "key 'airframe': 'plus', but the parameters 'crazyflie' belong to the airframe 'x' "
+                                   "(drop one of the two)"),
+    "unknown airframe": ('airframe = "octo"\ndt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\nhover = true\n',
+                         f"key 'airframe': no airframe 'octo'; the airframes are {', '.join(quadgen.airframes())}"),
+    "airframe not a name": ('airframe = 8\ndt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\nhover = true\n',
+                            f"key 'airframe': no airframe 8; the airframes are {', '.join(quadgen.airframes())}"),
     "negative speed": ('dt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\nsigma = [1, 2, 3, -4]\n', "rotor speeds must be >= 0"),
 }
 
@@ -176,8 +229,7 @@ def test_a_schedule_of_many_entries_is_the_straightforward_one(tmp_path, monkeyp
     path = tmp_path / "many.toml"
     path.write_text(f"dt = {dt}\nduration = {steps * dt}\n" + "".join(entries))
     data = tomllib.loads(path.read_text())
-    model = quadgen.load()
-    p = quadgen.Params.preset("crazyflie")
+    model, p = quadgen.vehicle("crazyflie")
     hover = model.hover_input(p)
     expected = []
     for k in range(steps):
@@ -283,7 +335,8 @@ def test_names_from_the_file_are_printed_escaped(tmp_path, capsys):
     assert main(["simulate", str(scenario), "--out", str(tmp_path / "out")]) == 0
     printed = capsys.readouterr()
     first = printed.out.splitlines()[0]
-    assert first == r"\x1b[2J\x1b]0;owned\x07 $\frac{$ \x00: 5 steps of 0.01 s (0.05 s), crazyflie — two\nlines \u202eright to left"
+    assert first == (r"\x1b[2J\x1b]0;owned\x07 $\frac{$ \x00: 5 steps of 0.01 s (0.05 s), crazyflie on the x airframe — "
+                     r"two\nlines \u202eright to left")
     assert not any(c in printed.out + printed.err for c in "\x1b\x00\x07\u202e")
     assert (tmp_path / "out" / "named.png").read_bytes().startswith(b"\x89PNG")
 
@@ -295,3 +348,117 @@ def test_a_stopped_rollout_names_the_scenario_escaped(tmp_path, capsys):
     printed = capsys.readouterr()
     assert "\x1b" not in printed.out + printed.err
     assert f"quadgen: {tmp_path}/flip\\x1b[2J.toml: the rollout stopped" in printed.err
+
+
+# --- airframes ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("airframe", LAYOUTS)
+def test_each_airframe_hovers_at_rest_on_equal_rotor_speeds(airframe, tmp_path, capsys):
+    """n rotors at σ = √(m g / (n k_f)) each lift m g with no torque (their places and spins
+    cancel): from rest, the vehicle stays at rest; hover and the hover speeds as factors agree."""
+    n = len(LAYOUTS[airframe][0])
+    m, g, k_f = 0.68, 9.80665, 8.54858e-06  # TABLE's
+    sigma = np.sqrt(m * g / (n * k_f))
+    scenario = tmp_path / f"{airframe}.toml"
+    scenario.write_text(f'airframe = "{airframe}"\ndt = 0.01\nduration = 2.0\n{TABLE}[start]\nq3 = -1.0\n'
+                        f"[[schedule]]\nat = 0.0\nsigma = {[float(sigma)] * n}\n"
+                        f"[[schedule]]\nat = 1.0\nsigma_hover_factor = {[1.0] * n}\n")
+    assert main(["simulate", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    assert f"on the {airframe} airframe" in capsys.readouterr().out
+    _, table = read_csv(tmp_path / "out" / f"{airframe}.csv")
+    assert table.shape == (201, 17)
+    np.testing.assert_allclose(table[:, 1:13], np.tile(np.r_[0, 0, -1.0, [0] * 9], (201, 1)), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(table[:-1, 13:], np.tile([0, 0, 0, m * g], (200, 1)), rtol=1e-12, atol=1e-15)
+
+
+def test_on_the_x_frame_m1_faster_rolls_left_and_pitches_up(tmp_path):
+    """M1 (front right, anticlockwise from above) faster than the rest. Each rotor at l rᵢ pushes
+    k_f σᵢ² along body −z (z is down): its torque is l rᵢ × (0, 0, −k_f σᵢ²). A rotor spinning
+    clockwise seen from above turns about +z (down); the air turns it back, −k_m σᵢ² about z;
+    anticlockwise, +k_m σᵢ². So M1's extra thrust rolls the right side up (τx < 0), the nose up
+    (τy > 0), and its reaction yaws clockwise from above (τz > 0); from rest the body rates after
+    one step are τ/J dt, to first order."""
+    p = quadgen.Params.preset("crazyflie")
+    angles, spins = LAYOUTS["x"]
+    sigma = np.sqrt(p.m * p.g / (4 * p.k_f)) * np.array([1.02, 1.0, 1.0, 1.0])
+    thrusts = p.k_f * sigma**2
+    forces = np.column_stack([np.zeros((4, 2)), -thrusts])
+    torque = np.cross(p.l * ring(angles), forces).sum(axis=0) + [0, 0, -(np.array(spins) * p.k_m * sigma**2).sum()]
+    assert torque[0] < 0 and torque[1] > 0 and torque[2] > 0
+    np.testing.assert_allclose(torque[:2], p.l * np.sqrt(0.5) * (thrusts[0] - thrusts[2]) * np.array([-1, 1]), rtol=1e-12)
+
+    path = tmp_path / "m1.toml"
+    dt = 0.005
+    path.write_text(f'params = "crazyflie"\ndt = {dt}\nduration = 0.5\n[start]\nq3 = -1.0\n'
+                    f"[[schedule]]\nat = 0.0\nsigma = {sigma.tolist()}\n")
+    scenario = simulate.load(path)
+    assert scenario.airframe == "x"
+    np.testing.assert_allclose(scenario.inputs(scenario.model()), np.tile([*torque, thrusts.sum()], (100, 1)),
+                               rtol=1e-12, atol=1e-18)
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 0
+    _, table = read_csv(tmp_path / "out" / "m1.csv")
+    w = table[1, 10:13]
+    # J ẇ = τ − w × J w, and w × J w is of second order in dt from rest.
+    np.testing.assert_allclose(w, torque / np.array([p.J1, p.J2, p.J3]) * dt, rtol=1e-4)
+    roll, pitch = table[-1, 9], table[-1, 8]
+    assert roll < -0.01 and pitch > 0.01  # both at once: M1 sits off both body axes
+
+
+def test_a_params_table_that_names_no_airframe_flies_the_plus(tmp_path, capsys):
+    scenario = tmp_path / "own.toml"
+    scenario.write_text(f"dt = 0.01\nduration = 0.05\n{TABLE}{HOVER}")
+    assert simulate.load(scenario).airframe == "plus"
+    assert main(["simulate", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    assert capsys.readouterr().out.startswith("own: 5 steps of 0.01 s (0.05 s), own on the plus airframe")
+
+
+def test_a_scenario_takes_its_presets_airframe_and_names_it_if_it_likes(tmp_path):
+    scenario = tmp_path / "s.toml"
+    for top, table, airframe in (("", "", "x"), ('params = "crazyflie"\n', "", "x"),
+                                 ('params = "crazyflie"\nairframe = "x"\n', "", "x"), ('params = "hummingbird"\n', "", "plus"),
+                                 ('airframe = "hexa"\n', TABLE, "hexa")):
+        scenario.write_text(f"{top}dt = 0.01\nduration = 0.05\n{table}{HOVER}")
+        assert simulate.load(scenario).airframe == airframe, top
+
+
+
+def lifter_scenario(tmp_path, named=""):
+    """A scenario flying the parameter file lifter.toml beside it, which names the hexa airframe."""
+    (tmp_path / "lifter.toml").write_text(f'name = "lifter"\nairframe = "hexa"\n{TABLE}')
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f'{named}params = "lifter.toml"\ndt = 0.01\nduration = 0.05\n{HOVER}')
+    return scenario
+
+
+def test_a_parameter_files_airframe_is_the_scenarios(tmp_path, capsys):
+    assert simulate.load(lifter_scenario(tmp_path)).airframe == "hexa"
+    scenario = lifter_scenario(tmp_path, 'airframe = "x"\n')
+    one_line(capsys, main(["simulate", str(scenario), "--out", str(tmp_path / "out")]),
+             f"{scenario}: key 'airframe': 'x', but the parameters 'lifter' belong to the airframe 'hexa' (drop one of the two)")
+
+
+def test_parameters_of_an_airframe_not_generated_are_refused(tmp_path, capsys, monkeypatch):
+    # An installation that generated every model but hexa lists these.
+    others = tuple(a for a in quadgen.airframes() if a != "hexa")
+    monkeypatch.setattr(simulate, "airframes", lambda: others)
+    scenario = lifter_scenario(tmp_path)
+    one_line(capsys, main(["simulate", str(scenario), "--out", str(tmp_path / "out")]),
+             f"{scenario}: key 'params': 'lifter' belongs to the airframe 'hexa', which has no generated model; "
+             f"the airframes are {', '.join(others)}")
+
+LABELS = {"plus": ("1", "2", "3", "4"), "x": ("M1", "M2", "M3", "M4"), "hexa": ("1", "2", "3", "4", "5", "6")}
+
+
+@pytest.mark.parametrize("airframe", LAYOUTS)
+def test_the_animation_draws_the_rotors_where_the_airframe_has_them(airframe):
+    """Rotor i at l times its place, coloured by its spin, named by its short label (the
+    Crazyflie's M1 …) or its number; discs that do not overlap."""
+    angles, spins = LAYOUTS[airframe]
+    l = 0.046
+    drawing = simulate.vehicle_drawing(quadgen.load(airframe=airframe), l)
+    np.testing.assert_allclose(drawing.rotors, l * ring(angles), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(drawing.spins, spins)
+    assert drawing.labels == LABELS[airframe]
+    nearest = min(np.linalg.norm(a - b) for a, b in itertools.combinations(l * ring(angles), 2))
+    assert 0 < 2 * drawing.radius < nearest

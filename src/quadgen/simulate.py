@@ -1,11 +1,13 @@
-"""`quadgen simulate`: a scenario file flown with `quadgen.load().rollout`, written as CSV and figures.
+"""`quadgen simulate`: a scenario file flown by its airframe's model, written as CSV and figures.
 
-A scenario (TOML) holds the start state, the parameters and a schedule of rotor speeds or inputs:
+A scenario (TOML) holds the airframe, the start state, the parameters and a schedule of rotor
+speeds or inputs:
 
     name = "one rotor stepped"
     dt = 0.005                  # s, the RK4 step
     duration = 1.0              # s
-    params = "crazyflie"        # a preset, a parameter file (path relative to the scenario), or a [params] table
+    params = "hummingbird"      # a preset, a parameter file (path relative to the scenario), or a [params] table
+    airframe = "plus"           # one of quadgen.airframes(); optional where the parameters name theirs
     [start]                     # any of q1 … w3 (SI units, radians); the rest are 0
     q3 = -1.0
     [[schedule]]                # from `at` seconds on, until the next entry: exactly one of
@@ -17,6 +19,12 @@ A scenario (TOML) holds the start state, the parameters and a schedule of rotor 
     # sigma = [σ1, σ2, σ3, σ4]  #   rotor speeds in rad/s
     # u = [u1, u2, u3, u4]      #   inputs: torques (N·m) and thrust (N)
 
+The airframe is the scenario's `airframe`, else its parameters' (a preset's, or a parameter file's
+`airframe`), else the notes' "plus" (a [params] table, or a file that names none); parameters of
+another airframe are refused. Rotor speeds list one number per rotor of the airframe, in its
+order (six for "hexa"); u is four numbers on every airframe. Without `params`, the crazyflie
+preset, and so the "x" airframe.
+
 Every malformed file gets a one-line ScenarioError naming the file and the key; so does a
 scenario longer than memory holds, and a folder that cannot take the files written.
 Figures and animations need matplotlib (`pip install 'quadgen[plot]'`).
@@ -26,6 +34,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import itertools
 import os
 import shutil
 import sys
@@ -33,14 +42,20 @@ from pathlib import Path
 
 import numpy as np
 
+from quadgen.backends import metadata
 from quadgen.errors import ParamsError, SingularStateError
 from quadgen.params import NAMES as PARAM_NAMES
 from quadgen.params import Params, _number
+from quadgen.runtime import Dynamics, airframes
+from quadgen.runtime import load as load_model
 from quadgen.userfiles import printable, read_toml, shown
 
 STATE_NAMES = ("q1", "q2", "q3", "v1", "v2", "v3", "theta1", "theta2", "theta3", "w1", "w2", "w3")
 COMMANDS = ("hover", "sigma", "sigma_hover_factor", "u")
-TOP_LEVEL = ("name", "description", "dt", "duration", "params", "start", "schedule")
+TOP_LEVEL = ("name", "description", "dt", "duration", "params", "airframe", "start", "schedule")
+DEFAULT_PRESET = "crazyflie"
+# The airframe of parameters that name none: the notes'.
+DEFAULT_AIRFRAME = "plus"
 # Steps of a schedule entry's start within this fraction of dt of a step count start on that step.
 SNAP = 1e-9
 # What a flight holds in memory per step: its input (4 float64), its state (12) and its time (1).
@@ -62,9 +77,14 @@ class Scenario:
     description: str
     dt: float
     steps: int
-    params: Params
+    params: Params  # of the scenario's airframe (`params.airframe`), or of none (a raw table)
+    airframe: str
     x0: np.ndarray
     schedule: tuple[tuple[float, str, tuple[float, ...] | None], ...]  # (at, command kind, values)
+
+    def model(self, backend: str = "extension") -> Dynamics:
+        """The generated model of the scenario's airframe over `backend`."""
+        return load_model(backend, airframe=self.airframe)
 
     def inputs(self, model) -> np.ndarray:
         """U, (steps, 4): the input held over each step, from the schedule entry in force at its start."""
@@ -104,9 +124,11 @@ def load(path: str | Path) -> Scenario:
         if not isinstance(data.get(key, ""), str):
             raise ScenarioError(f"{where(key)}: expected a string, got {shown(data[key])}")
         texts[key] = data.get(key, "")
-    params = _params(data.get("params", "crazyflie"), path, file)
-    return Scenario(texts["name"] or path.stem, texts["description"], dt, steps, params,
-                    _start(data.get("start", {}), file), _schedule(data["schedule"], file, duration))
+    params = _params(data.get("params", DEFAULT_PRESET), path, file)
+    airframe = _airframe(data.get("airframe"), params, file)
+    schedule = _schedule(data["schedule"], file, duration, airframe)
+    return Scenario(texts["name"] or path.stem, texts["description"], dt, steps, params, airframe,
+                    _start(data.get("start", {}), file), schedule)
 
 
 def _steps(dt: float, duration: float, where: str) -> int:
@@ -165,6 +187,28 @@ def _params(value, path: Path, file: str) -> Params:
     raise ScenarioError(f"{file}: key 'params': expected a preset name, a .toml file or a table, got {shown(value)}")
 
 
+def _airframe(value, params: Params, file: str) -> str:
+    """The airframe flown: the scenario's own `airframe` if it names one, else its parameters'
+    (a preset's), else the notes' plus; one of the generated models, and the parameters' own."""
+    known = airframes()
+    if value is None:
+        airframe = params.airframe or DEFAULT_AIRFRAME
+        if airframe not in known:
+            raise ScenarioError(f"{file}: key 'params': {shown(params.name)} belongs to the airframe "
+                                f"{shown(airframe)}, which has no generated model; the airframes are {', '.join(known)}")
+        return airframe
+    if not isinstance(value, str) or value not in known:
+        raise ScenarioError(f"{file}: key 'airframe': no airframe {shown(value)}; the airframes are {', '.join(known)}")
+    if params.airframe and params.airframe != value:
+        raise ScenarioError(f"{file}: key 'airframe': {value!r}, but the parameters {shown(params.name)} belong "
+                            f"to the airframe {shown(params.airframe)} (drop one of the two)")
+    return value
+
+
+def _rotor_count(airframe: str) -> int:
+    return len(metadata(airframe).NAMES["sigma"])
+
+
 def _start(table, file: str) -> np.ndarray:
     if not isinstance(table, dict):
         raise ScenarioError(f"{file}: key 'start': expected a table of {', '.join(STATE_NAMES)}")
@@ -177,10 +221,11 @@ def _start(table, file: str) -> np.ndarray:
         raise ScenarioError(str(error)) from None
 
 
-def _schedule(entries, file: str, duration: float):
+def _schedule(entries, file: str, duration: float, airframe: str):
     if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
         raise ScenarioError(f"{file}: key 'schedule': expected one or more [[schedule]] tables")
     schedule = []
+    rotors = _rotor_count(airframe)
     for i, entry in enumerate(entries):
         where = lambda key: f"{file}: key {shown(f'schedule[{i}].{key}')}"  # noqa: E731
         unknown = sorted(set(entry) - {"at", *COMMANDS})
@@ -205,9 +250,14 @@ def _schedule(entries, file: str, duration: float):
                 raise ScenarioError(f"{where('hover')}: must be true")
             schedule.append((at, kind, None))
             continue
+        # Inputs u are the three torques and the thrust; rotor speeds, one per rotor of the airframe.
         values = entry[kind]
-        if not isinstance(values, list) or len(values) != 4:
-            raise ScenarioError(f"{where(kind)}: expected 4 numbers, got {shown(values)}")
+        if kind == "u":
+            count, each = 4, "u1 … u4, on every airframe"
+        else:
+            count, each = rotors, f"one per rotor of the {airframe} airframe"
+        if not isinstance(values, list) or len(values) != count:
+            raise ScenarioError(f"{where(kind)}: expected {count} numbers ({each}), got {shown(values)}")
         try:
             numbers = tuple(_number(v, where(kind)) for v in values)
         except ParamsError as error:
@@ -218,12 +268,10 @@ def _schedule(entries, file: str, duration: float):
     return tuple(schedule)
 
 
-def fly(scenario: Scenario, backend: str = "extension"):
-    """(t, X, U): times (steps + 1,), states (steps + 1, 12), inputs (steps, 4) from one rollout.
-    A rollout stopped at gimbal lock returns the states up to there and the error."""
-    from quadgen.runtime import load as load_model
-
-    model = load_model(backend)
+def fly(scenario: Scenario, model: Dynamics):
+    """(t, X, U, error): times (steps + 1,), states (steps + 1, 12), inputs (steps, 4) from one
+    rollout of `model` (the scenario's airframe's). A rollout stopped at gimbal lock returns the
+    states up to there and the error."""
     U = scenario.inputs(model)
     error = None
     try:
@@ -262,7 +310,8 @@ def write_figure(path: Path, scenario: Scenario, t, X) -> None:
     plt = _pyplot()
     figure = plt.figure(figsize=(12, 8), layout="constrained")
     # Names are the file's text: escaped, and not read as TeX ($…$ that does not parse would raise).
-    figure.suptitle(f"{printable(scenario.name)} ({printable(scenario.params.name)}, dt = {scenario.dt} s)", parse_math=False)
+    figure.suptitle(f"{printable(scenario.name)} ({printable(scenario.params.name)} on the {scenario.airframe} airframe, "
+                    f"dt = {scenario.dt} s)", parse_math=False)
     for k, (title, unit, columns) in enumerate((("position q", "m", (0, 1, 2)), ("Euler angles θ", "rad", (6, 7, 8)),
                                                  ("body rates w", "rad/s", (9, 10, 11)))):
         axes = figure.add_subplot(2, 2, k + 1)
@@ -276,60 +325,93 @@ def write_figure(path: Path, scenario: Scenario, t, X) -> None:
     axes.scatter(*X[0, :2], -X[0, 2], color="tab:green", label="start")
     axes.scatter(*X[-1, :2], -X[-1, 2], color="tab:red", label="end")
     axes.set(title="path", xlabel="q1 (m)", ylabel="q2 (m)", zlabel="−q3, up (m)")
+    axes.invert_yaxis()  # with altitude up, q2 reversed keeps the path from being drawn mirrored
     axes.legend(loc="upper left")
     figure.savefig(path, dpi=100)
     plt.close(figure)
 
 
-def rotation(theta1, theta2, theta3) -> np.ndarray:
-    """R01 = Rz(θ1) Ry(θ2) Rx(θ3), body to world (notes 1.4), for drawing."""
-    c1, s1, c2, s2, c3, s3 = np.cos(theta1), np.sin(theta1), np.cos(theta2), np.sin(theta2), np.cos(theta3), np.sin(theta3)
-    return np.array([[c1 * c2, c1 * s2 * s3 - s1 * c3, c1 * s2 * c3 + s1 * s3],
-                     [s1 * c2, s1 * s2 * s3 + c1 * c3, s1 * s2 * c3 - c1 * s3],
-                     [-s2, c2 * s3, c2 * c3]])
+# Rotor discs drawn by spin (+1 clockwise seen from above, −1 anticlockwise): colour and legend
+# (neither the red, green and blue of the body axes).
+SPIN_COLOURS = {1: ("tab:orange", "clockwise from above"), -1: ("tab:purple", "anticlockwise from above")}
+# A rotor label longer than this (a description, like the Firefly's "rotor 0, front left") would
+# crowd the drawing: the rotor's number is drawn instead.
+LABEL_CHARACTERS = 4
 
 
-def write_animation(path: Path, scenario: Scenario, t, X, fps: int = 20, frames: int = 100) -> list[Path]:
-    """The vehicle flying its path (arms, numbered rotors, body axes) as a GIF, and as an MP4 where
-    ffmpeg exists. The view follows the vehicle at true scale; altitude (−q3) is up."""
+@dataclasses.dataclass(frozen=True)
+class VehicleDrawing:
+    """What the animation draws of a vehicle, in its body frame (m): an arm from the centre to each
+    rotor, a disc at each rotor coloured by its spin, and the rotor's name beside it."""
+
+    rotors: np.ndarray  # (n, 3): the airframe's rotor positions × l
+    spins: np.ndarray  # (n,): +1 clockwise, −1 anticlockwise, seen from above
+    labels: tuple[str, ...]  # the airframe's label of each rotor where short ("M1"), else its number 1 … n
+    radius: float  # of the discs
+
+
+def vehicle_drawing(model: Dynamics, l: float) -> VehicleDrawing:
+    """The drawing of `model`'s airframe, as derived, at arm length l."""
+    airframe = model.airframe
+    rotors = l * airframe.positions
+    gaps = [np.linalg.norm(a - b) for a, b in itertools.combinations(rotors, 2)]
+    # Discs of 0.42 l, smaller where rotors stand nearer than l, so that no two overlap.
+    radius = 0.42 * min(l, *gaps)
+    labels = tuple(rotor.label if 0 < len(rotor.label) <= LABEL_CHARACTERS else str(i)
+                   for i, rotor in enumerate(airframe.rotors, 1))
+    return VehicleDrawing(rotors, airframe.spins.astype(int), labels, radius)
+
+
+def write_animation(path: Path, scenario: Scenario, model: Dynamics, t, X, fps: int = 20, frames: int = 100) -> list[Path]:
+    """The vehicle flying its path (arms, numbered rotors coloured by spin, body axes) as a GIF, and
+    as an MP4 where ffmpeg exists. The body turns by the generated R01 (`model.rotation`); the
+    view follows the vehicle at true scale; altitude (−q3) is up."""
     plt = _pyplot()
     from matplotlib import animation
+    from matplotlib.lines import Line2D
 
     l = scenario.params.l
-    shown = np.unique(np.linspace(0, len(X) - 1, min(frames, len(X))).round().astype(int))
+    drawn = np.unique(np.linspace(0, len(X) - 1, min(frames, len(X))).round().astype(int))
+    body_to_world = model.rotation(X[drawn])
+    drawing = vehicle_drawing(model, l)
     figure = plt.figure(figsize=(4.5, 4.5), dpi=80)
     axes = figure.add_subplot(projection="3d")
-    up = np.diag([1.0, 1.0, -1.0])  # world (z down) to the plot's (z up)
-    rotors = l * np.array([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], dtype=float)
-    circle = 0.42 * l * np.array([[np.cos(a), np.sin(a), 0] for a in np.linspace(0, 2 * np.pi, 25)])
+    # World (z down) to the plot's (z up). That alone is a mirror image (q1, q2, altitude is
+    # left-handed); the q2 axis drawn reversed below makes it the vehicle as it is, right of the
+    # nose on the right.
+    up = np.diag([1.0, 1.0, -1.0])
+    circle = drawing.radius * np.array([[np.cos(a), np.sin(a), 0] for a in np.linspace(0, 2 * np.pi, 25)])
+    legend = [Line2D([], [], color=colour, label=text) for spin, (colour, text) in SPIN_COLOURS.items()
+              if spin in drawing.spins]
 
-    def draw(n):
+    def draw(frame):
         axes.cla()
+        n, R = drawn[frame], body_to_world[frame]
         x = X[n]
         centre = up @ x[:3]
-        world = lambda points: (up @ (x[:3] + points @ rotation(*x[6:9]).T).T).T  # noqa: E731
+        world = lambda points: (up @ (x[:3] + points @ R.T).T).T  # noqa: E731
         axes.plot(*(up @ X[: n + 1, :3].T), color="0.6", lw=1)
-        for a, b in ((0, 2), (1, 3)):
-            axes.plot(*world(rotors[[a, b]]).T, color="0.2", lw=3)
-        for i, rotor in enumerate(rotors):
-            axes.plot(*world(rotor + circle).T, color="tab:orange" if i % 2 == 0 else "tab:blue")
-            axes.text(*world(1.5 * rotor[None])[0], str(i + 1))
-        for axis, color in zip(np.eye(3), ("tab:red", "tab:green", "tab:blue")):
-            axes.plot(*world(np.array([np.zeros(3), 1.3 * l * axis])).T, color=color)
+        for rotor, spin, label in zip(drawing.rotors, drawing.spins, drawing.labels):
+            axes.plot(*world(np.array([np.zeros(3), rotor])).T, color="0.2", lw=3)
+            axes.plot(*world(rotor + circle).T, color=SPIN_COLOURS[spin][0])
+            axes.text(*world(1.45 * rotor[None])[0], label, fontsize=8, ha="center")
+        for axis, colour in zip(np.eye(3), ("tab:red", "tab:green", "tab:blue")):
+            axes.plot(*world(np.array([np.zeros(3), 1.3 * l * axis])).T, color=colour, lw=1)
         reach = 2.5 * l
-        axes.set(xlim=(centre[0] - reach, centre[0] + reach), ylim=(centre[1] - reach, centre[1] + reach),
+        axes.set(xlim=(centre[0] - reach, centre[0] + reach), ylim=(centre[1] + reach, centre[1] - reach),
                  zlim=(centre[2] - reach, centre[2] + reach), xlabel="q1", ylabel="q2", zlabel="−q3")
         axes.set_box_aspect((1, 1, 1))
-        axes.set_title(f"{printable(scenario.name)}: t = {t[n]:.3f} s", parse_math=False)
+        axes.set_title(f"{printable(scenario.name)} ({scenario.airframe}): t = {t[n]:.3f} s", parse_math=False)
+        axes.legend(handles=legend, loc="upper left", fontsize=7)
 
-    movie = animation.FuncAnimation(figure, draw, frames=shown, interval=1000 / fps)
+    movie = animation.FuncAnimation(figure, draw, frames=len(drawn), interval=1000 / fps)
     written = [path.with_suffix(".gif")]
     writers = [animation.PillowWriter(fps=fps)]
     if shutil.which("ffmpeg"):
         written.append(path.with_suffix(".mp4"))
         writers.append(animation.FFMpegWriter(fps=fps))
     for target, writer in zip(written, writers):
-        with _progress(f"drawing {target.name}", len(shown)) as advance:
+        with _progress(f"drawing {target.name}", len(drawn)) as advance:
             movie.save(target, writer=writer, progress_callback=lambda done, total: advance())
     plt.close(figure)
     return written
@@ -351,8 +433,9 @@ def run(scenario_path: str | Path, out: str | Path = ".", animate: bool = False,
     scenario = load(scenario_path)
     out = Path(out)
     _folder(out)
+    model = scenario.model(backend)
     try:
-        t, X, U, error = fly(scenario, backend)
+        t, X, U, error = fly(scenario, model)
     except MemoryError:
         raise ScenarioError(f"{printable(scenario_path)}: not enough memory to fly {scenario.steps:,} steps: they need "
                             f"{_size(BYTES_PER_STEP * (scenario.steps + 1))} for the inputs, states and times") from None
@@ -362,7 +445,7 @@ def run(scenario_path: str | Path, out: str | Path = ".", animate: bool = False,
         write_csv(written[0], t, X, U)
         write_figure(written[1], scenario, t, X)
         if animate:
-            written += write_animation(stem, scenario, t, X)
+            written += write_animation(stem, scenario, model, t, X)
     except OSError as failure:
         raise ScenarioError(f"{printable(failure.filename or out)}: cannot write: {failure.strerror or failure}") from None
     return written, (str(error) if error else None)
@@ -381,6 +464,6 @@ def _folder(out: Path) -> None:
 def describe(scenario: Scenario) -> str:
     """One line for a terminal; the file's texts escaped (`\x1b`, `\x00`), never sent raw."""
     return (f"{printable(scenario.name)}: {scenario.steps} steps of {scenario.dt} s "
-            f"({scenario.steps * scenario.dt:g} s), {printable(scenario.params.name)}"
+            f"({scenario.steps * scenario.dt:g} s), {printable(scenario.params.name)} on the {scenario.airframe} airframe"
             + (f" — {printable(scenario.description)}" if scenario.description else ""))
 
