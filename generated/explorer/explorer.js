@@ -5,22 +5,27 @@
  *
  * An ordinary script, the same for every model: the explorer target copies it as it is from
  * templates/explorer/static/explorer.js into generated/explorer/ (edit it there, then run
- * `make generate`). It reads the model from the two scripts the page loads before it:
- * explorer-config.js (generated: which global holds the model, the parameter presets) and the
- * model's own script (its names, units and functions, and its singularity and parameter rules).
+ * `make generate`). It reads the models from the scripts the page loads before it: each model's
+ * own script (<model>.js: it adds itself to the global quadgenModels with its names, units,
+ * functions, airframe and its singularity and parameter rules) and explorer-config.js (generated:
+ * which models lie beside the page, the parameter presets and the airframe each belongs to).
+ * One airframe's model is flown at a time; the airframe selector switches between them.
  */
 (function () {
     "use strict";
 
     const config = window.explorerConfig;
-    const model = window[config.model];
-    const NAMES = model.NAMES;
-    const UNITS = model.UNITS;
-    // The shipped parameter presets (src/quadgen/presets/): p in the model's order, the rotor-speed range.
+    const MODELS = window.quadgenModels || {};
+    // The shipped parameter presets (src/quadgen/presets/): p in the models' order, the rotor-speed
+    // range, the airframe each belongs to ("" for any).
     const PRESETS = config.presets;
-    const START = Object.keys(PRESETS)[0];  // the preset the page opens with: the first by name
+    const DEFAULT_AIRFRAME = "plus";  // the notes' layout, when the page has its model
     const HISTORY = 4000;  // states kept for the plots and the trails
     const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
+    const ROTOR_COLORS = ["#d62728", "#2ca02c", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
+    // Rotors by spin seen from above (+1 clockwise, −1 anticlockwise): the disc, and the curved arrow on it.
+    const SPIN_COLORS = { 1: "#e69138", [-1]: "#3d85c6" };
+    const SPIN_ARROW_COLORS = { 1: "#8a4d0f", [-1]: "#1c4f80" };
     const GROUPS = [["position q", [0, 1, 2], "m"], ["velocity v", [3, 4, 5], "m/s"],
                     ["Euler angles θ", [6, 7, 8], "rad"], ["body rates w", [9, 10, 11], "rad/s"]];
     const LABELS = {
@@ -28,17 +33,63 @@
         theta3: "θ3 roll", w1: "w1", w2: "w2", w3: "w3",
     };
 
+    const missing = config.models.filter((name) => !(name in MODELS));
+    if (missing.length > 0 || config.models.length === 0) {
+        throw new Error(`explorer: explorer-config.js names the models ${JSON.stringify(config.models)}, and the page ` +
+                        `loaded no script for ${missing.join(", ") || "any"} (each <model>.js adds quadgenModels[model])`);
+    }
+
+    // The airframe flown and its model: set by setAirframe, read by everything below.
+    let model = null, NAMES = null, UNITS = null;
+
     // ---- the simulation: the vehicle, its linear ghost, the command ----
 
+    // The parameters before any airframe is chosen: the first preset's numbers, which an airframe with
+    // no preset of its own starts from. Every model has the notes' 12 states.
+    const FIRST_PRESET = Object.keys(PRESETS)[0];
     const sim = {
-        preset: START, p: PRESETS[START].p.slice(), sigmaRange: PRESETS[START].sigma.slice(),
-        dt: 0.01, mode: "sigma", sigma: [0, 0, 0, 0], u: [0, 0, 0, 0], squares: [0, 0, 0, 0], infeasible: [],
-        x0: new Array(NAMES.x.length).fill(0), x: null, t: 0, steps: 0, singular: null,
-        xStar: null, uStar: null, A: null, B: null, dx: null, history: [],
+        airframe: null, preset: FIRST_PRESET, p: PRESETS[FIRST_PRESET].p.slice(), sigmaRange: PRESETS[FIRST_PRESET].sigma.slice(),
+        dt: 0.01, mode: "sigma", sigma: [], u: [0, 0, 0, 0], squares: [], infeasible: [],
+        x0: new Array(12).fill(0), x: new Array(12).fill(0), t: 0, steps: 0, singular: null,
+        xStar: null, uStar: null, A: null, B: null, dx: new Array(12).fill(0), history: [],
     };
 
     function matvec(M, v) {
         return M.map((row) => row.reduce((sum, entry, j) => sum + entry * v[j], 0));
+    }
+
+    function rotorCount() {
+        return NAMES.sigma.length;
+    }
+
+    /** How σ² follows from u: W⁻¹u where W is square (4 rotors), else the pseudo-inverse's W⁺u. */
+    function allocation() {
+        const pseudo = rotorCount() !== NAMES.u.length;
+        return { pseudo, formula: pseudo ? "W⁺u" : "W⁻¹u" };
+    }
+
+    /** Rotor i (from 0) as the page names it: its number, and the airframe's label where it has one. */
+    function rotorName(i) {
+        const label = model.AIRFRAME.labels[i];
+        return label ? `${i + 1} (${label})` : String(i + 1);
+    }
+
+    /** The tag drawn beside rotor i: the airframe's label where it is short enough to sit there
+     * ("M1"), else the rotor's number (the long labels are in the tables and the legend). */
+    function rotorTag(i) {
+        const label = model.AIRFRAME.labels[i];
+        return label && label.length <= 3 ? label : String(i + 1);
+    }
+
+    function spinName(spin) {
+        return spin > 0 ? "clockwise" : "anticlockwise";
+    }
+
+    /** The presets the airframe flies with: its own, then those for any airframe, each by name. */
+    function presetsOf(airframe) {
+        const names = Object.keys(PRESETS);
+        return [...names.filter((name) => PRESETS[name].airframe === airframe),
+                ...names.filter((name) => PRESETS[name].airframe === "")];
     }
 
     /** Hover at the start's position and yaw: the point the ghost is linearized about (notes 1.5). */
@@ -62,7 +113,7 @@
     }
 
     function record() {
-        sim.history.push({ t: sim.t, x: sim.x.slice(), ghost: ghost() });
+        sim.history.push({ t: sim.t, x: sim.x.slice(), ghost: ghost(), sigma: sim.sigma.slice() });
         if (sim.history.length > HISTORY) sim.history.shift();
     }
 
@@ -102,7 +153,7 @@
     }
 
     function setRotorSpeeds(sigma) {
-        const speeds = vector(sigma, 4, "setRotorSpeeds");
+        const speeds = vector(sigma, rotorCount(), "setRotorSpeeds");
         if (speeds.some((s) => s < 0)) throw new RangeError(`setRotorSpeeds: rotor speeds must be >= 0, got ${speeds}`);
         sim.mode = "sigma";
         sim.sigma = speeds;
@@ -112,10 +163,10 @@
         return changed();
     }
 
-    /** u as commanded drives the model; where no real rotor speeds produce it, it is flagged. */
+    /** u as commanded drives the model; where the allocation (W⁻¹u or W⁺u) needs σ² < 0, it is flagged. */
     function setInputs(u) {
         sim.mode = "u";
-        sim.u = vector(u, 4, "setInputs");
+        sim.u = vector(u, NAMES.u.length, "setInputs");
         sim.squares = model.rotor_speed_squares_from_inputs(sim.u, sim.p);
         sim.infeasible = model.infeasible(sim.squares).map((i) => i + 1);
         sim.sigma = sim.squares.map((square) => Math.sqrt(Math.max(square, 0)));
@@ -126,24 +177,63 @@
         return model.rotor_speeds_from_inputs(model.hover_input(sim.p), sim.p);
     }
 
-    /** A preset's name, p as 8 numbers in the notes' order, or an object of them by name. */
-    function setParams(p) {
-        let values, name = "custom", range = null;
+    function hoverCommand() {
+        return sim.mode === "sigma" ? setRotorSpeeds(hoverSigma()) : setInputs(model.hover_input(sim.p));
+    }
+
+    /** p, its name and its rotor-speed range from a preset's name, 8 numbers in the notes' order, or
+     * an object of them by name (the rest kept). */
+    function readParams(p) {
         if (typeof p === "string") {
             if (!(p in PRESETS)) throw new RangeError(`setParams: no preset ${JSON.stringify(p)}; presets: ${Object.keys(PRESETS).join(", ")}`);
-            values = PRESETS[p].p.slice(); name = p; range = PRESETS[p].sigma.slice();
-        } else if (Array.isArray(p) || ArrayBuffer.isView(p)) {
-            values = vector(p, NAMES.p.length, "setParams");
-        } else {
-            values = NAMES.p.map((key) => (key in p ? Number(p[key]) : sim.p[NAMES.p.indexOf(key)]));
+            return { values: PRESETS[p].p.slice(), name: p, range: PRESETS[p].sigma.slice() };
         }
+        const values = Array.isArray(p) || ArrayBuffer.isView(p) ? vector(p, NAMES.p.length, "setParams")
+            : NAMES.p.map((key) => (key in p ? Number(p[key]) : sim.p[NAMES.p.indexOf(key)]));
+        return { values, name: "custom", range: null };
+    }
+
+    function useParams(p) {
+        const { values, name, range } = readParams(p);
         const problem = model.invalidParameter(values);
         if (problem) throw new RangeError(`setParams: ${problem}`);
         sim.p = values; sim.preset = name;
         sim.sigmaRange = range || [0, 3 * hoverSigma()[0]];
         if (sim.sigmaRange[1] === null) sim.sigmaRange[1] = 3 * hoverSigma()[0];
         linearize();
+    }
+
+    /** A preset belongs to its airframe, as quadgen.Params does: another airframe's preset switches
+     * the page to that airframe (and resets it); numbers fly on any airframe. */
+    function setParams(p) {
+        const owner = typeof p === "string" && p in PRESETS ? PRESETS[p].airframe : "";
+        if (owner !== "" && owner !== sim.airframe) {
+            if (!config.models.includes(owner)) {
+                throw new RangeError(`setParams: preset ${JSON.stringify(p)} belongs to the airframe ${JSON.stringify(owner)}, which this page has no model of (models: ${config.models.join(", ")})`);
+            }
+            return setAirframe(owner, p);
+        }
+        useParams(p);
         return sim.mode === "sigma" ? setRotorSpeeds(sim.sigma) : setInputs(sim.u);
+    }
+
+    /** Fly another airframe's model: with the preset named, else the airframe's first, else (it has
+     * none) the parameters as they are, as custom; the command the hover one, the vehicle reset to
+     * its start. */
+    function setAirframe(name, preset) {
+        if (!config.models.includes(name)) {
+            throw new RangeError(`setAirframe: no airframe ${JSON.stringify(name)}; airframes: ${config.models.join(", ")}`);
+        }
+        if (preset !== undefined && !presetsOf(name).includes(preset)) {
+            throw new RangeError(`setAirframe: preset ${JSON.stringify(preset)} is not one of the ${name} airframe's (${presetsOf(name).join(", ") || "none"})`);
+        }
+        if (playing !== null) pause();
+        model = MODELS[name]; NAMES = model.NAMES; UNITS = model.UNITS;
+        sim.airframe = name;
+        const chosen = preset !== undefined ? preset : presetsOf(name)[0];
+        useParams(chosen !== undefined ? chosen : sim.p.slice());
+        hoverCommand();
+        return reset();
     }
 
     function setDt(dt) {
@@ -155,10 +245,10 @@
 
     function state() {
         return {
-            t: sim.t, steps: sim.steps, x: sim.x.slice(), ghost: ghost(), u: sim.u.slice(), sigma: sim.sigma.slice(),
-            sigmaSquared: sim.squares.slice(), infeasible: sim.infeasible.slice(), mode: sim.mode, dt: sim.dt,
-            params: sim.p.slice(), preset: sim.preset, singular: sim.singular, playing: playing !== null,
-            linearization: { x: sim.xStar.slice(), u: sim.uStar.slice() }, view: view ? view.kind : null,
+            t: sim.t, steps: sim.steps, x: sim.x.slice(), ghost: ghost(), xdot: model.f(sim.x, sim.u, sim.p), u: sim.u.slice(),
+            sigma: sim.sigma.slice(), sigmaSquared: sim.squares.slice(), infeasible: sim.infeasible.slice(), mode: sim.mode,
+            dt: sim.dt, airframe: sim.airframe, params: sim.p.slice(), preset: sim.preset, singular: sim.singular,
+            playing: playing !== null, linearization: { x: sim.xStar.slice(), u: sim.uStar.slice() }, view: view ? view.kind : null,
         };
     }
 
@@ -185,36 +275,33 @@
     const $ = (id) => document.getElementById(id);
     const number = (value) => (value === 0 ? "0" : Number.isFinite(value) ? value.toPrecision(6) : String(value));
 
-    function inputRange(i) {
-        const [kf, km, l] = [sim.p[3], sim.p[4], sim.p[2]], top = sim.sigmaRange[1] * sim.sigmaRange[1];
-        return [[-l * kf * top, l * kf * top], [-l * kf * top, l * kf * top], [-2 * km * top, 2 * km * top], [0, 4 * kf * top]][i];
+    /** "1", "1 and 3", "1, 3 and 5". */
+    function listed(words) {
+        return words.length < 2 ? words.join("") : `${words.slice(0, -1).join(", ")} and ${words[words.length - 1]}`;
+    }
+
+    /** W (4 × n, rows) of u = W σ², read off the model: column j is u with rotor j alone at 1 rad/s. */
+    function mixer() {
+        const columns = NAMES.sigma.map((_, j) => model.inputs_from_rotor_speeds(NAMES.sigma.map((__, k) => (k === j ? 1 : 0)), sim.p));
+        return NAMES.u.map((_, i) => columns.map((column) => column[i]));
+    }
+
+    /** The range of each u_i that rotor speeds within the preset's range make (u = W σ²). */
+    function inputRanges() {
+        const [low, high] = sim.sigmaRange.map((s) => s * s);
+        return mixer().map((row) => row.reduce(([least, most], w) => [least + w * (w > 0 ? low : high), most + w * (w > 0 ? high : low)], [0, 0]));
     }
 
     function buildControls() {
-        const commands = $("commands");
-        for (let i = 0; i < 4; ++i) {
-            const row = document.createElement("div");
-            row.className = "command";
-            row.innerHTML = `<label for="command-${i + 1}" id="label-${i + 1}"></label>` +
-                `<input type="range" id="slider-${i + 1}" aria-label="slider ${i + 1}">` +
-                `<input type="number" id="command-${i + 1}" step="any">` +
-                `<span class="derived" id="derived-${i + 1}"></span>`;
-            commands.appendChild(row);
-            const commit = (value) => {
-                const command = (sim.mode === "sigma" ? sim.sigma : sim.u).slice();
-                command[i] = value;
-                try { sim.mode === "sigma" ? setRotorSpeeds(command) : setInputs(command); } catch (error) { changed(); }
-            };
-            $(`slider-${i + 1}`).addEventListener("input", (event) => commit(Number(event.target.value)));
-            $(`command-${i + 1}`).addEventListener("change", (event) => commit(Number(event.target.value)));
+        for (const name of config.models) {
+            const option = document.createElement("option");
+            option.value = name;
+            option.textContent = `${name}: ${MODELS[name].AIRFRAME.description}`;
+            $("airframe").appendChild(option);
         }
+        $("airframe").addEventListener("change", (event) => setAirframe(event.target.value));
         for (const radio of document.querySelectorAll("input[name=mode]")) {
             radio.addEventListener("change", () => (radio.value === "sigma" ? setRotorSpeeds(sim.sigma) : setInputs(sim.u)));
-        }
-        for (const name of [...Object.keys(PRESETS), "custom"]) {
-            const option = document.createElement("option");
-            option.value = option.textContent = name;
-            $("preset").appendChild(option);
         }
         $("preset").addEventListener("change", (event) => {
             if (event.target.value === "custom") return changed();
@@ -222,7 +309,7 @@
             setRotorSpeeds(hoverSigma());
             reset();
         });
-        $("hover").addEventListener("click", () => (sim.mode === "sigma" ? setRotorSpeeds(hoverSigma()) : setInputs(model.hover_input(sim.p))));
+        $("hover").addEventListener("click", () => hoverCommand());
         $("dt").addEventListener("change", (event) => { try { setDt(event.target.value); } catch (error) { changed(); } });
         $("step").addEventListener("click", () => step(1));
         $("play").addEventListener("click", () => (playing === null ? play() : pause()));
@@ -234,33 +321,108 @@
                 `<td class="ghost" id="ghost-${name}"></td><td>${UNITS.x[i]}</td>`;
         });
         const inputs = $("inputs").tBodies[0];
-        for (let i = 0; i < 4; ++i) {
-            inputs.insertRow().innerHTML = `<td>${i + 1} · ${NAMES.u[i]} (${UNITS.u[i]})</td><td id="u-${NAMES.u[i]}"></td>` +
-                `<td id="sigma-${NAMES.sigma[i]}"></td><td id="square-${i + 1}"></td>`;
+        NAMES.u.forEach((name, i) => {
+            inputs.insertRow().innerHTML = `<td>${name}</td><td id="u-${name}"></td><td>${UNITS.u[i]}</td>`;
+        });
+    }
+
+    // What the rebuilt parts of the page were last built for: the command rows (airframe and mode)
+    // and the airframe's own parts (the rotor table, the preset menu, the legend).
+    let commandsBuiltFor = null, airframeBuiltFor = null;
+
+    /** One row per commanded number: a rotor's speed (σ mode) or an input (u mode). */
+    function buildCommandRows() {
+        const commands = $("commands");
+        commands.replaceChildren();
+        const sigmaMode = sim.mode === "sigma";
+        const count = sigmaMode ? rotorCount() : NAMES.u.length;
+        for (let i = 0; i < count; ++i) {
+            const row = document.createElement("div");
+            row.className = "command";
+            row.innerHTML = `<label for="command-${i + 1}" id="label-${i + 1}"></label>` +
+                `<input type="range" id="slider-${i + 1}" aria-label="slider ${i + 1}">` +
+                `<input type="number" id="command-${i + 1}" step="any">`;
+            commands.appendChild(row);
+            const label = $(`label-${i + 1}`);
+            label.textContent = sigmaMode ? `σ${i + 1} (rad/s)` : `${NAMES.u[i]} (${UNITS.u[i]})`;
+            if (sigmaMode) {
+                const name = document.createElement("small");
+                name.textContent = [model.AIRFRAME.labels[i], spinName(model.AIRFRAME.spins[i])].filter(Boolean).join(", ");
+                label.appendChild(name);
+            }
+            const commit = (value) => {
+                const command = (sigmaMode ? sim.sigma : sim.u).slice();
+                command[i] = value;
+                try { sigmaMode ? setRotorSpeeds(command) : setInputs(command); } catch (error) { changed(); }
+            };
+            $(`slider-${i + 1}`).addEventListener("input", (event) => commit(Number(event.target.value)));
+            $(`command-${i + 1}`).addEventListener("change", (event) => commit(Number(event.target.value)));
         }
+        commandsBuiltFor = `${sim.airframe} ${sim.mode}`;
+    }
+
+    function buildAirframeParts() {
+        const menu = $("preset");
+        menu.replaceChildren();
+        for (const name of [...presetsOf(sim.airframe), "custom"]) {
+            const option = document.createElement("option");
+            option.value = option.textContent = name;
+            menu.appendChild(option);
+        }
+        const rotors = $("rotors").tBodies[0];
+        rotors.replaceChildren();
+        NAMES.sigma.forEach((name, i) => {
+            rotors.insertRow().innerHTML = `<td id="rotor-${i + 1}"></td><td id="spin-${i + 1}"></td>` +
+                `<td id="sigma-${name}"></td><td id="square-${i + 1}"></td>`;
+            $(`rotor-${i + 1}`).textContent = rotorName(i);
+            $(`spin-${i + 1}`).textContent = spinName(model.AIRFRAME.spins[i]);
+        });
+        $("airframe-text").textContent = `${model.AIRFRAME.source}. A preset belongs to one airframe, and the menu ` +
+            "offers this one's; choosing another airframe resets the vehicle at hover with its first preset (with the " +
+            "parameters as they are, as custom, where it has none), and a preset of another airframe set from a script switches to it.";
+        $("legend").textContent = legendText();
+        airframeBuiltFor = sim.airframe;
+    }
+
+    /** The view's legend, from the model's airframe: so that what it says of rotors and spins is true of each. */
+    function legendText() {
+        const frame = model.AIRFRAME, tags = NAMES.sigma.map((_, i) => rotorTag(i));
+        const spinning = (spin) => listed(tags.filter((_, i) => frame.spins[i] === spin));
+        return `Body axes x red, y green, z blue (down). The ${frame.name} airframe, ${frame.description}. ` +
+            `Rotors ${spinning(1)} spin clockwise seen from above (orange discs), ${spinning(-1)} anticlockwise (blue); ` +
+            "the curved arrow on each disc turns the way it spins. Arrows: each rotor's thrust k_f σ², to scale (one arm " +
+            `length l is the hover thrust mg/${rotorCount()}). Ghost: linearized model.`;
+    }
+
+    function feasibilityText() {
+        const { pseudo, formula } = allocation();
+        if (sim.infeasible.length === 0) return sim.mode === "sigma" ? "" : `feasible: every σ² = (${formula}) ≥ 0`;
+        const needs = sim.infeasible.map((r) => `rotor ${rotorName(r - 1)} would need σ² = ${number(sim.squares[r - 1])} (rad/s)² < 0`);
+        const meaning = pseudo
+            ? `σ² = ${formula} is the pseudo-inverse's allocation (the least-squares σ² that makes u; with ${rotorCount()} rotors others make it too, perhaps with every σ² ≥ 0)`
+            : "No real rotor speeds make this u";
+        return `infeasible in ${formula}: ${needs.join("; ")}. ${meaning}; the model is driven by u as commanded.`;
     }
 
     function showControls() {
+        if (airframeBuiltFor !== sim.airframe) buildAirframeParts();
+        if (commandsBuiltFor !== `${sim.airframe} ${sim.mode}`) buildCommandRows();
         const sigmaMode = sim.mode === "sigma";
         document.querySelector(`input[name=mode][value=${sim.mode}]`).checked = true;
-        for (let i = 0; i < 4; ++i) {
+        const ranges = sigmaMode ? null : inputRanges();
+        const command = sigmaMode ? sim.sigma : sim.u;
+        command.forEach((value, i) => {
             const slider = $(`slider-${i + 1}`), field = $(`command-${i + 1}`);
-            const [low, high] = sigmaMode ? sim.sigmaRange : inputRange(i);
-            const value = sigmaMode ? sim.sigma[i] : sim.u[i];
+            const [low, high] = sigmaMode ? sim.sigmaRange : ranges[i];
             slider.min = low; slider.max = high; slider.step = (high - low) / 2000;
             slider.value = value;
             if (document.activeElement !== field) field.value = String(value);
-            $(`label-${i + 1}`).textContent = sigmaMode ? `σ${i + 1} (rad/s)` : `${NAMES.u[i]} (${UNITS.u[i]})`;
-            const derived = $(`derived-${i + 1}`);
-            derived.textContent = sigmaMode ? `${NAMES.u[i]} = ${number(sim.u[i])}` :
-                sim.infeasible.includes(i + 1) ? `σ${i + 1}: infeasible` : `σ${i + 1} = ${number(sim.sigma[i])}`;
-            derived.classList.toggle("infeasible", sim.infeasible.includes(i + 1));
-        }
+        });
         const feasibility = $("feasibility");
         feasibility.classList.toggle("bad", sim.infeasible.length > 0);
-        feasibility.textContent = sim.infeasible.length === 0 ? (sigmaMode ? "" : "feasible: every σ² = (W⁻¹u) ≥ 0") :
-            "infeasible: " + sim.infeasible.map((r) => `rotor ${r} would need σ² = ${number(sim.squares[r - 1])} (rad/s)² < 0`).join("; ") +
-            ". No real rotor speeds make this u; the model is driven by u as commanded.";
+        feasibility.textContent = feasibilityText();
+        $("squares-heading").textContent = sigmaMode && allocation().pseudo ? "σ²" : `σ² = (${allocation().formula})`;
+        $("airframe").value = sim.airframe;
         $("preset").value = sim.preset;
         $("params-text").textContent = NAMES.p.map((name, i) => `${name} = ${sim.p[i]}`).join(", ") +
             (sim.preset in PRESETS ? ` — ${PRESETS[sim.preset].source}` : "");
@@ -277,22 +439,38 @@
             $(`ghost-${name}`).textContent = number(g[i]);
             $(`ghost-${name}`).title = String(g[i]);
         });
-        for (let i = 0; i < 4; ++i) {
-            $(`u-${NAMES.u[i]}`).textContent = number(sim.u[i]);
-            $(`sigma-${NAMES.sigma[i]}`).textContent = sim.infeasible.includes(i + 1) ? "infeasible" : number(sim.sigma[i]);
-            $(`sigma-${NAMES.sigma[i]}`).classList.toggle("infeasible", sim.infeasible.includes(i + 1));
+        NAMES.u.forEach((name, i) => { $(`u-${name}`).textContent = number(sim.u[i]); });
+        NAMES.sigma.forEach((name, i) => {
+            const infeasible = sim.infeasible.includes(i + 1);
+            $(`sigma-${name}`).textContent = infeasible ? "infeasible" : number(sim.sigma[i]);
+            $(`sigma-${name}`).classList.toggle("infeasible", infeasible);
             $(`square-${i + 1}`).textContent = number(sim.squares[i]);
-        }
+        });
         $("status").textContent = `t = ${sim.t.toFixed(4)} s after ${sim.steps} steps of dt = ${sim.dt} s` + (sim.singular ? ` — ${sim.singular}` : "");
         const apart = Math.hypot(sim.x[0] - g[0], sim.x[1] - g[1], sim.x[2] - g[2]);
         const angles = Math.max(...[6, 7, 8].map((i) => Math.abs(sim.x[i] - g[i]))) * 180 / Math.PI;
         $("apart").textContent = `nonlinear vs linearized: ${number(apart)} m apart, angles up to ${number(angles)}° apart`;
     }
 
-    // ---- plots of the states over time ----
+    // ---- plots over time: the states (the vehicle's and, dashed, the ghost's) and the rotor speeds ----
+
+    /** Each plot: its title, unit and traces, each with its name, colour and value at a history entry. */
+    function plotSpecs() {
+        const states = GROUPS.map(([title, indices, unit]) => ({
+            title, unit, traces: indices.map((i, j) => ({
+                name: NAMES.x[i], color: COLORS[j], value: (entry) => entry.x[i], ghost: (entry) => entry.ghost[i],
+            })),
+        }));
+        const rotors = {
+            title: "rotor speeds σ", unit: "rad/s", traces: NAMES.sigma.map((_, i) => ({
+                name: rotorTag(i), color: ROTOR_COLORS[i % ROTOR_COLORS.length], value: (entry) => entry.sigma[i], ghost: null,
+            })),
+        };
+        return [...states, rotors];
+    }
 
     function buildPlots() {
-        for (const [title] of GROUPS) {
+        for (const { title } of plotSpecs()) {
             const canvas = document.createElement("canvas");
             canvas.setAttribute("aria-label", `plot of ${title}`);
             $("plots").appendChild(canvas);
@@ -301,60 +479,89 @@
 
     function drawPlots() {
         const canvases = $("plots").querySelectorAll("canvas");
-        GROUPS.forEach(([title, indices, unit], k) => {
-            const canvas = canvases[k], ratio = window.devicePixelRatio || 1;
-            canvas.width = canvas.clientWidth * ratio; canvas.height = canvas.clientHeight * ratio;
-            const c = canvas.getContext("2d"), w = canvas.clientWidth, h = canvas.clientHeight;
-            c.setTransform(ratio, 0, 0, ratio, 0, 0);
-            c.clearRect(0, 0, w, h);
-            const history = sim.history, t0 = history[0].t, t1 = Math.max(history[history.length - 1].t, t0 + sim.dt);
-            let low = Infinity, high = -Infinity;
-            for (const entry of history) {
-                for (const i of indices) {
-                    for (const value of [entry.x[i], entry.ghost[i]]) {
-                        if (Number.isFinite(value)) { low = Math.min(low, value); high = Math.max(high, value); }
-                    }
+        plotSpecs().forEach((plot, k) => drawPlot(canvases[k], plot));
+    }
+
+    function drawPlot(canvas, { title, unit, traces }) {
+        const ratio = window.devicePixelRatio || 1;
+        canvas.width = canvas.clientWidth * ratio; canvas.height = canvas.clientHeight * ratio;
+        const c = canvas.getContext("2d"), w = canvas.clientWidth, h = canvas.clientHeight;
+        c.setTransform(ratio, 0, 0, ratio, 0, 0);
+        c.clearRect(0, 0, w, h);
+        const history = sim.history, t0 = history[0].t, t1 = Math.max(history[history.length - 1].t, t0 + sim.dt);
+        let low = Infinity, high = -Infinity;
+        for (const entry of history) {
+            for (const trace of traces) {
+                for (const value of [trace.value(entry), trace.ghost ? trace.ghost(entry) : NaN]) {
+                    if (Number.isFinite(value)) { low = Math.min(low, value); high = Math.max(high, value); }
                 }
             }
-            if (!(high > low)) { low -= 1e-3; high += 1e-3; }
-            const left = 52, right = w - 6, top = 18, bottom = h - 18;
-            const X = (t) => left + (t - t0) / (t1 - t0) * (right - left);
-            const Y = (v) => bottom - (v - low) / (high - low) * (bottom - top);
-            c.font = "11px system-ui, sans-serif"; c.fillStyle = "#1d232b";
-            c.fillText(`${title} (${unit})`, left, 12);
-            const legend = c.measureText(`${title} (${unit})`).width;
-            c.fillStyle = "#4a5360";
-            c.fillText(number(high), 2, top + 4); c.fillText(number(low), 2, bottom);
-            c.fillText(`${t0.toFixed(2)} s`, left, h - 4); c.fillText(`${t1.toFixed(2)} s`, right - 40, h - 4);
-            c.strokeStyle = "#d6dae0"; c.strokeRect(left, top, right - left, bottom - top);
-            indices.forEach((i, j) => {
-                for (const [key, dash] of [["x", []], ["ghost", [4, 3]]]) {
-                    c.beginPath(); c.setLineDash(dash); c.strokeStyle = COLORS[j]; c.globalAlpha = key === "x" ? 1 : 0.7;
-                    history.forEach((entry, n) => (n === 0 ? c.moveTo : c.lineTo).call(c, X(entry.t), Y(entry[key][i])));
-                    c.stroke();
-                }
-                c.setLineDash([]); c.globalAlpha = 1; c.fillStyle = COLORS[j];
-                c.fillText(NAMES.x[i], left + legend + 12 + 52 * j, 12);
-            });
+        }
+        if (!(high > low)) { low -= 1e-3; high += 1e-3; }
+        const left = 52, right = w - 6, top = 18, bottom = h - 18;
+        const X = (t) => left + (t - t0) / (t1 - t0) * (right - left);
+        const Y = (v) => bottom - (v - low) / (high - low) * (bottom - top);
+        c.font = "11px system-ui, sans-serif"; c.fillStyle = "#1d232b";
+        c.fillText(`${title} (${unit})`, left, 12);
+        let legend = left + c.measureText(`${title} (${unit})`).width + 12;
+        c.fillStyle = "#4a5360";
+        c.fillText(number(high), 2, top + 4); c.fillText(number(low), 2, bottom);
+        c.fillText(`${t0.toFixed(2)} s`, left, h - 4); c.fillText(`${t1.toFixed(2)} s`, right - 40, h - 4);
+        c.strokeStyle = "#d6dae0"; c.strokeRect(left, top, right - left, bottom - top);
+        for (const trace of traces) {
+            for (const [value, dash] of [[trace.value, []], [trace.ghost, [4, 3]]]) {
+                if (!value) continue;
+                c.beginPath(); c.setLineDash(dash); c.strokeStyle = trace.color; c.globalAlpha = dash.length === 0 ? 1 : 0.7;
+                history.forEach((entry, n) => (n === 0 ? c.moveTo : c.lineTo).call(c, X(entry.t), Y(value(entry))));
+                c.stroke();
+            }
+            c.setLineDash([]); c.globalAlpha = 1; c.fillStyle = trace.color;
+            c.fillText(trace.name, legend, 12);
+            legend += c.measureText(trace.name).width + 10;
+        }
+    }
+
+    // ---- the vehicle's geometry, shared by both views (body frame, in units of l; world z down, notes 1.4) ----
+
+    const DISC_RADIUS = 0.42, DISC_HEIGHT = -1 / 12;  // above the arm: body z points down
+
+    /** The airframe as both views draw it: per rotor its centre (the model's AIRFRAME.positions),
+     * spin, tag, and where the tag sits. */
+    function airframeDrawing() {
+        const frame = model.AIRFRAME;
+        return frame.positions.map((position, i) => ({
+            number: i + 1, tag: rotorTag(i), label: frame.labels[i], spin: frame.spins[i], position: position.slice(),
+            tagAt: beside(position),
+        }));
+    }
+
+    /** Where a rotor's tag goes: just outside its disc and turned 15° round the vehicle off its arm,
+     * so that the arm and the body axes along it stay in sight (and, on six arms, nearer its own rotor). */
+    function beside([a, b]) {
+        const turn = Math.atan2(b, a) + Math.PI / 12, reach = Math.hypot(a, b) + DISC_RADIUS + 0.2;
+        return [reach * Math.cos(turn), reach * Math.sin(turn), 2 * DISC_HEIGHT];
+    }
+
+    /** A curved arrow over a rotor's disc, relative to its centre: three quarters of a circle the way it
+     * turns, then the head. An angle growing from body x towards body y (right) is clockwise seen from
+     * above (from −z), so spin +1 runs that way. */
+    function spinArrow(spin) {
+        const radius = 0.27, z = DISC_HEIGHT - 0.03, start = Math.PI / 4, sweep = 1.5 * Math.PI, points = 24;
+        const arc = Array.from({ length: points + 1 }, (_, k) => {
+            const angle = start + spin * sweep * k / points;
+            return [radius * Math.cos(angle), radius * Math.sin(angle), z];
         });
+        const end = start + spin * sweep;
+        const along = [-spin * Math.sin(end), spin * Math.cos(end)], out = [Math.cos(end), Math.sin(end)];
+        const [ex, ey] = arc[points];
+        const barb = (side) => [ex - 0.1 * along[0] + side * 0.07 * out[0], ey - 0.1 * along[1] + side * 0.07 * out[1], z];
+        return [arc, [barb(1), [ex, ey, z], barb(-1)]];
     }
 
-    // ---- the vehicle's geometry, shared by both views (world frame: z down, notes 1.4) ----
-
-    /** R01 = Rz(θ1) Ry(θ2) Rx(θ3): body vectors to the world. */
-    function rotation(theta1, theta2, theta3) {
-        const [c1, s1, c2, s2, c3, s3] = [Math.cos(theta1), Math.sin(theta1), Math.cos(theta2), Math.sin(theta2), Math.cos(theta3), Math.sin(theta3)];
-        return [[c1 * c2, c1 * s2 * s3 - s1 * c3, c1 * s2 * c3 + s1 * s3],
-                [s1 * c2, s1 * s2 * s3 + c1 * c3, s1 * s2 * c3 - c1 * s3],
-                [-s2, c2 * s3, c2 * c3]];
-    }
-    // The plus layout: rotor 1 at +x, 2 at +y, 3 at −x, 4 at −y (body frame).
-    const ROTORS = [[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]];
-
-    /** Each rotor's thrust as an arrow length in arm lengths: the hover thrust m g / 4 is one. */
+    /** Each rotor's thrust as an arrow length in arm lengths: the hover thrust m g / n is one. */
     function thrustLengths() {
-        const [m, g, , kf] = sim.p;
-        return sim.squares.map((square) => kf * square / (m * g / 4 || 1));
+        const [m, g, , kf] = sim.p, hover = m * g / rotorCount();
+        return sim.squares.map((square) => kf * square / (hover || 1));
     }
 
     // ---- the 3D view (three.js, WebGL) ----
@@ -377,36 +584,53 @@
         scene.add(world);
         const camera = new THREE.PerspectiveCamera(45, 1, 0.001, 1000);
         const controls = new THREE.OrbitControls(camera, renderer.domElement);
-        let l = null, vehicle = null, shadow = null, grid = null, arrows = [], trails = [];
+        // What the scene was built for (the model, the arm length) and its parts.
+        let builtFor = null, l = null, vehicle = null, shadow = null, grid = null, trails = [];
+        const color = (css) => new THREE.Color(css);
+
+        /** A rotor's arm from the centre to its hub, along the body vector `to` (units of l). */
+        function arm(to, material) {
+            const length = Math.hypot(...to);
+            const mesh = new THREE.Mesh(new THREE.CylinderGeometry(l / 22, l / 22, length * l, 12), material);
+            mesh.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), new THREE.Vector3(...to).divideScalar(length));
+            mesh.position.set(...to.map((v) => v * l / 2));
+            mesh.userData.arm = true;
+            return mesh;
+        }
 
         function body(ghostly) {
             const group = new THREE.Group();
             group.matrixAutoUpdate = false;
-            const material = (color) => new THREE.MeshLambertMaterial({ color, transparent: ghostly, opacity: ghostly ? 0.35 : 1 });
-            const arm = new THREE.CylinderGeometry(l / 22, l / 22, 2 * l, 12);
-            for (const turn of [[0, 0, Math.PI / 2], [0, 0, 0]]) {
-                const mesh = new THREE.Mesh(arm, material(ghostly ? 0x9aa3ad : 0x39424e));
-                mesh.rotation.set(...turn);
-                group.add(mesh);
-            }
-            group.add(new THREE.Mesh(new THREE.SphereGeometry(l / 6, 16, 12), material(ghostly ? 0x9aa3ad : 0x39424e)));
-            ROTORS.forEach(([a, b], i) => {
-                const disc = new THREE.Mesh(new THREE.CylinderGeometry(0.42 * l, 0.42 * l, l / 40, 32),
-                    material(ghostly ? 0xb8c0cc : i % 2 === 0 ? 0xe69138 : 0x3d85c6));
+            const material = (css) => new THREE.MeshLambertMaterial({ color: color(css), transparent: ghostly, opacity: ghostly ? 0.35 : 1 });
+            const frame = material(ghostly ? "#9aa3ad" : "#39424e");
+            group.add(new THREE.Mesh(new THREE.SphereGeometry(l / 6, 16, 12), frame));
+            const rotors = airframeDrawing();
+            for (const rotor of rotors) group.add(arm(rotor.position, frame));
+            group.userData.thrusts = [];
+            for (const rotor of rotors) {
+                // The hub: the rotor's place, what its disc, spin arrow and thrust arrow sit on.
+                const hub = new THREE.Group();
+                hub.position.set(...rotor.position.map((v) => v * l));
+                hub.userData = { rotor: rotor.number, tag: rotor.tag, label: rotor.label, spin: rotor.spin };
+                const disc = new THREE.Mesh(new THREE.CylinderGeometry(DISC_RADIUS * l, DISC_RADIUS * l, l / 40, 32),
+                    material(ghostly ? "#b8c0cc" : SPIN_COLORS[rotor.spin]));
                 disc.rotation.x = Math.PI / 2;  // the cylinder's axis along body z
-                disc.position.set(a * l, b * l, -l / 12);
-                group.add(disc);
-                // The number beside its rotor, off the arm, so that the body axes stay in sight.
-                if (!ghostly) group.add(label(String(i + 1), (a - 0.5 * b) * 1.45 * l, (b + 0.5 * a) * 1.45 * l, -l / 6));
-            });
+                disc.position.z = DISC_HEIGHT * l;
+                hub.add(disc);
+                group.add(hub);
+                if (ghostly) continue;
+                for (const points of spinArrow(rotor.spin)) {
+                    const geometry = new THREE.BufferGeometry().setFromPoints(points.map((point) => new THREE.Vector3(...point).multiplyScalar(l)));
+                    hub.add(new THREE.Line(geometry, new THREE.LineBasicMaterial({ color: color(SPIN_ARROW_COLORS[rotor.spin]) })));
+                }
+                const thrust = new THREE.ArrowHelper(new THREE.Vector3(0, 0, -1), new THREE.Vector3(0, 0, DISC_HEIGHT * l), l, 0x7b3fb0, 0.2 * l, 0.1 * l);
+                hub.add(thrust);
+                group.userData.thrusts.push(thrust);
+                group.add(label(rotor.tag, ...rotor.tagAt.map((v) => v * l)));
+            }
             if (!ghostly) {
-                [[1, 0, 0, 0xd62728], [0, 1, 0, 0x2ca02c], [0, 0, 1, 0x1f77b4]].forEach(([a, b, c, color]) => {
-                    group.add(new THREE.ArrowHelper(new THREE.Vector3(a, b, c), new THREE.Vector3(0, 0, 0), 2 * l, color, 0.3 * l, 0.15 * l));
-                });
-                arrows = ROTORS.map(([a, b]) => {
-                    const arrow = new THREE.ArrowHelper(new THREE.Vector3(0, 0, -1), new THREE.Vector3(a * l, b * l, -l / 12), l, 0x7b3fb0, 0.2 * l, 0.1 * l);
-                    group.add(arrow);
-                    return arrow;
+                [[1, 0, 0, 0xd62728], [0, 1, 0, 0x2ca02c], [0, 0, 1, 0x1f77b4]].forEach(([a, b, c, axis]) => {
+                    group.add(new THREE.ArrowHelper(new THREE.Vector3(a, b, c), new THREE.Vector3(0, 0, 0), 2 * l, axis, 0.3 * l, 0.15 * l));
                 });
             }
             return group;
@@ -416,8 +640,9 @@
             const canvas = document.createElement("canvas");
             canvas.width = canvas.height = 64;
             const c = canvas.getContext("2d");
-            c.fillStyle = "#ffffff"; c.beginPath(); c.arc(32, 32, 28, 0, 2 * Math.PI); c.fill();
-            c.fillStyle = "#1d232b"; c.font = "bold 40px system-ui, sans-serif"; c.textAlign = "center"; c.textBaseline = "middle";
+            c.fillStyle = "#ffffff"; c.beginPath(); c.arc(32, 32, 30, 0, 2 * Math.PI); c.fill();
+            c.fillStyle = "#1d232b"; c.font = `bold ${text.length > 1 ? 28 : 40}px system-ui, sans-serif`;
+            c.textAlign = "center"; c.textBaseline = "middle";
             c.fillText(text, 32, 34);
             const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(canvas), depthTest: false }));
             sprite.scale.set(0.45 * l, 0.45 * l, 1);
@@ -425,11 +650,11 @@
             return sprite;
         }
 
-        function trail(color, dashed) {
+        function trail(css, dashed) {
             const geometry = new THREE.BufferGeometry();
             geometry.setAttribute("position", new THREE.Float32BufferAttribute(new Float32Array(3 * HISTORY), 3));
-            const line = new THREE.Line(geometry, dashed ? new THREE.LineDashedMaterial({ color, dashSize: l / 2, gapSize: l / 3 })
-                : new THREE.LineBasicMaterial({ color }));
+            const line = new THREE.Line(geometry, dashed ? new THREE.LineDashedMaterial({ color: color(css), dashSize: l / 2, gapSize: l / 3 })
+                : new THREE.LineBasicMaterial({ color: color(css) }));
             line.frustumCulled = false;
             world.add(line);
             return line;
@@ -449,14 +674,14 @@
             return new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ color: 0xc3c9d2 }));
         }
 
-        /** (Re)build the vehicle at the scale of the current arm length. */
+        /** (Re)build the vehicle: the airframe's rotors at the scale of the current arm length. */
         function build() {
             for (const object of [vehicle, shadow, ...trails]) if (object) world.remove(object);
             if (grid) scene.remove(grid);
             l = sim.p[2];
-            vehicle = body(false); shadow = body(true);
+            shadow = body(true); vehicle = body(false);
             world.add(shadow); world.add(vehicle);
-            trails = [trail(0x39424e, false), trail(0x9aa3ad, true)];
+            trails = [trail("#39424e", false), trail("#9aa3ad", true)];
             grid = ground();
             scene.add(grid);
             camera.near = l / 50; camera.far = 4000 * l; camera.updateProjectionMatrix();
@@ -464,16 +689,18 @@
             controls.target.set(x[0], -x[2], x[1]);
             camera.position.set(x[0] - 8 * l, -x[2] + 5 * l, x[1] + 6 * l);
             controls.update();
+            builtFor = model;
         }
 
+        /** The body frame at x: R01 from the model's own `rotation`, the position q. */
         function place(group, x) {
-            const R = rotation(x[6], x[7], x[8]);
+            const R = model.rotation(x);
             group.matrix.set(R[0][0], R[0][1], R[0][2], x[0], R[1][0], R[1][1], R[1][2], x[1], R[2][0], R[2][1], R[2][2], x[2], 0, 0, 0, 1);
             group.matrixWorldNeedsUpdate = true;
         }
 
         function draw() {
-            if (l !== sim.p[2]) build();
+            if (builtFor !== model || l !== sim.p[2]) build();
             const width = container.clientWidth, height = container.clientHeight;
             renderer.setSize(width, height, false);
             renderer.domElement.style.width = "100%"; renderer.domElement.style.height = "100%";
@@ -481,10 +708,11 @@
             const x = sim.x, g = ghost();
             place(vehicle, x); place(shadow, g);
             thrustLengths().forEach((length, i) => {
-                arrows[i].visible = length !== 0 && Number.isFinite(length);
-                arrows[i].setDirection(new THREE.Vector3(0, 0, length >= 0 ? -1 : 1));
-                arrows[i].setColor(length >= 0 ? 0x7b3fb0 : 0xb3261e);
-                arrows[i].setLength(Math.max(Math.abs(length) * l, 1e-9), Math.min(0.2 * l, Math.abs(length) * l * 0.5), 0.1 * l);
+                const arrow = vehicle.userData.thrusts[i];
+                arrow.visible = length !== 0 && Number.isFinite(length);
+                arrow.setDirection(new THREE.Vector3(0, 0, length >= 0 ? -1 : 1));
+                arrow.setColor(length >= 0 ? 0x7b3fb0 : 0xb3261e);
+                arrow.setLength(Math.max(Math.abs(length) * l, 1e-9), Math.min(0.2 * l, Math.abs(length) * l * 0.5), 0.1 * l);
             });
             [["x", trails[0]], ["ghost", trails[1]]].forEach(([key, line]) => {
                 const positions = line.geometry.attributes.position;
@@ -504,8 +732,19 @@
             renderer.render(scene, camera);
         }
 
+        /** The rotors as the scene holds them: each hub's place in the body frame ÷ l, and what it shows. */
+        function drawn() {
+            const parts = vehicle.children;
+            return {
+                arms: parts.filter((part) => part.userData.arm).length,
+                rotors: parts.filter((part) => part.userData.rotor !== undefined).map((hub) => ({
+                    ...hub.userData, position: hub.position.toArray().map((v) => v / l),
+                })),
+            };
+        }
+
         controls.addEventListener("change", () => renderer.render(scene, camera));
-        return { kind: "webgl", draw, canvas: renderer.domElement };
+        return { kind: "webgl", draw, drawn, canvas: renderer.domElement };
     }
 
     // ---- the 2D view, where there is no WebGL: an oblique projection on a canvas ----
@@ -518,6 +757,8 @@
         const right = cross([0, 0, -1], toCamera).map((v) => v / Math.cos(elevation));
         const up = cross(toCamera, right);
         const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        // The rotors as last drawn (body frame, units of l), and how many arms.
+        let last = { arms: 0, rotors: [] };
 
         function draw() {
             const ratio = window.devicePixelRatio || 1, w = canvas.clientWidth, h = canvas.clientHeight;
@@ -544,27 +785,34 @@
             }
             line(sim.history.map((entry) => entry.ghost.slice(0, 3)), "#9aa3ad", 1, [4, 3]);
             line(sim.history.map((entry) => entry.x.slice(0, 3)), "#39424e", 1);
+            const rotors = airframeDrawing(), thrusts = thrustLengths();
             for (const [state, ghostly] of [[g, true], [x, false]]) {
-                const R = rotation(state[6], state[7], state[8]);
+                // Body points (units of l) to the world: R01 from the model's own `rotation`.
+                const R = model.rotation(state);
                 const at = (b) => [0, 1, 2].map((i) => state[i] + l * (R[i][0] * b[0] + R[i][1] * b[1] + R[i][2] * b[2]));
-                line([at([1, 0, 0]), at([-1, 0, 0])], ghostly ? "#b8c0cc" : "#39424e", 3);
-                line([at([0, 1, 0]), at([0, -1, 0])], ghostly ? "#b8c0cc" : "#39424e", 3);
-                ROTORS.forEach(([a, b], i) => {
-                    const ring = Array.from({ length: 25 }, (_, n) => at([a + 0.42 * Math.cos(n * Math.PI / 12), b + 0.42 * Math.sin(n * Math.PI / 12), -1 / 12]));
-                    line(ring, ghostly ? "#b8c0cc" : i % 2 === 0 ? "#e69138" : "#3d85c6", 2);
+                for (const rotor of rotors) line([at([0, 0, 0]), at(rotor.position)], ghostly ? "#b8c0cc" : "#39424e", 3);
+                rotors.forEach((rotor, i) => {
+                    const around = (d) => at(rotor.position.map((v, k) => v + d[k]));
+                    const ring = Array.from({ length: 25 }, (_, n) => around([DISC_RADIUS * Math.cos(n * Math.PI / 12), DISC_RADIUS * Math.sin(n * Math.PI / 12), DISC_HEIGHT]));
+                    line(ring, ghostly ? "#b8c0cc" : SPIN_COLORS[rotor.spin], 2);
                     if (ghostly) return;
-                    const length = thrustLengths()[i];
-                    if (length !== 0 && Number.isFinite(length)) line([at([a, b, -1 / 12]), at([a, b, -1 / 12 - length])], length > 0 ? "#7b3fb0" : "#b3261e", 2);
-                    const [sx, sy] = screen(at([(a - 0.5 * b) * 1.45, (b + 0.5 * a) * 1.45, -1 / 6]));
+                    for (const points of spinArrow(rotor.spin)) line(points.map(around), SPIN_ARROW_COLORS[rotor.spin], 1.5);
+                    const length = thrusts[i];
+                    if (length !== 0 && Number.isFinite(length)) line([around([0, 0, DISC_HEIGHT]), around([0, 0, DISC_HEIGHT - length])], length > 0 ? "#7b3fb0" : "#b3261e", 2);
+                    const [sx, sy] = screen(at(rotor.tagAt));
                     c.fillStyle = "#1d232b"; c.font = "bold 14px system-ui, sans-serif"; c.textAlign = "center"; c.textBaseline = "middle";
-                    c.fillText(String(i + 1), sx, sy);
+                    c.fillText(rotor.tag, sx, sy);
                 });
                 if (!ghostly) {
                     [[1, 0, 0], [0, 1, 0], [0, 0, 1]].forEach((axis, i) => line([at([0, 0, 0]), at(axis.map((v) => 2 * v))], COLORS[i], 2));
                 }
             }
+            last = {
+                arms: rotors.length,
+                rotors: rotors.map(({ number, tag, label, spin, position }) => ({ rotor: number, tag, label, spin, position })),
+            };
         }
-        return { kind: "2d", draw, canvas };
+        return { kind: "2d", draw, drawn: () => last, canvas };
     }
 
     function makeView() {
@@ -596,17 +844,28 @@
         view.draw();
     }
 
+    /** What the view drew, drawn now: the airframe, the number of arms, and per rotor its number, tag,
+     * label, spin and centre in the body frame ÷ l, read back from the view (the scene's objects in 3D). */
+    function drawing() {
+        redraw();
+        return { view: view.kind, airframe: sim.airframe, ...view.drawn() };
+    }
+
+    function startAirframe() {
+        return config.models.includes(DEFAULT_AIRFRAME) ? DEFAULT_AIRFRAME : config.models[0];
+    }
+
+    setAirframe(startAirframe());
     buildControls();
     buildPlots();
-    reset();
-    setRotorSpeeds(hoverSigma());
     view = makeView();
     changed();
     redraw();
     window.addEventListener("resize", () => changed());
 
     window.explorer = {
-        setRotorSpeeds, setInputs, setParams, reset, step, state, play, pause,
+        setAirframe, setRotorSpeeds, setInputs, setParams, reset, step, state, play, pause, drawing,
+        airframes: () => config.models.slice(),
         params: () => sim.p.slice(),
         dt: (value) => (value === undefined ? sim.dt : setDt(value).dt),
         redraw: () => { redraw(); return state(); },
