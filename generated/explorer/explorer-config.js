@@ -16,7 +16,13 @@ globalThis.explorerConfig = {
             p: [0.027, 9.80665, 0.046, 2.8799e-08, 7.2385e-10, 1.395e-05, 1.436e-05, 2.173e-05],
             sigma: [0.0, 2618.0],
             airframe: "x",
-            source: "Luis & Le Ny, arXiv:1608.05786 (m, J, k_f, k_m); Bitcraze crazyflie-firmware (l); plus layout",
+            source: "Luis & Le Ny, arXiv:1608.05786 (m, J, k_f, k_m); Bitcraze crazyflie-firmware (l, the X frame)",
+        },
+        "firefly": {
+            p: [1.5, 9.80665, 0.215, 8.54858e-06, 1.3677728e-07, 0.0347563, 0.0458929, 0.0977],
+            sigma: [0.0, 838.0],
+            airframe: "hexa",
+            source: "RotorS rotors_simulator, rotors_description/urdf/firefly.xacro (AscTec Firefly)",
         },
         "hummingbird": {
             p: [0.68, 9.80665, 0.17, 8.54858e-06, 1.3677728e-07, 0.007, 0.007, 0.012],
