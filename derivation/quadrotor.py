@@ -234,7 +234,7 @@ def derive(airframe: Airframe | None = None) -> Model:
     rotor_speeds_group = tuple(Variable(s, "rad/s", f"speed of rotor {i}" + (f" ({r.label})" if r.label else ""))
                                for i, (s, r) in enumerate(zip(sigma, airframe.rotors), 1))
     groups = {"x": STATES, "u": INPUTS, "p": PARAMS, "sigma": rotor_speeds_group}
-    steps = Steps(groups)
+    steps = Steps(groups, airframe)
     record = steps.record
     with steps("rotor_forces", "1.2"):
         force_sigma, torque_sigma = rotor_forces(airframe)

@@ -57,10 +57,15 @@ def test_generate_prints_a_line_per_step_with_its_time(tmp_path, capsys):
     assert main(["generate", "--out", str(tmp_path / "g")]) == 0
     lines = capsys.readouterr().out.splitlines()
     steps = [line for line in lines if line.endswith(" s")]
-    # the code is generated while another process parses the notes; the report shows the verdicts
-    assert [line.split()[0] for line in steps] == ["derive", "common-subexpression", *["generate"] * len(CODE_TARGETS),
-                                                   "read", "check", "render", "write"]
-    assert lines[len(steps)].startswith(f"{tmp_path / 'g'}/: ")
+    labels = [line.rsplit(None, 2)[0] for line in steps]  # "<label> <seconds> s"
+    # Every airframe's model, the notes' own first: its code is generated while another process
+    # parses the notes; the check, then the report, which shows the verdicts.
+    per_model = ["derive", "common-subexpressions", *(f"generate {t}" for t in CODE_TARGETS), None, "check",
+                 "render the report"]
+    expected = [*(f"{model}: {what}" if what else "read the notes (derivation.notes)"
+                  for model in ("plus", "hexa", "x") for what in per_model), "write"]
+    assert len(labels) == len(expected) and all(label.startswith(e) for label, e in zip(labels, expected)), labels
+    assert lines[len(steps)].startswith(f"{tmp_path / 'g'}/: ") and lines[-1] == "models: plus, hexa, x"
 
 
 def stopped_generation(tmp_path, operation, stop_at):

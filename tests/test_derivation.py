@@ -44,8 +44,9 @@ def test_mixer_inverse_is_exact(model):
 def test_torque_follows_the_lever_arm(model):
     # Rotor 1 sits on +x: speeding it up alone pitches the nose up (+τy), nothing about x.
     tau_x, tau_y = result(model, "tau_x"), result(model, "tau_y")
-    assert sp.diff(tau_y, q.sigma[0]) == 2 * q.k_f * q.l * q.sigma[0]
-    assert sp.diff(tau_x, q.sigma[0]) == 0
+    sigma1 = model.symbols("sigma")[0]
+    assert sp.diff(tau_y, sigma1) == 2 * q.k_f * q.l * sigma1
+    assert sp.diff(tau_x, sigma1) == 0
 
 
 def test_rotation_is_proper_and_yaw_turns_body_x(model):

@@ -143,7 +143,9 @@ def test_the_rotor_layout_follows_from_the_torques_of_1_2(model, table):
     """τx = −Σ yᵢ k_f σᵢ² and τy = Σ xᵢ k_f σᵢ² (thrust along −z at (xᵢ, yᵢ, 0)): each rotor's
     position read off the notes' formulas is the derivation's; τz's signs are the spins."""
     tau_x, tau_y, tau_z = (parse(notes.right_side(text), table, "1.2") for text in (notes.TAU_X, notes.TAU_Y, notes.TAU_Z))
-    for i, (position, spin, s) in enumerate(zip(q.ROTOR_POSITIONS, q.ROTOR_SPIN, q.sigma)):
+    rotors = model.airframe.rotors
+    for i, (rotor, s) in enumerate(zip(rotors, model.symbols("sigma"))):
+        position, spin = q.rotor_position(rotor), rotor.spin
         coefficient = lambda expr: sp.expand(expr).coeff(s**2)  # noqa: E731
         read = sp.Matrix([coefficient(tau_y) / q.k_f, -coefficient(tau_x) / q.k_f, 0])
         assert read == position, f"rotor {i + 1}"

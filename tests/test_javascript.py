@@ -87,11 +87,11 @@ def test_every_function_agrees_with_the_extension():
 
 def test_rollout_is_the_extensions_rollout_and_step_by_step():
     model = quadgen.load()
-    p = quadgen.Params.preset("crazyflie").array
+    p = quadgen.Params.preset("crazyflie").array  # an array: it carries no airframe
     sigma = np.array([1600.0, 1500.0, 1450.0, 1530.0])
     U = np.tile(model.inputs_from_rotor_speeds(sigma, p), (300, 1))
     x0 = np.r_[0.1, -0.2, -1.0, 0, 0, 0, 0.3, 0.05, -0.02, 0, 0, 0]
-    states, = node([["rollout", x0.tolist(), U.tolist(), 0.005, p.array.tolist()]])
+    states, = node([["rollout", x0.tolist(), U.tolist(), 0.005, p.tolist()]])
     expected = model.rollout(x0, U, 0.005, p)
     assert np.max(np.abs(np.array(states) - expected)) <= 1e-12 * (1 + np.abs(expected).max())
 

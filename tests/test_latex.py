@@ -17,10 +17,11 @@ def table(model):
     return notes.symbols(model)
 
 
-def test_subscript_before_parenthesis_is_a_product_not_a_call(table):
+def test_subscript_before_parenthesis_is_a_product_not_a_call(table, model):
     expr = parse(r"w_2w_3(J_3 - J_2)", table, "test")
     assert expr == q.w2 * q.w3 * (q.J3 - q.J2)
-    assert parse(r"k_m((\sigma_2)^2 - (\sigma_1)^2)", table, "test") == q.k_m * (q.sigma[1] ** 2 - q.sigma[0] ** 2)
+    sigma = model.symbols("sigma")
+    assert parse(r"k_m((\sigma_2)^2 - (\sigma_1)^2)", table, "test") == q.k_m * (sigma[1] ** 2 - sigma[0] ** 2)
 
 
 def test_overline_reads_as_a_nominal_name():

@@ -15,8 +15,10 @@ from quadgen.params import NAMES
 
 
 def test_presets_are_the_cited_airframes():
-    cf, hb = Params.preset("crazyflie"), Params.preset("hummingbird")
-    assert Params.presets() == ("crazyflie", "hummingbird")
+    cf, hb, ff = Params.preset("crazyflie"), Params.preset("hummingbird"), Params.preset("firefly")
+    assert Params.presets() == ("crazyflie", "firefly", "hummingbird")
+    # Each on its own airframe: the Crazyflie 2.x is an X, the Hummingbird a plus, the Firefly six rotors.
+    assert (cf.airframe, hb.airframe, ff.airframe) == ("x", "plus", "hexa")
     # Luis & Le Ny's per-rpm² coefficients, converted to per (rad/s)²: rpm = 2π/60 rad/s.
     assert math.isclose(cf.k_f, 3.1582e-10 / (2 * math.pi / 60) ** 2, rel_tol=1e-4)
     assert math.isclose(cf.k_m, 7.9379e-12 / (2 * math.pi / 60) ** 2, rel_tol=1e-4)
@@ -25,12 +27,15 @@ def test_presets_are_the_cited_airframes():
     assert math.isclose(hb.k_m, 0.016 * 8.54858e-06, rel_tol=1e-12)
     assert (hb.m, hb.l, hb.J3, hb.sigma_max) == (0.68, 0.17, 0.012, 838.0)
     assert "1608.05786" in cf.source and "RotorS" in hb.source
+    # RotorS firefly.xacro: mass, arm, inertia, motor and moment constants, the rotors' top speed.
+    assert (ff.m, ff.l, ff.J1, ff.J2, ff.J3, ff.k_f, ff.sigma_max) == (1.5, 0.215, 0.0347563, 0.0458929, 0.0977, 8.54858e-06, 838.0)
+    assert math.isclose(ff.k_m, 0.016 * 8.54858e-06, rel_tol=1e-12) and "firefly.xacro" in ff.source
 
 
 def test_presets_can_hover_within_their_rotor_range():
     for name in Params.presets():
         p = Params.preset(name)
-        hover_speed = math.sqrt(p.m * p.g / (4 * p.k_f))
+        hover_speed = math.sqrt(p.m * p.g / (quadgen.load("numpy", airframe=p.airframe).rotor_count * p.k_f))
         assert p.sigma_min < hover_speed < 0.8 * p.sigma_max, name
 
 
@@ -98,7 +103,7 @@ def test_malformed_files_get_one_line_errors_naming_file_and_key(tmp_path, chang
 
 
 def test_unknown_preset_lists_the_known_ones():
-    with pytest.raises(ParamsError, match="no preset 'cf3'; presets: crazyflie, hummingbird"):
+    with pytest.raises(ParamsError, match="no preset 'cf3'; presets: crazyflie, firefly, hummingbird"):
         Params.preset("cf3")
 
 
@@ -126,7 +131,7 @@ def test_every_copy_is_as_read_only_as_the_original(how):
             params.m = 0.5
         np.testing.assert_array_equal(params.array, [getattr(params, name) for name in NAMES])
     # The model reads the array, the user the fields: they say the same, independently computed.
-    assert quadgen.load("numpy").hover_input(q)[3] == q.m * q.g == 0.027 * 9.80665
+    assert quadgen.load("numpy", airframe=q.airframe).hover_input(q)[3] == q.m * q.g == 0.027 * 9.80665
 
 
 def test_a_pickle_goes_through_validation():
@@ -147,7 +152,8 @@ def test_numpy_copies_are_new_writeable_arrays_and_views_are_not():
     assert np.asarray(p, dtype=np.float32).dtype == np.float32
 
 
-@pytest.mark.parametrize("field, value", [("name", 123), ("name", None), ("source", b"paper"), ("source", ["a"])])
+@pytest.mark.parametrize("field, value", [("name", 123), ("name", None), ("source", b"paper"), ("source", ["a"]),
+                                          ("airframe", 4)])
 def test_name_and_source_must_be_strings(field, value):
     values = dict(m=1.0, l=0.2, k_f=1e-6, k_m=1e-8, J1=0.1, J2=0.2, J3=0.3)
     with pytest.raises(TypeError, match=f"^Params: {field} must be a str, got {type(value).__name__} "):

@@ -13,6 +13,7 @@ check succeed, and a write, stopped anywhere, leaves the old tree or the new one
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import inspect
 import os
@@ -74,11 +75,11 @@ def _import(module: str, option: str):
                            f"(the folder with derivation/), or pass {option} MODULE") from None
 
 
-def load_models(spec: str, airframe_files: list[str] | None = None) -> list:
-    """Call the `module:function` that builds a Model: once per airframe when it takes one (the
-    built-in airframes, or the airframe files given), else once."""
+def model_builders(spec: str, airframe_files: list[str] | None = None) -> list:
+    """The calls of the `module:function` that builds a Model, each to make when its turn comes:
+    one per airframe when it takes one (the built-in airframes, the notes' own first, or the
+    airframe files given), else one."""
     from quadgen import airframe as airframes
-    from quadgen.model import Model
 
     module, _, function = spec.partition(":")
     if not module or not function:
@@ -89,27 +90,21 @@ def load_models(spec: str, airframe_files: list[str] | None = None) -> list:
     if not inspect.signature(build).parameters:
         if airframe_files:
             raise CommandError(f"--airframe: {spec} takes no airframe (it builds one model)")
-        built = [build()]
-    else:
-        try:
-            chosen = [airframes.from_toml(path) for path in airframe_files] if airframe_files else \
-                [airframes.builtin(name) for name in sorted(airframes.names(), key=lambda n: (n != airframes.NOTES_LAYOUT, n))]
-        except airframes.AirframeError as error:
-            raise CommandError(str(error)) from None
-        if airframe_files:
-            taken = [a.name for a in chosen if a.name in airframes.names()]
-            if taken:
-                raise CommandError(f"--airframe: the name {taken[0]!r} is a built-in airframe's; "
-                                   "give your airframe another name")
-        names = [a.name for a in chosen]
-        twice = sorted({n for n in names if names.count(n) > 1})
-        if twice:
-            raise CommandError(f"--airframe: two airframes named {twice[0]!r}")
-        built = [build(a) for a in chosen]
-    for model in built:
-        if not isinstance(model, Model):
-            raise CommandError(f"{spec} returned {type(model).__name__}, not a quadgen.Model")
-    return built
+        return [build]
+    try:
+        chosen = [airframes.from_toml(path) for path in airframe_files] if airframe_files else [
+            airframes.builtin(name) for name in sorted(airframes.names(), key=lambda n: (n != airframes.NOTES_LAYOUT, n))]
+    except airframes.AirframeError as error:
+        raise CommandError(str(error)) from None
+    if airframe_files:
+        taken = [a.name for a in chosen if a.name in airframes.names()]
+        if taken:
+            raise CommandError(f"--airframe: the name {taken[0]!r} is a built-in airframe's; give your airframe another name")
+    names = [a.name for a in chosen]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise CommandError(f"--airframe: two airframes named {twice[0]!r}")
+    return [functools.partial(build, a) for a in chosen]
 
 
 def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_spec: str | None = DEFAULT_IDENTITIES,
@@ -126,7 +121,7 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
     from quadgen.check import require_partial
     from quadgen.codegen import explorer
     from quadgen.latex import read_ahead
-    from quadgen.model import DerivationFailed
+    from quadgen.model import DerivationFailed, Model
 
     notes = _import(notes_spec, "--notes")
     identities = _import(identities_spec, "--identities") if identities_spec else None
@@ -140,14 +135,19 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
             except ValueError as error:  # LaTeX that does not parse, or a model the notes do not describe
                 raise CommandError(f"cannot compare {model_spec} with {notes_spec}: {error}", 1) from None
 
-    try:
-        with step(f"derive ({model_spec})"):
-            models = load_models(model_spec, airframe_files)
-    except DerivationFailed as failure:
-        require_partial(failure, notes_claims(failure))
     files: dict[str, str] = {}
-    for model in models:
+    models = []
+    for build in model_builders(model_spec, airframe_files):
+        airframe = getattr(build, "args", (None,))[0]
+        try:
+            with step(f"{airframe.name}: derive" if airframe else f"derive ({model_spec})"):
+                model = build()
+        except DerivationFailed as failure:
+            require_partial(failure, notes_claims(failure))
+        if not isinstance(model, Model):
+            raise CommandError(f"{model_spec} returned {type(model).__name__}, not a quadgen.Model")
         files.update(_model_files(model, targets, notes_claims, identities, notes))
+        models.append(model)
     names = [model.name for model in models]
     if "explorer" in targets:
         files.update(explorer.shared_files(sorted({*names, *tree_models}), models[0].names("p"), models[0].source))
@@ -251,8 +251,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
             changed = write_tree(out, files, replaced=targets, say=_say, models=names)
     except TreeError as error:
         raise _refused(error) from None
-    print(f"{args.out}/: {len(changed)} of {len(files)} files changed, models {', '.join(names)}"
-          + "".join(f"\n  {p}" for p in changed))
+    print(f"{args.out}/: {len(changed)} of {len(files)} files changed" + "".join(f"\n  {p}" for p in changed))
+    print(f"models: {', '.join(names)}")
     return 0
 
 

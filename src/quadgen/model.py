@@ -65,8 +65,8 @@ class DerivationFailed(Exception):
     """A step of a derivation could not be carried out. Carries what the steps before it derived
     (`groups`, `results`), so that the check can still compare those with the published ones."""
 
-    def __init__(self, step: str, section: str, cause: Exception, groups, results: Mapping[str, Result]):
-        self.step, self.section, self.cause = step, section, cause
+    def __init__(self, step: str, section: str, cause: Exception, groups, results: Mapping[str, Result], airframe=None):
+        self.step, self.section, self.cause, self.airframe = step, section, cause, airframe
         self.groups, self.results = MappingProxyType(dict(groups)), MappingProxyType(dict(results))
         super().__init__(f"{section}, step {step}: {type(cause).__name__}: {cause}")
 
@@ -79,11 +79,12 @@ class Steps:
             W, W_inv = mixer(force, torque)
             steps.record("W", W, "the mixer W")
 
-    A step that raises becomes a `DerivationFailed` naming it, with every result recorded before.
+    A step that raises becomes a `DerivationFailed` naming it, with every result recorded before
+    (and the airframe being derived, if any: the check then knows which of the notes' claims apply).
     """
 
-    def __init__(self, groups: Mapping[str, tuple[Variable, ...]]):
-        self.groups = groups
+    def __init__(self, groups: Mapping[str, tuple[Variable, ...]], airframe=None):
+        self.groups, self.airframe = groups, airframe
         self.results: dict[str, Result] = {}
         self._section = ""
 
@@ -95,7 +96,7 @@ class Steps:
         except DerivationFailed:
             raise
         except Exception as error:  # any failure of a step is reported as that step's
-            raise DerivationFailed(step, section, error, self.groups, self.results) from error
+            raise DerivationFailed(step, section, error, self.groups, self.results, self.airframe) from error
 
     def record(self, key: str, expr: sp.Basic, title: str) -> None:
         if key in self.results:
