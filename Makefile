@@ -17,7 +17,7 @@ generate: $(STAMP)
 	$(BIN)/quadgen generate
 	$(BIN)/quadgen build
 
-# The extension quadgen._ext, compiled in place from generated/ (skipped when up to date).
+# The extensions quadgen._ext_<model>, compiled in place from generated/ (each skipped when up to date).
 extension: $(STAMP)
 	$(BIN)/quadgen build
 
@@ -27,23 +27,26 @@ check: $(STAMP)
 test: $(STAMP) extension
 	$(BIN)/python -m pytest
 
-# The extension built with AddressSanitizer into build/asan (a copy of the package beside it) from
-# setup.py's list of sources, and the fuzz test and the runtime, fork, out-overlap and Ctrl-C tests
-# run against it with libasan preloaded. QUADGEN_FUZZ_EXAMPLES sets the fuzz test's size.
+# The extensions (one per model) built with AddressSanitizer into build/asan (a copy of the
+# package beside them) from setup.py's lists of sources, and the fuzz test and the runtime, fork,
+# out-overlap and Ctrl-C tests run against them with libasan preloaded. QUADGEN_FUZZ_EXAMPLES sets
+# the fuzz test's size.
 ASAN_DIR := build/asan
 asan-test: $(STAMP)
 	rm -rf $(ASAN_DIR) && mkdir -p $(ASAN_DIR)
 	cp -r src/quadgen $(ASAN_DIR)/quadgen && rm -f $(ASAN_DIR)/quadgen/_ext*.so
 	cp -r generated/metadata $(ASAN_DIR)/quadgen/_metadata && cp -r generated/numpy $(ASAN_DIR)/quadgen/_numpy && cp -r generated/casadi $(ASAN_DIR)/quadgen/_casadi \
 	    && cp -r generated/jax $(ASAN_DIR)/quadgen/_jax
-	gcc -std=c99 -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined \
-	    -shared -fPIC -pthread $$($(BIN)/python -c 'import sysconfig, numpy, setup; print(*("-I" + d for d in setup.EXTENSION_INCLUDE_DIRS), "-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
-	    $$($(BIN)/python -c 'import setup; print(*setup.EXTENSION_SOURCES)') -lm \
-	    -o $(ASAN_DIR)/quadgen/_ext$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))')
+	for model in $$($(BIN)/python -c 'import setup; print(*setup.MODELS)'); do \
+	    gcc -std=c99 -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined \
+	        -shared -fPIC -pthread $$($(BIN)/python -c 'import sysconfig, numpy, setup; print(*("-I" + d for d in setup.EXTENSION_INCLUDE_DIRS), "-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
+	        $$($(BIN)/python -c "import setup; print(*setup.extension_sources('$$model'))") -lm \
+	        -o $(ASAN_DIR)/quadgen/_ext_$$model$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))') || exit 1; \
+	done
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
 	    QUADGEN_ASAN=1 QUADGEN_FUZZ_EXAMPLES=$${QUADGEN_FUZZ_EXAMPLES:-3000} PYTHONPATH=$(ASAN_DIR):. \
 	    $(BIN)/python -m pytest -p no:cacheprovider tests/test_fuzz.py tests/test_runtime.py tests/test_bad_input.py \
-	        tests/test_fork.py tests/test_out_overlap.py tests/test_interrupt.py
+	        tests/test_fork.py tests/test_out_overlap.py tests/test_interrupt.py tests/test_airframe_models.py
 
 # The benchmark (bench/run.py): a Markdown table of ns per state, every competitor side by side.
 bench: $(STAMP) extension

@@ -32,7 +32,8 @@ sys.path.insert(0, str(ROOT))
 import quadgen  # noqa: E402
 from quadgen.backends import generated  # noqa: E402
 
-P = quadgen.Params.preset("crazyflie")
+# The plus airframe's own preset (the timings do not depend on the values).
+P = quadgen.Params.preset("hummingbird")
 DT = 0.002
 
 

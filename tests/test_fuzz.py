@@ -18,13 +18,15 @@ import quadgen
 
 EXAMPLES = int(os.environ.get("QUADGEN_FUZZ_EXAMPLES", "150"))
 P = quadgen.Params.preset("crazyflie").array
-WIDTHS = {"x": 12, "u": 4, "p": 8, "sigma": 4}
+WIDTHS = {"x": 12, "u": 4, "p": 8}
+# Every model's extension is fuzzed: the rotor count sets the width of sigma.
+ROTORS = {"plus": 4, "x": 4, "hexa": 6}
 SIGNATURES = {
     "f": ("x", "u", "p"), "A": ("x", "u", "p"), "B": ("x", "u", "p"),
     "linearize": ("x", "u", "p"), "linearize_nonzeros": ("x", "u", "p"),
     "A_nonzeros": ("x", "u", "p"), "B_nonzeros": ("x", "u", "p"),
     "inputs_from_rotor_speeds": ("sigma", "p"), "rotor_speed_squares_from_inputs": ("u", "p"),
-    "hover_input": ("p",), "regularity": ("x",),
+    "hover_input": ("p",), "regularity": ("x",), "rotation": ("x",),
 }
 DTYPES = [np.float64, np.float32, np.int64, np.int8, np.bool_, np.complex128, np.uint64]
 VALUES = st.one_of(st.floats(-10, 10), st.sampled_from([0.0, np.nan, np.inf, -np.inf, 1e308, -1e-308, 5e-324]))
@@ -96,6 +98,8 @@ def same(a, b, dynamics=False):
 
 @st.composite
 def calls(draw):
+    airframe = draw(st.sampled_from(sorted(ROTORS)))
+    widths = {**WIDTHS, "sigma": ROTORS[airframe]}
     name = draw(st.sampled_from([*SIGNATURES, "step", "rollout"]))
     if name == "step":
         groups, extra = ("x", "u", "p"), draw(st.sampled_from([0.01, 0, -1.0, np.nan, "0.1", None, 1e300]))
@@ -103,26 +107,31 @@ def calls(draw):
         groups, extra = ("x", "U", "p"), draw(st.sampled_from([0.01, 0.0, np.inf]))
     else:
         groups, extra = SIGNATURES[name], None
-    args = [draw(arrays(WIDTHS.get(g, 4), leading=2 if g == "U" else 1)) if g != "p" or draw(st.booleans())
+    args = [draw(arrays(widths.get(g, 4), leading=2 if g == "U" else 1)) if g != "p" or draw(st.booleans())
             else P for g in groups]
     if extra is not None:
         args.insert(2, extra)
     if draw(st.integers(0, 15)) == 0:
         args = args[:-1] if draw(st.booleans()) else [*args, 0.5, 1.0]
-    return name, args
+    return airframe, name, args
+
+
+EXTENSION = {a: quadgen.backends.extension(a) for a in ROTORS}
+NUMPY = {a: quadgen.backends.numpy(a) for a in ROTORS}
 
 
 @settings(max_examples=EXAMPLES, deadline=None, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(calls())
 def test_extension_never_crashes_and_matches_numpy(call):
-    name, args = call
-    ext, ref = quadgen.backends.extension(), quadgen.backends.numpy()
+    airframe, name, args = call
+    ext, ref = EXTENSION[airframe], NUMPY[airframe]
     same(outcome(lambda: ext[name](*args)), outcome(lambda: ref[name](*args)), dynamics=name in ("step", "rollout"))
 
 
 @pytest.mark.skipif(os.environ.get("QUADGEN_ASAN") != "1", reason="only under make asan-test")
 def test_running_the_sanitized_extension():
+    import quadgen._ext_hexa
     import quadgen._ext_plus
 
-    assert "build/asan" in quadgen._ext_plus.__file__
+    assert "build/asan" in quadgen._ext_plus.__file__ and "build/asan" in quadgen._ext_hexa.__file__

@@ -283,13 +283,15 @@ def cmd_params(args: argparse.Namespace) -> int:
 
 
 def cmd_build(args: argparse.Namespace) -> int:
-    """Compile quadgen._ext in place from generated/, as `pip install` would into a wheel."""
+    """Compile the extensions quadgen._ext_<model> in place from generated/, as `pip install`
+    would into a wheel; only those whose sources changed."""
     root = Path(__file__).resolve().parents[2]
     if not (root / "setup.py").is_file():
         raise CommandError("build compiles the extension in a quadgen checkout; an installed quadgen has it built")
-    print("building the extension from generated/ (gcc -O3; about half a minute when the C changed)", flush=True)
-    with step("build the extension (in place)"):
-        done = subprocess.run([sys.executable, "setup.py", "--quiet", "build_ext", "--inplace"],
+    print("building the extensions from generated/ (gcc -O3; a minute when the C changed)", flush=True)
+    with step("build the extensions (in place)"):
+        # One extension per model, compiled side by side on every core.
+        done = subprocess.run([sys.executable, "setup.py", "--quiet", "build_ext", "--inplace", f"--parallel={os.cpu_count() or 1}"],
                               cwd=root, capture_output=True, text=True)
     if done.returncode != 0:
         print(f"quadgen: building the extension failed:\n{done.stdout}{done.stderr}", file=sys.stderr)
@@ -388,7 +390,7 @@ def parser() -> argparse.ArgumentParser:
     generate.add_argument("--targets", default=",".join(TARGETS), help="comma-separated, of: " + "; ".join(
         f"{target.name} ({target.about})" for target in TABLE))
     generate.set_defaults(run=cmd_generate)
-    commands.add_parser("build", help="compile the extension in place from generated/").set_defaults(run=cmd_build)
+    commands.add_parser("build", help="compile the extensions (one per model) in place from generated/").set_defaults(run=cmd_build)
     params = commands.add_parser("params", help="validate and print a preset or a parameter file (TOML)")
     params.add_argument("source", help="a preset name (crazyflie, hummingbird) or a path to a .toml file")
     params.set_defaults(run=cmd_params)

@@ -14,6 +14,7 @@ form. Needs NumPy alone.
 
 from __future__ import annotations
 
+import keyword
 import math
 from dataclasses import dataclass
 from fractions import Fraction
@@ -31,6 +32,8 @@ INPUTS = ("a torque about body x (u1)", "a torque about body y (u2)", "a torque 
 MIN_ROTORS = 4
 # The notes' own layout: its model is the one checked against everything the notes publish.
 NOTES_LAYOUT = "plus"
+# An airframe's name names its model's files, modules and C functions (quadgen_<name>_f).
+MAX_NAME = 40
 # Two rotors nearer than this (in units of l) stand in one place.
 SAME_PLACE = 1e-9
 
@@ -95,8 +98,12 @@ def validate(airframe: Airframe) -> None:
     four rotors, a spin that is not ±1, a position that is not three finite numbers, two rotors in
     one place, or a geometry whose W lacks full row rank (naming the input no rotors produce)."""
     where = f"airframe {printable(airframe.name)}"
-    if not isinstance(airframe.name, str) or not airframe.name.isidentifier():
-        raise AirframeError(f"airframe name must be a plain word (letters, digits, _), got {shown(airframe.name)}")
+    name = airframe.name
+    if (not isinstance(name, str) or not name.isascii() or not name.isidentifier() or keyword.iskeyword(name)
+            or name.startswith("_") or len(name) > MAX_NAME):
+        raise AirframeError(f"airframe name must be a plain word (ASCII letters, digits and _, not first, at most "
+                            f"{MAX_NAME} characters, not a Python keyword): it names the generated files and "
+                            f"functions; got {shown(name)}")
     if len(airframe.rotors) < MIN_ROTORS:
         raise AirframeError(f"{where}: {len(airframe.rotors)} rotors; at least {MIN_ROTORS} are needed "
                             "to produce the four inputs (three torques and the thrust)")
