@@ -371,18 +371,19 @@ def test_switching_to_the_hexa_gives_six_rotors_and_its_hover_speed_holds_it_at_
     page.select_option("#airframe", "hexa")
     assert command_rows(page) == 6 and page.locator("#rotors tbody tr").count() == 6
     state = page.evaluate("explorer.state()")
-    # No preset is the hexa's: the Hummingbird's numbers stay, as custom; the vehicle starts again.
-    assert state["airframe"] == "hexa" and state["preset"] == "custom" and state["steps"] == 0
-    assert state["params"] == hummingbird.array.tolist()
+    # The hexa's own preset, the Firefly, comes with it; the vehicle starts again.
+    firefly = quadgen.Params.preset("firefly")
+    assert state["airframe"] == "hexa" and state["preset"] == "firefly" and state["steps"] == 0
+    assert state["params"] == firefly.array.tolist()
 
-    m, g, k_f = hummingbird.m, hummingbird.g, hummingbird.k_f
+    m, g, k_f = firefly.m, firefly.g, firefly.k_f
     hover = np.sqrt(m * g / (6 * k_f))  # six rotors, each a sixth of m g
     fill_commands(page, [hover] * 6)
     for _ in range(3):
         page.click("#step")
     state = page.evaluate("explorer.step(47)")
 
-    hexa, p = quadgen.load(airframe="hexa"), hummingbird.array  # a raw array: the preset is the plus's
+    hexa, p = quadgen.vehicle("firefly")
     u = hexa.inputs_from_rotor_speeds(np.full(6, hover), p)
     xdot = hexa.f(np.zeros(12), u, p)
     assert np.abs(xdot).max() < 1e-12 and u[3] == pytest.approx(m * g, rel=1e-14)  # at rest: f = 0
@@ -395,9 +396,9 @@ def test_switching_to_the_hexa_gives_six_rotors_and_its_hover_speed_holds_it_at_
     close(state["x"], np.zeros(12))
 
 
-def test_a_hexa_input_the_pseudo_inverse_cannot_allocate_is_flagged(page, hummingbird):
-    page.select_option("#airframe", "hexa")
-    hexa, p = quadgen.load(airframe="hexa"), hummingbird.array
+def test_a_hexa_input_the_pseudo_inverse_cannot_allocate_is_flagged(page):
+    page.select_option("#airframe", "hexa")  # with its preset, the Firefly
+    hexa, p = quadgen.vehicle("firefly")
     u = [0.0, 0.0, 0.15, 6.7]  # more yaw torque than the thrust leaves room for
     with pytest.raises(quadgen.InfeasibleRotorCommand):
         hexa.rotor_speeds_from_inputs(u, p)

@@ -36,12 +36,14 @@ def test_the_first_example_runs_and_means_what_it_says(capsys):
     np.testing.assert_allclose(names["xdot"], 0, atol=1e-12)  # hover: at rest
     np.testing.assert_array_equal(names["A"], model.A(names["x"], model.hover_input(p), p))
     np.testing.assert_array_equal(names["B"], model.B(names["x"], model.hover_input(p), p))
-    np.testing.assert_allclose(names["u"], model.hover_input(p), rtol=1e-12)  # the mixer undoes W⁻¹
+    # The mixer undoes W⁻¹, to rounding (the X's arms at 45°: √2/2 is not a float).
+    np.testing.assert_allclose(names["u"], model.hover_input(p), rtol=1e-12, atol=1e-12 * p.m * p.g * p.l)
     printed = capsys.readouterr().out.splitlines()
     assert len(printed) == 3
     assert float(printed[0].split("u4 =")[1].split()[0]) == pytest.approx(p.m * p.g, rel=1e-12)
     hover_speed = np.sqrt(p.m * p.g / (4 * p.k_f))  # each rotor carries a quarter of m g
-    assert f"{hover_speed:.1f}" in printed[2]
+    assert printed[2].startswith("x hover rotor speeds:") and f"{hover_speed:.1f}" in printed[2]
+    assert (model.model_name, p.name) == ("x", "crazyflie")  # the Crazyflie flies as the X it is
 
 
 def test_the_casadi_example_finds_the_hover_thrust(capsys):
@@ -61,7 +63,7 @@ def test_the_jax_example_differentiates_through_the_rollout(capsys):
     assert gradient.dtype == np.float64 and gradient.shape == (100, 4)
     # More thrust at any step lifts the vehicle towards 1 m up, the earlier the more.
     assert (gradient[:, 3] < 0).all() and gradient[0, 3] < gradient[-1, 3]
-    model, p = quadgen.load(), quadgen.Params.preset("crazyflie")
+    model, p = quadgen.vehicle("crazyflie")
     np.testing.assert_allclose(A, model.A(np.zeros(12), model.hover_input(p), p), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(B, model.B(np.zeros(12), model.hover_input(p), p), rtol=1e-12, atol=1e-12)
     assert names["swarm"].shape == (1000, 12)
@@ -79,7 +81,7 @@ def test_the_c_program_compiles_warning_free_and_runs(tmp_path):
     program = tmp_path / "program.c"
     program.write_text(source)
     built = subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", f"-I{ROOT / 'generated/c'}",
-                            str(program), str(ROOT / "generated/c/plus.c"), "-lm", "-o", str(tmp_path / "program")],
+                            str(program), str(ROOT / "generated/c/x.c"), "-lm", "-o", str(tmp_path / "program")],
                            capture_output=True, text=True)
     assert built.returncode == 0, built.stderr
     ran = subprocess.run([str(tmp_path / "program")], capture_output=True, text=True)
@@ -87,16 +89,35 @@ def test_the_c_program_compiles_warning_free_and_runs(tmp_path):
     fields = dict(re.findall(r"(\w+) = ([^ ,]+)", ran.stdout))
     m, g, k_f = 0.027, 9.80665, 2.8799e-08
     assert float(fields["sigma1"]) == pytest.approx(np.sqrt(m * g / (4 * k_f)), abs=0.05)
-    assert fields["infeasible"] == "0" and "11 regular states" in ran.stdout
+    assert fields["infeasible"] == "0"
     assert abs(float(fields["q3"])) < 1e-12  # hover from rest stays put
 
 
+def test_the_airframe_file_reads_as_an_airframe(tmp_path):
+    """The README's own airframe: two rotors shown, which a flyable airframe completes."""
+    from quadgen import airframe
+
+    (text, _) = blocks("toml")
+    rotors = text.split("[[rotor]]")
+    assert len(rotors) == 3
+    (tmp_path / "two.toml").write_text(text)
+    with pytest.raises(airframe.AirframeError, match="2 rotors; at least 4 are needed"):
+        airframe.from_toml(tmp_path / "two.toml")
+    more = "".join(f'[[rotor]]\nangle = {a}\nspin = "{s}"\n' for a, s in ((90, "clockwise"), (225, "anticlockwise"),
+                                                                           (270, "clockwise")))
+    (tmp_path / "octo.toml").write_text(text + more)
+    made = airframe.from_toml(tmp_path / "octo.toml")
+    assert made.name == "octo" and made.rotor_count == 5
+    np.testing.assert_allclose(made.positions[1], [np.sqrt(0.5), np.sqrt(0.5), 0.0], rtol=1e-15)
+
+
 def test_the_scenario_format_reads_as_a_scenario(tmp_path):
-    (scenario,) = blocks("toml")
+    (_, scenario) = blocks("toml")
     path = tmp_path / "readme.toml"
     path.write_text(scenario)
     loaded = simulate.load(path)
-    assert loaded.name == "one rotor stepped" and loaded.steps == 200 and loaded.params.name == "crazyflie"
+    assert loaded.name == "one rotor stepped" and loaded.steps == 200 and loaded.params.name == "hummingbird"
+    assert loaded.airframe == "plus"
 
 
 def shell_commands() -> list[list[str]]:

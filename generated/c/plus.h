@@ -14,7 +14,7 @@ extern "C" {
 #endif
 
 /*
- * The quadgen_plus model, ẋ = f(x, u, p), as straight-line C99 that needs libm alone.
+ * The plus airframe's model, ẋ = f(x, u, p), as straight-line C99 that needs libm alone.
  *
  * x[12]:
  *   x[0] q1 (m): position, world x
