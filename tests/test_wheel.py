@@ -16,12 +16,17 @@ ROOT = Path(__file__).resolve().parents[1]
 USE = """
 import numpy as np, quadgen, sys
 assert "sympy" not in sys.modules and "casadi" not in sys.modules
-p = quadgen.Params.preset("crazyflie")
+p = quadgen.Params.preset("hummingbird")  # the plus airframe's own
 for backend in ("extension", "numpy"):
     model = quadgen.load(backend)
     x = np.zeros(12); x[6] = 0.3
     assert np.allclose(model.f(x, model.hover_input(p), p), 0, atol=1e-15)
     print(backend, repr(model.step(np.linspace(0, 1, 12), [0, 0, 0, 0.2], 0.01, p)[5]))
+assert quadgen.airframes() == ("hexa", "plus", "x")
+for preset, rotors in (("crazyflie", 4), ("firefly", 6)):  # every model's extension is in the wheel
+    model, q = quadgen.vehicle(preset)
+    assert model.backend == "extension" and model.rotor_count == rotors
+    assert np.allclose(model.rotor_speeds_from_inputs(model.hover_input(q), q) ** 2, q.m * q.g / (rotors * q.k_f))
 print("sympy" in sys.modules, quadgen.__file__)
 """
 
