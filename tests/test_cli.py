@@ -54,7 +54,7 @@ def test_generated_tree_is_fresh_and_independent_of_hash_seed(tmp_path):
 
 
 def test_generate_prints_a_line_per_step_with_its_time(tmp_path, capsys):
-    assert main(["generate", "--out", str(tmp_path / "g")]) == 0
+    assert main(["generate", "--fresh", "--out", str(tmp_path / "g")]) == 0
     lines = capsys.readouterr().out.splitlines()
     steps = [line for line in lines if line.endswith(" s")]
     labels = [line.rsplit(None, 2)[0] for line in steps]  # "<label> <seconds> s"

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import functools
 import importlib
+import importlib.util
 import inspect
 import os
 import shutil
@@ -47,12 +48,14 @@ class CommandError(Exception):
 
 def require_generate_extra(command: str) -> None:
     """Say in one line what to install when the generation tools are missing (a wheel install)."""
-    for module in GENERATE_EXTRA:
+    for module in GENERATE_EXTRA:  # found, not imported: a run served from the cache needs no SymPy
         try:
-            importlib.import_module(module)
-        except ImportError:
+            found = importlib.util.find_spec(module) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
             raise CommandError(f"{command} needs the generate extra ({module} is missing): "
-                               "pip install 'quadgen[generate]', in a quadgen checkout") from None
+                               "pip install 'quadgen[generate]', in a quadgen checkout")
 
 
 @contextmanager
@@ -233,6 +236,7 @@ def _tree_models(out: Path) -> set[str]:
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
+    from quadgen import derived_cache
     from quadgen.files import TreeError, folder, write_tree
 
     targets = tuple(t for t in args.targets.split(",") if t)
@@ -245,7 +249,17 @@ def cmd_generate(args: argparse.Namespace) -> int:
         folder(out)  # a file or a device at --out is refused before the derivation, untouched
     except TreeError as error:
         raise _refused(error) from None
-    files, names = derive_and_check(args.model, args.notes, targets, args.identities, args.airframe, _tree_models(out))
+    tree_models = _tree_models(out)
+    key = None if args.fresh else derived_cache.run_key(args.model, args.notes, args.identities, targets, args.airframe,
+                                                         tree_models)
+    cached = derived_cache.load(key) if key else None
+    if cached:
+        files, names = cached
+        print(f"derived, checked and generated before from the same inputs ({derived_cache.FOLDER}/; --fresh derives again)")
+    else:
+        files, names = derive_and_check(args.model, args.notes, targets, args.identities, args.airframe, tree_models)
+        if key:
+            derived_cache.store(key, files, names)
     try:
         with step(f"write {len(files)} files to {args.out}"):
             changed = write_tree(out, files, replaced=targets, say=_say, models=names)
@@ -387,6 +401,8 @@ def parser() -> argparse.ArgumentParser:
     check.set_defaults(run=cmd_check)
     generate = with_sources(commands.add_parser("generate", help="derive, check, and write generated/"))
     generate.add_argument("--out", default="generated", help="output folder (default: generated)")
+    generate.add_argument("--fresh", action="store_true", help="derive again even where a run with the same inputs "
+                                                               "was derived and checked before (build/generate-cache)")
     generate.add_argument("--targets", default=",".join(TARGETS), help="comma-separated, of: " + "; ".join(
         f"{target.name} ({target.about})" for target in TABLE))
     generate.set_defaults(run=cmd_generate)
