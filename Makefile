@@ -48,9 +48,10 @@ asan-test: $(STAMP)
 	    $(BIN)/python -m pytest -p no:cacheprovider tests/test_fuzz.py tests/test_runtime.py tests/test_bad_input.py \
 	        tests/test_fork.py tests/test_out_overlap.py tests/test_interrupt.py tests/test_airframe_models.py
 
-# The benchmark (bench/run.py): a Markdown table of ns per state, every competitor side by side.
+# The benchmark (bench/run.py): a Markdown table of ns per state, every competitor side by side;
+# BENCH_ARGS="--previous OLD/quadgen/_ext*.so" times the plus model against an earlier build too.
 bench: $(STAMP) extension
-	$(BIN)/python bench/run.py
+	$(BIN)/python bench/run.py $(BENCH_ARGS)
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .hypothesis

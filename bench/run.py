@@ -18,6 +18,7 @@ import sys
 import sysconfig
 import tempfile
 import time
+from importlib import import_module
 from pathlib import Path
 
 # OpenBLAS's idle threads spin for a while after any BLAS call and would take a core from the
@@ -361,9 +362,62 @@ def table(rows: list[tuple[str, int, dict[str, float]]], columns: list[str]) -> 
     return "\n".join(lines)
 
 
+def airframe_rows(n: int, budget: float, rounds: int, previous: str | None) -> tuple[list, dict]:
+    """The airframes side by side, timed in turn: f and a step of each model (the same expressions
+    in u, so the same time is expected), the rotor speeds of n commands near hover (for four
+    rotors √(W⁻¹u); for the hexa W⁺u, and beyond it, for commands whose W⁺u has a rotor below
+    zero, the least-norm allocation), and, given `previous` (an earlier build's extension), the
+    plus model's f and step against it."""
+    X, U = points(n)
+    rows, ratios = [], {}
+    models = {name: quadgen.load(airframe=name) for name in ("plus", "x", "hexa")}
+    presets = {"plus": quadgen.Params.preset("hummingbird"), "x": quadgen.Params.preset("crazyflie"),
+               "hexa": quadgen.Params.preset("firefly")}
+    for work in ("f", "step"):
+        calls = {name: (lambda m=m: m.f(X, U, P.array)) if work == "f" else (lambda m=m: m.step(X, U, DT, P.array))
+                 for name, m in models.items()}
+        times, ratio = in_turn(calls, budget, rounds)
+        rows.append((f"{work}, by airframe", n, {f"quadgen {name}": t / n for name, t in times.items()}))
+        ratios[work] = ratio
+    rng = np.random.default_rng(3)
+    speeds = {}
+    for name, model in models.items():
+        p = presets[name]
+        hover = model.hover_input(p)
+        near = hover + rng.normal(scale=1e-3, size=(n, 4)) * ([p.l * hover[3] * 0.05] * 3 + [0.0])
+        speeds[name] = functools.partial(model.rotor_speeds_from_inputs, near, p)
+    hexa, firefly = models["hexa"], presets["hexa"]
+    rolled = hexa.hover_input(firefly) + np.column_stack([rng.uniform(1.6, 2.0, n), np.zeros((n, 3))])
+    assert (hexa.rotor_speed_squares_from_inputs(rolled, firefly) < 0).any(axis=1).all()
+    speeds["hexa, beyond W⁺u"] = functools.partial(hexa.rotor_speeds_from_inputs, rolled, firefly)
+    times, _ = in_turn(speeds, budget, rounds)
+    rows.append(("rotor speeds from u, near hover (hexa beyond W⁺u: rolled hard)", n,
+                 {f"quadgen {name}": t / n for name, t in times.items()}))
+    if previous:
+        old, new = previous_extension(previous), import_module("quadgen._ext_plus")  # the modules' own functions, both
+        for work, mine, theirs in (("f", lambda: new.f(X, U, P.array), lambda: old.f(X, U, P.array)),
+                                   ("step", lambda: new.step(X, U, DT, P.array), lambda: old.step(X, U, DT, P.array))):
+            times, ratio = in_turn({"quadgen plus": mine, "previous build": theirs}, budget, rounds)
+            rows.append((f"{work}, plus against the previous build", n, {k: v / n for k, v in times.items()}))
+            ratios[f"{work} previous"] = ratio
+    return rows, ratios
+
+
+def previous_extension(path: str):
+    """An earlier build's extension module `quadgen._ext` (one model), loaded from its file."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("quadgen._ext", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tiny", action="store_true", help="every path once at tiny sizes (for the tests)")
+    parser.add_argument("--previous", metavar="SO", help="an earlier build's extension module file (quadgen/_ext*.so): "
+                                                         "the plus model's f and step timed in turn against it")
     args = parser.parse_args()
     sizes = [1, 10] if args.tiny else [1, 1_000, 100_000, 1_000_000]
     budget, repeats = (0.001, 1) if args.tiny else (0.2, 5)
@@ -449,6 +503,8 @@ def main() -> None:
     rows.append((f"rollout, {vehicles} vehicles × {steps} steps (per step)", vehicles, {"quadgen": rollout}))
     rows.append(("one batched step of the same vehicles", vehicles, {"quadgen": single}))
 
+    airframe_table, airframe_ratios = airframe_rows(sizes[-2] if args.tiny else 100_000, budget,
+                                                    3 if args.tiny else 15, args.previous)
     jax_table, compile_seconds = jax_rows([10] if args.tiny else [100_000, 1_000_000],
                                           (3, 4) if args.tiny else (10_000, 1000), budget, repeats)
 
@@ -464,6 +520,16 @@ def main() -> None:
           f"time of single batched steps; 2 threads: {1 / speedup[2]:.2f} × the throughput of one; one "
           f"point into out=: {one_ratio['out']:.2f} × the time with a fresh result (medians of the ratios "
           f"of calls made in turn).")
+    print("\n## Airframes side by side\n")
+    print(table(airframe_table, ["quadgen plus", "quadgen x", "quadgen hexa", "quadgen hexa, beyond W⁺u",
+                                 "previous build"]))
+    compared = "; ".join(f"{work}: x {r['x']:.2f}×, hexa {r['hexa']:.2f}× plus's" for work, r in airframe_ratios.items()
+                         if "previous" not in work)
+    previous = "".join(f"; {work.split()[0]}: the previous build {r['previous build']:.2f}× this plus's"
+                       for work, r in airframe_ratios.items() if "previous" in work)
+    print(f"\nEach row timed in turn (medians of the ratios of calls made in turn): {compared}{previous}. Rotor "
+          f"speeds: √(W⁻¹u) for four rotors, W⁺u for the hexa near hover, and its least-norm allocation for "
+          f"commands rolled beyond what W⁺u allocates (quadgen.allocation).")
     print("\n## JAX, jit-compiled on this CPU, beside the extension\n")
     print(table(jax_table, ["quadgen", "JAX float64", "JAX float32", "load('jax')"]))
     import jax
