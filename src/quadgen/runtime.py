@@ -50,7 +50,8 @@ class Dynamics:
     """A multirotor's model (one airframe's) over one backend, with the API's names and shapes.
 
     Every function of the model's signatures (f, A, B, the mixer and its inverse, hover_input,
-    regularity) is a method, made from the generated metadata when this module loads; the
+    regularity, rotation) is a method, made from the model's generated metadata (a subclass per
+    model, made when it is first loaded); the
     methods written below add what a signature cannot say (step, rollout, linearize, the
     nonzeros, and the feasibility check of rotor_speeds_from_inputs).
 
@@ -250,7 +251,7 @@ def load(backend: str = "extension", min_regularity: float = MIN_REGULARITY, air
     if not isinstance(airframe, str):
         raise TypeError(f"load: airframe must be a model's name (one of {', '.join(backends.models())}), "
                         f"got {type(airframe).__name__}")
-    return _model_class(backends.metadata(airframe).__name__.rpartition(".")[2])(backend, min_regularity, airframe)
+    return _model_class(airframe)(backend, min_regularity, airframe)
 
 
 def airframes() -> tuple[str, ...]:
