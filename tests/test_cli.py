@@ -152,3 +152,10 @@ def test_outside_a_checkout_generation_says_where_to_run_in_one_line(tmp_path, c
 def test_an_unknown_model_function_is_one_line(tmp_path):
     done = run("check", "--model", "derivation.quadrotor:no_such_thing")
     assert done.returncode == 2 and done.stderr == "quadgen: --model: derivation.quadrotor has no function 'no_such_thing'\n"
+
+
+def test_params_prints_a_preset_with_its_airframe(capsys):
+    assert main(["params", "firefly"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("firefly: RotorS") and lines[1] == "  airframe hexa"
+    assert "  m    = 1.5" in lines[2] and lines[-1] == "  rotor speed in [0.0, 838.0] rad/s"

@@ -290,6 +290,8 @@ def cmd_params(args: argparse.Namespace) -> int:
     params = Params.from_toml(source) if source.endswith(".toml") or os.sep in source else Params.preset(source)
     title = printable(params.name)  # the file's text, escaped for the terminal
     print(f"{title}: {printable(params.source)}" if params.source else title)
+    if params.airframe:
+        print(f"  airframe {printable(params.airframe)}")
     for name in NAMES:
         print(f"  {name:<4} = {getattr(params, name)!r:<14} {UNITS[name]}")
     print(f"  rotor speed in [{params.sigma_min!r}, {params.sigma_max!r}] rad/s")
@@ -381,6 +383,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
 
 def parser() -> argparse.ArgumentParser:
     from quadgen.airframe import names as airframe_names
+    from quadgen.presets import names as preset_names
 
     top = argparse.ArgumentParser(prog="quadgen", description=__doc__.split("\n\n")[0].replace("\n", " "))
     commands = top.add_subparsers(dest="command", required=True)
@@ -408,7 +411,7 @@ def parser() -> argparse.ArgumentParser:
     generate.set_defaults(run=cmd_generate)
     commands.add_parser("build", help="compile the extensions (one per model) in place from generated/").set_defaults(run=cmd_build)
     params = commands.add_parser("params", help="validate and print a preset or a parameter file (TOML)")
-    params.add_argument("source", help="a preset name (crazyflie, hummingbird) or a path to a .toml file")
+    params.add_argument("source", help=f"a preset name ({', '.join(preset_names())}) or a path to a .toml file")
     params.set_defaults(run=cmd_params)
     simulate = commands.add_parser("simulate", help="fly a scenario file: trajectory (CSV), figure (PNG), --animate (GIF)")
     simulate.add_argument("scenario", help="a scenario file (TOML), e.g. examples/hover.toml")

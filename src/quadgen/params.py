@@ -59,7 +59,8 @@ def check_values(values, where: str = "p") -> None:
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Params:
-    """One vehicle's parameters in SI units, in the notes' order, with where they come from.
+    """One vehicle's parameters in SI units, in the notes' order, with where they come from and
+    the airframe they belong to ("" for any: a model of another airframe refuses the others).
 
     Keyword-only, so that no one passes (m, g, l, …) positionally in the wrong order.
     """
@@ -128,7 +129,8 @@ class Params:
 
     @classmethod
     def preset(cls, name: str) -> "Params":
-        """A shipped airframe, its sources cited in its TOML file: `crazyflie`, `hummingbird`."""
+        """A shipped vehicle, its sources cited in its TOML file and its `airframe` named:
+        `crazyflie` (x), `firefly` (hexa), `hummingbird` (plus)."""
         if name not in cls.presets():
             raise ParamsError(f"no preset {name!r}; presets: {', '.join(cls.presets())}")
         return cls._from_table(preset_table(name), f"preset {name}")
