@@ -15,9 +15,13 @@ import time
 import pytest
 
 CHILD = """
-import json, os, sys, time, tracemalloc
+import json, os, signal, sys, time, tracemalloc
 import numpy as np
 import quadgen
+
+# Ctrl-C as an interactive Python has it, even where the suite runs as a background job (whose
+# shell makes its commands, and their children, ignore SIGINT).
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 model = quadgen.load(airframe="x")  # the crazyflie preset's airframe
 P = quadgen.Params.preset("crazyflie")

@@ -138,7 +138,7 @@ class Params:
     @classmethod
     def from_toml(cls, path: str | Path) -> "Params":
         """Read a parameter file: `[params]` with all of m, g, l, k_f, k_m, J1, J2, J3 (numbers, SI
-        units), optional `[rotor_speed]` min and max in rad/s, optional `name` and `source`."""
+        units), optional `[rotor_speed]` min and max in rad/s, optional `name`, `source` and `airframe`."""
         return cls._from_table(read_toml(path, ParamsError), printable(path))
 
     @classmethod
