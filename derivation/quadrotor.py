@@ -82,9 +82,11 @@ def conventions(airframe: Airframe) -> str:
             f"in the body frame (x forward, y right, z down), spin seen from above (a clockwise rotor's "
             f"reaction torque is −k_m σ² about body z): {rotors}.")
 
+
 X = sp.Matrix([v.symbol for v in STATES])
 U = sp.Matrix([v.symbol for v in INPUTS])
 E3 = sp.Matrix([0, 0, 1])
+
 
 def rotor_position(rotor: Rotor) -> sp.Matrix:
     """Where a rotor sits, l times its position in units of l; exact where it was given by an
@@ -93,7 +95,6 @@ def rotor_position(rotor: Rotor) -> sp.Matrix:
         angle = sp.pi * sp.Rational(rotor.angle.numerator, rotor.angle.denominator) / 180
         return l * sp.Matrix([sp.cos(angle), sp.sin(angle), 0])
     return l * sp.Matrix([sp.nsimplify(c, rational=True) for c in rotor.position])
-
 
 
 # --- 1.2 forces and torques ------------------------------------------------------------------
