@@ -26,8 +26,6 @@ from quadgen.render import TEMPLATES, render
 RENDERED = ("index.html", "explorer-config.js")
 # (folder under templates/explorer, file): the application, then the vendored three.js.
 COPIED = (("static", "explorer.js"), ("vendor", "three.js"), ("vendor", "three.LICENSE"))
-# The page's files that belong to no model (quadgen.files.model_of: their names are none).
-SHARED = (*RENDERED, *(name for _, name in COPIED))
 
 
 def preset_table(parameter_names: tuple[str, ...]) -> dict:

@@ -2,8 +2,9 @@
 
 Names, units and descriptions of each variable group, what each parameter admits, the
 singularity (its function, its default guard, the functions it guards, the domain's rounding),
-the airframe, each function's signature, doc and sparsity. The extension, NumPy and CasADi backends, `quadgen.Params` and the runtime API
-read it (as `quadgen._metadata`), so that no backend's facts come from another target.
+the airframe, each function's signature, doc and sparsity. Every backend, `quadgen.Params` and
+the runtime API read it (as `quadgen._metadata.<model>`), so that no backend's facts come from
+another target.
 """
 
 from __future__ import annotations
