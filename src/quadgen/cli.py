@@ -79,9 +79,9 @@ def _import(module: str, option: str):
 
 
 def model_builders(spec: str, airframe_files: list[str] | None = None) -> list:
-    """The calls of the `module:function` that builds a Model, each to make when its turn comes:
-    one per airframe when it takes one (the built-in airframes, the notes' own first, or the
-    airframe files given), else one."""
+    """(airframe, call) for each Model the `module:function` builds, each call made when its turn
+    comes: one per airframe when it takes one (the built-in airframes, the notes' own first, or
+    the airframe files given), else one, with no airframe."""
     from quadgen import airframe as airframes
 
     module, _, function = spec.partition(":")
@@ -93,7 +93,7 @@ def model_builders(spec: str, airframe_files: list[str] | None = None) -> list:
     if not inspect.signature(build).parameters:
         if airframe_files:
             raise CommandError(f"--airframe: {spec} takes no airframe (it builds one model)")
-        return [build]
+        return [(None, build)]
     try:
         chosen = [airframes.from_toml(path) for path in airframe_files] if airframe_files else [
             airframes.builtin(name) for name in sorted(airframes.names(), key=lambda n: (n != airframes.NOTES_LAYOUT, n))]
@@ -107,7 +107,7 @@ def model_builders(spec: str, airframe_files: list[str] | None = None) -> list:
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
         raise CommandError(f"--airframe: two airframes named {twice[0]!r}")
-    return [functools.partial(build, a) for a in chosen]
+    return [(a, functools.partial(build, a)) for a in chosen]
 
 
 def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_spec: str | None = DEFAULT_IDENTITIES,
@@ -140,8 +140,7 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
 
     files: dict[str, str] = {}
     models = []
-    for build in model_builders(model_spec, airframe_files):
-        airframe = getattr(build, "args", (None,))[0]
+    for airframe, build in model_builders(model_spec, airframe_files):
         try:
             with step(f"{airframe.name}: derive" if airframe else f"derive ({model_spec})"):
                 model = build()
