@@ -133,6 +133,30 @@ class Dynamics:
         vehicle and the step, and carries the states (NaN after that one) as `.states`."""
         return self._functions["rollout"](x0, U, dt, self._p(p), self.min_regularity)
 
+    def discretize(self, x, u, dt, p):
+        """(Ad, Bd, c): the exact zero-order-hold discretization of the linearization at (x, u)
+        for steps of dt, δx⁺ = Ad δx + Bd δu + c, with c = ∫₀^dt e^{Aτ}dτ f(x, u) (0 at an
+        equilibrium); batched like A and B. Needs SciPy (`quadgen.control.discretize`)."""
+        from quadgen.control import discretize
+
+        return discretize(self, x, u, dt, p)
+
+    def closed_loop(self, x0, controller, dt, p, steps, reference=None, bias=None, rotor_limits=None,
+                    on_singular="raise"):
+        """`steps` steps of the closed loop from x0 (12,) or (N, 12) under `controller` (a
+        `quadgen.control.LinearController`, or one per vehicle), with no Python per step in the
+        extension: u = u_ref − K (x − r) held over each RK4 step, through the mixer with every
+        rotor saturated to rotor_limits (σ_min, σ_max; a Params' own by default), plus `bias`
+        (4,) or (N, 4), a constant offset of the applied u. p: one parameter set or one per
+        vehicle (N, 8) or a list of Params. reference: r per step, (steps, 12) or
+        (N, steps, 12); the controller's x_ref by default. Returns a `quadgen.control.ClosedLoop`
+        (x, u applied, saturated, stopped). A vehicle meeting gimbal lock stops as in rollout;
+        on_singular="raise" (the default) then raises SingularStateError (its .flight the
+        result), "stop" returns the flight with `stopped` marking it."""
+        from quadgen.control.closed_loop import closed_loop
+
+        return closed_loop(self, x0, controller, dt, p, steps, reference, bias, rotor_limits, on_singular)
+
     def rotor_speeds_from_inputs(self, u, p, clip: bool = False):
         """σ for the command u (notes 1.3): √(W⁻¹u) for four rotors; for more, the σ² ≥ 0 of least
         norm that makes u — W⁺u where that is ≥ 0, else the solution of that small convex problem

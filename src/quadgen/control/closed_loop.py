@@ -1,0 +1,219 @@
+"""The closed loop: each step, the controller's command at x_k, put through the mixer with every
+rotor saturated to its speed range, plus a constant input bias, held over an RK4 step.
+
+    u_k   = u_ref − K (x_k − r_k)              the controller (yaw error wrapped), r_k the reference
+    σ²    = W⁺ u_k, each clipped to [σ_min², σ_max²]      (W⁻¹ for four rotors; notes 1.3)
+    ū_k   = W σ² + b                           what the rotors make, plus the vehicle's bias b
+    x_k+1 = step(x_k, ū_k, dt, p)              one RK4 step (every target's)
+
+ū_k is the "applied" input the flight records, with a flag for each step where a rotor was
+saturated. A vehicle that reaches gimbal lock stops there, as `rollout` does: the state that
+reached it is kept and everything after it is NaN.
+
+The extension flies this in C (`quadgen._ext_<model>.closed_loop`); the other backends run the
+same arithmetic here, one batched step of all vehicles at a time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import operator
+
+import numpy as np
+
+from quadgen.arrays import as_points, batch_size
+from quadgen.backends import ModelRules, metadata
+from quadgen.control.discrete import positive_dt
+from quadgen.control.linear import LinearController, wrapped_error
+from quadgen.params import Params
+
+ON_SINGULAR = ("raise", "stop")
+
+
+@dataclasses.dataclass(frozen=True)
+class ClosedLoop:
+    """A closed-loop flight of one vehicle or N: x (…, steps + 1, 12) the states from x0 on;
+    u (…, steps, 4) the inputs applied (saturated, bias added); saturated (…, steps) whether a
+    rotor was at a limit; stopped (…,) the index of the state where the vehicle met gimbal lock,
+    −1 where it flew every step; dt."""
+
+    x: np.ndarray
+    u: np.ndarray
+    saturated: np.ndarray
+    stopped: np.ndarray
+    dt: float
+
+    @property
+    def t(self) -> np.ndarray:
+        """The times of the states, (steps + 1,)."""
+        return np.arange(self.x.shape[-2]) * self.dt
+
+
+@dataclasses.dataclass(frozen=True)
+class Flight:
+    """A closed loop's arguments, checked and as arrays: each a single one (shared by all
+    vehicles) or one per vehicle (leading N), with N = vehicles (−1: a single vehicle)."""
+
+    x0: np.ndarray          # (12,) or (N, 12)
+    K: np.ndarray           # (4, 12) or (N, 4, 12)
+    x_ref: np.ndarray       # (12,) or (N, 12): the reference when `reference` is None
+    u_ref: np.ndarray       # (4,) or (N, 4)
+    reference: np.ndarray | None   # (steps, 12) or (N, steps, 12)
+    bias: np.ndarray        # (4,) or (N, 4)
+    limits: np.ndarray      # (2,) or (N, 2): σ_min, σ_max
+    p: np.ndarray           # (8,) or (N, 8)
+    dt: float
+    steps: int
+    vehicles: int
+    yaw: int
+
+
+def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor_limits=None) -> Flight:
+    """The arguments of `closed_loop`, checked, with errors naming the argument."""
+    if not isinstance(controller, LinearController):
+        if isinstance(controller, (list, tuple)) and all(isinstance(c, LinearController) for c in controller):
+            controller = LinearController.stack(controller)
+        else:
+            raise TypeError(f"closed_loop: controller must be a quadgen.control.LinearController (or a list of "
+                            f"them, one per vehicle), got {type(controller).__name__}")
+    if controller.model and controller.model != model.model_name:
+        raise ValueError(f"closed_loop: the controller was designed for the {controller.model!r} model, and this is "
+                         f"the {model.model_name!r} model's")
+    steps = _steps(steps)
+    dt = positive_dt(dt)
+    limits = _limits(rotor_limits, p)
+    p_array = _parameters(model, p)
+    widths = dict(zip("xup", (len(model.state_names), len(model.input_names), len(model.param_names))))
+    taken = [("x0", *as_points("x0", x0, widths["x"])),
+             ("p", *as_points("p", p_array, widths["p"])),
+             ("rotor_limits", *as_points("rotor_limits", limits, 2)),
+             ("bias", *as_points("bias", np.zeros(widths["u"]) if bias is None else bias, widths["u"]))]
+    K = controller.K
+    taken += [("controller", K.reshape(K.shape[0], -1) if K.ndim == 3 else K.reshape(-1), K.shape[0] if K.ndim == 3 else -1),
+              ("controller x_ref", controller.x_ref, controller.x_ref.shape[0] if controller.x_ref.ndim == 2 else -1),
+              ("controller u_ref", controller.u_ref, controller.u_ref.shape[0] if controller.u_ref.ndim == 2 else -1)]
+    if reference is not None:
+        array, n = as_points("reference", reference, widths["x"], leading=2)
+        if array.shape[-2] != steps:
+            raise ValueError(f"reference: expected {steps} states, one per step, got {array.shape[-2]}")
+        taken.append(("reference", array, n))
+    vehicles = batch_size(taken)
+    arrays = {name: array for name, array, _ in taken}
+    for name in ("x0", "bias", "reference"):
+        if name in arrays and not np.isfinite(arrays[name]).all():
+            raise ValueError(f"{name}: has a value that is not finite")
+    low, high = arrays["rotor_limits"][..., 0], arrays["rotor_limits"][..., 1]
+    if not (np.all(low >= 0) and np.all(low < high)) or np.isnan(arrays["rotor_limits"]).any():
+        raise ValueError("rotor_limits: need 0 ≤ sigma_min < sigma_max (rad/s) for every vehicle")
+    ModelRules(metadata(model.model_name), None).check_parameters(arrays["p"])
+    return Flight(arrays["x0"], K, controller.x_ref, controller.u_ref, arrays.get("reference"), arrays["bias"],
+                  arrays["rotor_limits"], arrays["p"], dt, steps, vehicles, controller.yaw)
+
+
+def _steps(value) -> int:
+    try:
+        steps = operator.index(value)
+    except TypeError:
+        raise TypeError(f"steps: expected an int, got {type(value).__name__}") from None
+    if steps < 0:
+        raise ValueError(f"steps: must be >= 0, got {steps}")
+    return steps
+
+
+def _limits(rotor_limits, p):
+    """σ_min, σ_max: the given ones, else the Params' (its [rotor_speed]), else [0, ∞)."""
+    if rotor_limits is not None:
+        return rotor_limits
+    if isinstance(p, Params):
+        return (p.sigma_min, p.sigma_max)
+    if isinstance(p, (list, tuple)) and p and all(isinstance(each, Params) for each in p):
+        return [(each.sigma_min, each.sigma_max) for each in p]
+    return (0.0, math.inf)
+
+
+def _parameters(model, p):
+    if isinstance(p, (list, tuple)) and p and all(isinstance(each, Params) for each in p):
+        return np.stack([model._p(each) for each in p])
+    return model._p(p)
+
+
+def saturated_inputs(model, u, p, limits):
+    """(W σ², saturated): the input the rotors make when each σ² = (W⁺u)_i is clipped into
+    [σ_min², σ_max²] (limits (…, 2)), and whether any was."""
+    squares = model.rotor_speed_squares_from_inputs(u, p)
+    low, high = limits[..., :1], limits[..., 1:]
+    clipped = np.minimum(np.maximum(squares, low * low), high * high)
+    return model.inputs_from_rotor_speeds(np.sqrt(clipped), p), (clipped != squares).any(axis=-1)
+
+
+def fly(model, plan: Flight, step) -> tuple[ClosedLoop, np.ndarray]:
+    """The flight of `plan`, all vehicles a step at a time with `step(x, u, dt, p)` (unguarded);
+    and the regularity of every state, for the stops."""
+    shape = () if plan.vehicles < 0 else (plan.vehicles,)
+    X = np.empty((*shape, plan.steps + 1, plan.x0.shape[-1]))
+    U = np.empty((*shape, plan.steps, plan.u_ref.shape[-1]))
+    S = np.zeros((*shape, plan.steps), dtype=bool)
+    X[..., 0, :] = plan.x0
+    x = np.broadcast_to(plan.x0, (*shape, plan.x0.shape[-1]))
+    with np.errstate(all="ignore"):  # a vehicle past gimbal lock computes NaN until it is masked
+        for t in range(plan.steps):
+            target = plan.x_ref if plan.reference is None else plan.reference[..., t, :]
+            error = wrapped_error(x, target, plan.yaw)
+            command = plan.u_ref - np.einsum("...ij,...j->...i", plan.K, error)
+            made, S[..., t] = saturated_inputs(model, command, plan.p, plan.limits)
+            U[..., t, :] = made + plan.bias
+            x = step(x, U[..., t, :], plan.dt, plan.p)
+            X[..., t + 1, :] = x
+    return ClosedLoop(X, U, S, np.full(shape, -1, dtype=np.int64), plan.dt)
+
+
+def stops(model, flight: ClosedLoop, min_regularity: float, on_singular: str) -> ClosedLoop:
+    """The flight with every vehicle stopped at its first singular state (as `rollout` stops):
+    too near gimbal lock, or across it since the state before; with on_singular="raise", the
+    SingularStateError of the first such vehicle, carrying the states."""
+    if on_singular not in ON_SINGULAR:
+        raise ValueError(f"closed_loop: on_singular must be 'raise' or 'stop', got {on_singular!r}")
+    meta = metadata(model.model_name)
+    if meta.REGULARITY is None or min_regularity <= 0 or flight.x.size == 0:
+        return flight
+    margins = np.asarray(model.regularity(flight.x.reshape(-1, flight.x.shape[-1]))).reshape(*flight.x.shape[:-1], -1)
+    near = np.abs(margins) < min_regularity
+    crossed = np.zeros_like(near)
+    crossed[..., 1:, :] = margins[..., 1:, :] * margins[..., :-1, :] < 0
+    hit = (near | crossed).any(axis=-1)
+    if not hit.any():
+        return flight
+    X, U, S = flight.x.copy(), flight.u.copy(), flight.saturated.copy()
+    stopped = np.where(hit.any(axis=-1), np.argmax(hit, axis=-1), -1)
+    flat = lambda a: a.reshape(-1, *a.shape[hit.ndim - 1:])  # noqa: E731 - vehicles first
+    for vehicle, k in enumerate(stopped.reshape(-1)):
+        if k >= 0:
+            flat(X)[vehicle, k + 1:] = np.nan
+            flat(U)[vehicle, k:] = np.nan
+            flat(S)[vehicle, k:] = False
+    result = ClosedLoop(X, U, S, stopped, flight.dt)
+    if on_singular == "stop":
+        return result
+    vehicle = int(np.flatnonzero(stopped.reshape(-1) >= 0)[0])
+    k = int(stopped.reshape(-1)[vehicle])
+    where = flat(near)[vehicle, k] | flat(crossed)[vehicle, k]
+    j = int(np.argmax(where))
+    value = float(flat(margins)[vehicle, k, j])
+    previous = None if flat(near)[vehicle, k, j] else float(flat(margins)[vehicle, k - 1, j])
+    error = ModelRules(meta, None).error("closed_loop", vehicle if hit.ndim == 2 else None, k, value, min_regularity,
+                                         states=X, previous=previous)
+    error.flight = result
+    raise error
+
+
+def closed_loop(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor_limits=None,
+                on_singular="raise") -> ClosedLoop:
+    """`model.closed_loop`: in C for the extension, here for the other backends."""
+    plan = flight(model, x0, controller, dt, p, steps, reference, bias, rotor_limits)
+    compiled = model._functions.get("closed_loop")
+    if compiled is not None:
+        flown = ClosedLoop(*compiled(plan), plan.dt)
+    else:
+        flown = fly(model, plan, lambda x, u, dt, p: model._functions["step"](x, u, dt, p, 0.0))
+    return stops(model, flown, model.min_regularity, on_singular)

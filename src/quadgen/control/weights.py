@@ -1,0 +1,61 @@
+"""Default LQR weights by Bryson's rule: each state and input weighted by one over the square of
+the largest deviation you would accept, Q = diag(1/x_tol²), R = diag(1/u_tol²).
+
+The input tolerances are physical rather than typed: each input's is the most that a change of
+±`rotor_thrust` (a fraction) in every rotor's hover thrust can make of it, Σ_j |W_ij| σ*_j²
+times that fraction (σ*² the hover speeds squared), so that the same tolerances suit a 27 g
+Crazyflie and a 1.5 kg hexacopter.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+# What each state is, by the first letters of its name (notes 1.4's state order: q, v, θ, w), as
+# the weights and the LQR's messages speak of it.
+KINDS = (("theta1", "yaw"), ("theta", "attitude"), ("q", "position"), ("v", "velocity"), ("w", "angular rate"))
+
+
+def kind(state: str) -> str:
+    """"position", "velocity", "yaw", "attitude" (roll, pitch) or "angular rate"."""
+    return next(words for prefix, words in KINDS if state.startswith(prefix))
+
+
+@dataclasses.dataclass(frozen=True)
+class Tolerances:
+    """The deviations Bryson's rule weights as equally bad: position (m), velocity (m/s), yaw and
+    attitude (roll and pitch, rad), angular rate (rad/s), and rotor_thrust, the fraction of each
+    rotor's hover thrust a command may change it by."""
+
+    position: float = 0.1
+    velocity: float = 0.5
+    yaw: float = 0.2
+    attitude: float = 0.3
+    rate: float = 2.0
+    rotor_thrust: float = 0.2
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value < float("inf")):
+                raise ValueError(f"Tolerances: {field.name} must be a positive number, got {value!r}")
+
+    def state(self, name: str) -> float:
+        return {"position": self.position, "velocity": self.velocity, "yaw": self.yaw, "attitude": self.attitude,
+                "angular rate": self.rate}[kind(name)]
+
+
+def bryson(model, p, tolerances: Tolerances = Tolerances()) -> tuple[np.ndarray, np.ndarray]:
+    """(Q, R) for `model` with parameters p by Bryson's rule from `tolerances`."""
+    Q = np.diag([tolerances.state(name) ** -2.0 for name in model.state_names])
+    n = model.rotor_count
+    W = model.inputs_from_rotor_speeds(np.eye(n), p).T  # column j: u at σ² = e_j
+    hover_squares = model.rotor_speed_squares_from_inputs(model.hover_input(p), p)
+    reach = tolerances.rotor_thrust * (np.abs(W) @ hover_squares)
+    if not (reach > 0).all():
+        raise ValueError("bryson: the hover input is 0 (g = 0?), so a fraction of the rotors' hover thrust weighs "
+                         "nothing: pass R yourself")
+    R = np.diag(reach ** -2.0)
+    return Q, R
