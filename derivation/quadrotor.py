@@ -311,6 +311,8 @@ def derive(airframe: Airframe | None = None) -> Model:
         description=conventions(airframe),
         airframe=airframe,
         guarded=("f", "A", "B"),
+        # θ1, yaw, turns all the way round; roll and pitch stay within ±90° (gimbal lock, 1.4).
+        wrapped=("theta1",),
         regularity="regularity",
         # Within 1e-6 rad of θ2 = ±90° S(θ) is ~1e6 times its size at hover: refuse, or stop there.
         min_regularity=1e-6,

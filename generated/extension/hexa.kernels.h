@@ -323,6 +323,79 @@ QG_INLINE void qg_regularity_tile(double x[][TILE], double out[][TILE], int exac
     }
 }
 
+/* rotor_speed_squares_from_inputs on a tile: out[j] holds its j-th entry. */
+QG_INLINE void qg_rotor_speed_squares_from_inputs_tile(double u[][TILE], double p[][TILE], double out[][TILE], int exact, int lanes)
+{
+    for (int k = 0; k < lanes; ++k) {
+        const double u1 = u[0][k];
+        const double u2 = u[1][k];
+        const double u3 = u[2][k];
+        const double u4 = u[3][k];
+        const double l = p[2][k];
+        const double k_f = p[3][k];
+        const double k_m = p[4][k];
+        const double t0 = 1.0/l;
+        const double t1 = 1.0/k_f;
+        const double t2 = (1.0/6.0)*t1;
+        const double t3 = 1.7320508075688772*t0*t2*u2;
+        const double t4 = t0*u1;
+        const double t5 = t2*t4;
+        const double t6 = t2*u4;
+        const double t7 = (1.0/6.0)*u3/k_m;
+        const double t8 = t6 + t7;
+        const double t9 = t5 + t8;
+        const double t10 = (1.0/3.0)*t1*t4;
+        const double t11 = -t3;
+        const double t12 = -1.0/6.0*t1*u4 + t5 + t7;
+        out[0][k] = t3 + t9;
+        out[1][k] = t10 + t6 - t7;
+        out[2][k] = t11 + t9;
+        out[3][k] = -t12 - t3;
+        out[4][k] = -t10 + t8;
+        out[5][k] = -t11 - t12;
+    }
+    (void)exact;
+}
+
+/* inputs_from_rotor_speeds on a tile: out[j] holds its j-th entry. */
+QG_INLINE void qg_inputs_from_rotor_speeds_tile(double sigma[][TILE], double p[][TILE], double out[][TILE], int exact, int lanes)
+{
+    for (int k = 0; k < lanes; ++k) {
+        const double sigma1 = sigma[0][k];
+        const double sigma2 = sigma[1][k];
+        const double sigma3 = sigma[2][k];
+        const double sigma4 = sigma[3][k];
+        const double sigma5 = sigma[4][k];
+        const double sigma6 = sigma[5][k];
+        const double l = p[2][k];
+        const double k_f = p[3][k];
+        const double k_m = p[4][k];
+        const double t0 = sigma2*sigma2;
+        const double t1 = k_f*t0;
+        const double t2 = sigma1*sigma1;
+        const double t3 = k_f*t2;
+        const double t4 = (1.0/2.0)*l;
+        const double t5 = t3*t4;
+        const double t6 = sigma3*sigma3;
+        const double t7 = k_f*t6;
+        const double t8 = t4*t7;
+        const double t9 = sigma4*sigma4;
+        const double t10 = k_f*t9;
+        const double t11 = t10*t4;
+        const double t12 = sigma5*sigma5;
+        const double t13 = k_f*t12;
+        const double t14 = sigma6*sigma6;
+        const double t15 = k_f*t14;
+        const double t16 = t15*t4;
+        const double t17 = 1.7320508075688772;
+        out[0][k] = l*t1 - l*t13 - t11 - t16 + t5 + t8;
+        out[1][k] = -t11*t17 + t16*t17 + t17*t5 - t17*t8;
+        out[2][k] = -k_m*t0 + k_m*t12 - k_m*t14 + k_m*t2 + k_m*t6 - k_m*t9;
+        out[3][k] = t1 + t10 + t13 + t15 + t3 + t7;
+    }
+    (void)exact;
+}
+
 /* Whether an angle of x's tile that f, A and B take the sine and cosine of is too large. */
 QG_INLINE int qg_large_angles(double x[][TILE], int lanes)
 {
@@ -483,5 +556,97 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
 }
 
 QG_WORK(rollout)
+
+/* `steps` steps of the closed loop of the vehicles [begin, end), as quadgen.control's closed loop
+ * computes it: u = u_ref - K (x - r) (theta1's error taken into (-pi, pi]), each rotor's
+ * sigma^2 = W+ u clipped into [sigma_min^2, sigma_max^2], the rotors' input W sigma^2 plus the bias
+ * held over an RK4 step. States to out[0] (vehicle, step, entry), the inputs applied and the
+ * saturation flags to the control's; each vehicle stopped at its first singular state as
+ * qg_rollout_run stops it (NaN after it, the inputs and flags from it NaN and 0). */
+QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const int lanes)
+{
+    const qg_control *c = b->control;
+    const size_t steps = b->steps, per_vehicle = (steps + 1) * 12;
+    double x[12][TILE], p[8][TILE], next[12][TILE], k1[13][TILE];
+    double K[48][TILE], reference[12][TILE], u_ref[4][TILE], bias[4][TILE], limits[2][TILE];
+    double error[12][TILE], command[4][TILE], squares[6][TILE], sigma[6][TILE], applied[4][TILE];
+    double saturated[TILE];
+    double margin[1][TILE], previous[1][TILE] = { {0.0} };
+    size_t work = 0;
+    for (size_t i = begin; i < end; i += TILE) {
+        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
+        size_t regular[TILE];
+        for (int k = 0; k < TILE; ++k) regular[k] = steps + 1;
+        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
+        qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
+        qg_gather(48, c->K + i * c->K_stride, c->K_stride, count, K, lanes);
+        qg_gather(12, c->x_ref + i * c->x_ref_stride, c->x_ref_stride, count, reference, lanes);
+        qg_gather(4, c->u_ref + i * c->u_ref_stride, c->u_ref_stride, count, u_ref, lanes);
+        qg_gather(4, c->bias + i * c->bias_stride, c->bias_stride, count, bias, lanes);
+        qg_gather(2, c->limits + i * c->limits_stride, c->limits_stride, count, limits, lanes);
+        for (int k = 0; k < lanes; ++k) {  /* the limits of sigma^2 */
+            limits[0][k] *= limits[0][k];
+            limits[1][k] *= limits[1][k];
+        }
+        qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
+        for (size_t t = 0;; ++t) {
+            if (qg_stop(b, &work)) return;  /* the caller discards a stopped closed loop */
+            if (b->min_regularity > 0.0) {
+                qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
+                for (int k = 0; k < lanes; ++k) {
+                    for (int j = 0; j < 1; ++j) {
+                        const int singular = quadgen_hexa_singular(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
+                        if (regular[k] > steps && singular) regular[k] = t;
+                        previous[j][k] = margin[j][k];
+                    }
+                }
+            }
+            if (t == steps) break;
+            if (c->reference != NULL) {
+                qg_gather(12, c->reference + i * c->reference_stride + t * 12, c->reference_stride, count,
+                          reference, lanes);
+            }
+            for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) error[j][k] = x[j][k] - reference[j][k];
+            for (int k = 0; k < lanes; ++k) {
+                const double angle = error[6][k];
+                error[6][k] = angle - 2.0 * QG_PI * ceil((angle - QG_PI) / (2.0 * QG_PI));
+            }
+            for (int r = 0; r < 4; ++r) {
+                double feedback[TILE] = {0.0};
+                for (int j = 0; j < 12; ++j) {
+                    for (int k = 0; k < lanes; ++k) feedback[k] += K[r * 12 + j][k] * error[j][k];
+                }
+                for (int k = 0; k < lanes; ++k) command[r][k] = u_ref[r][k] - feedback[k];
+            }
+            qg_rotor_speed_squares_from_inputs_tile(command, p, squares, 0, lanes);
+            for (int k = 0; k < lanes; ++k) saturated[k] = 0.0;
+            for (int r = 0; r < 6; ++r) {
+                for (int k = 0; k < lanes; ++k) {
+                    const double square = squares[r][k];
+                    /* NaN stays NaN (and counts as saturated), as NumPy's minimum(maximum()) */
+                    const double clipped = square < limits[0][k] ? limits[0][k] : (square > limits[1][k] ? limits[1][k] : square);
+                    saturated[k] = clipped == square ? saturated[k] : 1.0;
+                    sigma[r][k] = sqrt(clipped);
+                }
+            }
+            qg_inputs_from_rotor_speeds_tile(sigma, p, applied, 0, lanes);
+            for (int r = 0; r < 4; ++r) for (int k = 0; k < lanes; ++k) applied[r][k] += bias[r][k];
+            qg_step_tile(x, applied, p, b->dt, next, k1, lanes);
+            for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) x[j][k] = next[j][k];
+            qg_scatter(12, x, count, b->out[0] + i * per_vehicle + (t + 1) * 12, per_vehicle);
+            qg_scatter(4, applied, count, c->u + (i * steps + t) * 4, steps * 4);
+            for (size_t k = 0; k < count; ++k) c->saturated[(i + k) * steps + t] = saturated[k] != 0.0;
+        }
+        for (size_t k = 0; k < count; ++k) {
+            b->regular_states[i + k] = regular[k];
+            if (regular[k] > steps) continue;
+            for (size_t e = (regular[k] + 1) * 12; e < per_vehicle; ++e) b->out[0][(i + k) * per_vehicle + e] = NAN;
+            for (size_t e = regular[k] * 4; e < steps * 4; ++e) c->u[(i + k) * steps * 4 + e] = NAN;
+            for (size_t e = regular[k]; e < steps; ++e) c->saturated[(i + k) * steps + e] = 0;
+        }
+    }
+}
+
+QG_WORK(closed_loop)
 
 #endif /* QUADGEN_HEXA_KERNELS_H */

@@ -213,6 +213,15 @@ static const qg_function function_rollout = {
 PyDoc_STRVAR(doc_rollout, "rollout(x0, U, dt, p, min_regularity=0)\n--\n\nRK4 steps from x0 under the inputs U, (T, 4) or (N, T, 4). Returns the states, (T + 1, 12) or (N, T + 1, 12), starting with x0.");
 ENTRY_POINT(rollout)
 
+static const qg_function function_closed_loop = {
+    .name = "closed_loop", .signature = "(x0, K, x_ref, u_ref, bias, rotor_limits, p, dt, steps, reference=None, min_regularity=0)", .method = QG_CLOSED_LOOP,
+    .input_count = 10, .optional = 1, .inputs = {{"x0", QG_POINTS, 12}, {"K", QG_POINTS, 48}, {"x_ref", QG_POINTS, 12}, {"u_ref", QG_POINTS, 4}, {"bias", QG_POINTS, 4}, {"rotor_limits", QG_POINTS, 2}, {"p", QG_PARAMETERS, 8}, {"dt", QG_DT, 0}, {"steps", QG_STEPS, 0}, {"reference", QG_SCHEDULE, 12}},
+    .guarded = 1, .takes_out = 0, .result_count = 2, .results = {{0, 2, {0, 12}}, {1, 2, {0, 4}}},
+    .work = qg_closed_loop_work, .grain = 4096, .dense = 0,
+};
+PyDoc_STRVAR(doc_closed_loop, "closed_loop(x0, K, x_ref, u_ref, bias, rotor_limits, p, dt, steps, reference=None, min_regularity=0)\n--\n\n`steps` steps of the closed loop u = u_ref - K (x - x_ref) (K (4, 12) flattened, the wrapped states' error in (-pi, pi]; x_ref the reference of every step unless `reference` (steps, 12) gives one per step), each rotor's sigma^2 = W+ u clipped into rotor_limits^2, plus bias, held over an RK4 step. Returns (states, inputs applied, saturated, stopped), with a leading N for a batch: (steps + 1, 12), (steps, 4), (steps,), (); a vehicle stops at its first state within min_regularity of the singularity, as in rollout (NaN after it), stopped its index or -1; the runtime's closed_loop raises the error.");
+ENTRY_POINT(closed_loop)
+
 static PyMethodDef methods[] = {
     {"f", (PyCFunction)(void (*)(void))py_f, METH_FASTCALL, doc_f},
     {"A", (PyCFunction)(void (*)(void))py_A, METH_FASTCALL, doc_A},
@@ -229,6 +238,7 @@ static PyMethodDef methods[] = {
     {"linearize_nonzeros", (PyCFunction)(void (*)(void))py_linearize_nonzeros, METH_FASTCALL, doc_linearize_nonzeros},
     {"step", (PyCFunction)(void (*)(void))py_step, METH_FASTCALL, doc_step},
     {"rollout", (PyCFunction)(void (*)(void))py_rollout, METH_FASTCALL, doc_rollout},
+    {"closed_loop", (PyCFunction)(void (*)(void))py_closed_loop, METH_FASTCALL, doc_closed_loop},
     {NULL, NULL, 0, NULL},
 };
 

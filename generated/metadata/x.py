@@ -37,6 +37,8 @@ MIN_REGULARITY = 1e-06
 ROUNDING = 1e-12
 # The functions that refuse to evaluate near the singularity (they go through it); the others evaluate anywhere.
 GUARDED = ("f", "A", "B", )
+# The states that are angles turned all the way round: a controller's error in them is taken into (−π, π].
+WRAPPED = ("theta1", )
 # The airframe the model was derived for: rotors in order, positions in units of l in the body
 # frame (x forward, y right, z down), spins +1 clockwise / -1 anticlockwise seen from above.
 AIRFRAME = {

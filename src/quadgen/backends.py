@@ -58,7 +58,8 @@ def generated(target: str, model: str = DEFAULT_MODEL):
 def extension(model: str = DEFAULT_MODEL) -> Backend:
     meta = metadata(model)
     module = import_module(f"quadgen._ext_{model}")
-    names = (*meta.SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros", "linearize", "linearize_nonzeros")
+    names = (*meta.SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros", "linearize", "linearize_nonzeros",
+             "closed_loop")
     return {name: getattr(module, name) for name in names if hasattr(module, name)}
 
 

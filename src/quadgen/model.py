@@ -123,6 +123,8 @@ class Model:
         it: a quadrotor's f, A, B); the others evaluate anywhere.
     airframe: the vehicle's description the model was derived for (a `quadgen.airframe.Airframe`),
         which the generated metadata carries, or None.
+    wrapped: states that are angles about an axis the vehicle turns all the way round (a
+        quadrotor's yaw): a controller's error in them is taken into (−π, π].
     """
 
     name: str
@@ -136,6 +138,7 @@ class Model:
     rounding: float = 1e-12
     guarded: tuple[str, ...] = ()
     airframe: Any = None
+    wrapped: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for required in ("x", "u", "p"):
@@ -150,6 +153,9 @@ class Model:
         unknown = [name for name in self.guarded if name not in names]
         if unknown:
             raise ValueError(f"model {self.name!r}: guarded names no function {unknown[0]!r}")
+        unknown = [name for name in self.wrapped if name not in self.names("x")]
+        if unknown:
+            raise ValueError(f"model {self.name!r}: wrapped names no state {unknown[0]!r}")
         if self.regularity is not None and self.function(self.regularity).args != ("x",):
             raise ValueError(f"model {self.name!r}: regularity {self.regularity!r} must be a function of x alone")
         object.__setattr__(self, "groups", MappingProxyType(dict(self.groups)))

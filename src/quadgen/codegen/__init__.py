@@ -45,7 +45,7 @@ SHARED_NAMES = _words("out n i j t k1 k2 k3 k4 stage steps dt min_regularity mar
 TABLE = (
     Target("metadata", "the model's names, units, rules and signatures, which every runtime backend reads",
            "metadata", _words("NAMES UNITS DOCS SIGNATURES PARAMETER_RULES REGULARITY SPARSITY MIN_REGULARITY "
-                              "ROUNDING GUARDED AIRFRAME")),
+                              "ROUNDING GUARDED WRAPPED AIRFRAME")),
     Target("c", "C99 library, libm only: for firmware and C programs", "c",
            _words("fabs isfinite NAN violations")),
     Target("extension", "the CPython extension quadgen._ext over batched kernels", "extension",

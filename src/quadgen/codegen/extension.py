@@ -31,6 +31,8 @@ TEMPLATES = (("extension/module.c.jinja", "extension/{model}.c"), ("extension/ke
 KERNELS = {"f": ("f",), "AB": ("A", "B")}
 # The module's name for all the functions of a kernel at once, dense and (+ "_nonzeros") packed.
 ALL_AT_ONCE = {"AB": "linearize"}
+# The mixer and its inverse as tile kernels of their own, for the closed loop's saturation.
+MIXER = ("rotor_speed_squares_from_inputs", "inputs_from_rotor_speeds")
 
 
 class KernelPrinter(CPrinter):
@@ -191,9 +193,27 @@ def descriptors(model: Model, shared: dict, kernels: dict) -> list[dict]:
         "doc": f"RK4 steps from x0 under the inputs U, (T, {nu}) or (N, T, {nu}). Returns the states, "
                f"(T + 1, {nx}) or (N, T + 1, {nx}), starting with x0.",
     })
+    entries.append({
+        "name": "closed_loop", "method": "QG_CLOSED_LOOP", "kernel": "closed_loop", "guarded": True,
+        "takes_out": False, "dense": False, "optional": 1, "grain": 4096,
+        "inputs": [("x0", "QG_POINTS", nx), ("K", "QG_POINTS", nu * nx), ("x_ref", "QG_POINTS", nx),
+                   ("u_ref", "QG_POINTS", nu), ("bias", "QG_POINTS", nu), ("rotor_limits", "QG_POINTS", 2), p, dt,
+                   ("steps", "QG_STEPS", 0), ("reference", "QG_SCHEDULE", nx)],
+        "results": [{"slot": 0, "tail": (0, nx)}, {"slot": 1, "tail": (0, nu)}],  # (steps + 1, nx), (steps, nu)
+        "doc": f"`steps` steps of the closed loop u = u_ref - K (x - x_ref) (K ({nu}, {nx}) flattened, the wrapped "
+               "states' error in (-pi, pi]; x_ref the reference of every step unless `reference` (steps, "
+               f"{nx}) gives one per step), each rotor's sigma^2 = W+ u clipped into rotor_limits^2, plus bias, "
+               "held over an RK4 step. Returns (states, inputs applied, saturated, stopped), with a leading N for "
+               f"a batch: (steps + 1, {nx}), (steps, {nu}), (steps,), (); a vehicle stops at its first state within "
+               "min_regularity of the singularity, as in rollout (NaN after it), stopped its index or -1; the "
+               "runtime's closed_loop raises the error.",
+    })
     for e in entries:
+        e.setdefault("optional", 0)
         optional = (", min_regularity=0" if e["guarded"] else "") + (", out=None" if e["takes_out"] else "")
-        e["signature"] = f"({', '.join(name for name, _, _ in e['inputs'])}{optional})"
+        names = [name for name, _, _ in e["inputs"]]
+        names[len(names) - e["optional"]:] = [f"{name}=None" for name in names[len(names) - e["optional"]:]]
+        e["signature"] = f"({', '.join(names)}{optional})"
     return entries
 
 
@@ -208,10 +228,13 @@ def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
         kernels[name] = kernel
     if model.regularity:
         kernels[model.regularity] = kernel_context(code[model.regularity])
+    for name in MIXER:
+        kernels[name] = kernel_context(code[name], dense=True)
     entries = descriptors(model, shared, kernels)
     return {
         path.format(model=model.name): render(template, header=header_lines(model, f"templates/{template}"),
-                                              kernels=kernels, entries=entries,
+                                              kernels=kernels, entries=entries, mixer=MIXER,
+                                              wrapped=[model.names("x").index(name) for name in model.wrapped],
                                               kernels_file=f"{model.name}.kernels.h", **shared)
         for template, path in TEMPLATES
     }

@@ -80,6 +80,11 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
     if controller.model and controller.model != model.model_name:
         raise ValueError(f"closed_loop: the controller was designed for the {controller.model!r} model, and this is "
                          f"the {model.model_name!r} model's")
+    meta = metadata(model.model_name)
+    wrapped = [meta.NAMES["x"].index(name) for name in meta.WRAPPED]
+    if wrapped != [controller.yaw]:
+        raise ValueError(f"closed_loop: the controller wraps the error of state {controller.yaw}, and the model "
+                         f"wraps that of {', '.join(meta.WRAPPED)} (state {', '.join(map(str, wrapped))})")
     steps = _steps(steps)
     dt = positive_dt(dt)
     limits = _limits(rotor_limits, p)
@@ -106,7 +111,7 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
     low, high = arrays["rotor_limits"][..., 0], arrays["rotor_limits"][..., 1]
     if not (np.all(low >= 0) and np.all(low < high)) or np.isnan(arrays["rotor_limits"]).any():
         raise ValueError("rotor_limits: need 0 ≤ sigma_min < sigma_max (rad/s) for every vehicle")
-    ModelRules(metadata(model.model_name), None).check_parameters(arrays["p"])
+    ModelRules(meta, None).check_parameters(arrays["p"])
     return Flight(arrays["x0"], K, controller.x_ref, controller.u_ref, arrays.get("reference"), arrays["bias"],
                   arrays["rotor_limits"], arrays["p"], dt, steps, vehicles, controller.yaw)
 
@@ -168,52 +173,75 @@ def fly(model, plan: Flight, step) -> tuple[ClosedLoop, np.ndarray]:
     return ClosedLoop(X, U, S, np.full(shape, -1, dtype=np.int64), plan.dt)
 
 
-def stops(model, flight: ClosedLoop, min_regularity: float, on_singular: str) -> ClosedLoop:
-    """The flight with every vehicle stopped at its first singular state (as `rollout` stops):
-    too near gimbal lock, or across it since the state before; with on_singular="raise", the
-    SingularStateError of the first such vehicle, carrying the states."""
-    if on_singular not in ON_SINGULAR:
-        raise ValueError(f"closed_loop: on_singular must be 'raise' or 'stop', got {on_singular!r}")
-    meta = metadata(model.model_name)
-    if meta.REGULARITY is None or min_regularity <= 0 or flight.x.size == 0:
-        return flight
-    margins = np.asarray(model.regularity(flight.x.reshape(-1, flight.x.shape[-1]))).reshape(*flight.x.shape[:-1], -1)
+def margins_of(model, states: np.ndarray) -> np.ndarray:
+    """The regularity at every state of (…, T, 12): (…, T, k)."""
+    return np.asarray(model.regularity(states.reshape(-1, states.shape[-1]))).reshape(*states.shape[:-1], -1)
+
+
+def singular_states(margins: np.ndarray, min_regularity: float) -> tuple[np.ndarray, np.ndarray]:
+    """(near, crossed) per state and entry: too near the singularity, or across it since the state before."""
     near = np.abs(margins) < min_regularity
     crossed = np.zeros_like(near)
     crossed[..., 1:, :] = margins[..., 1:, :] * margins[..., :-1, :] < 0
+    return near, crossed
+
+
+def stopped(model, flight: ClosedLoop, min_regularity: float) -> ClosedLoop:
+    """The flight with every vehicle stopped at its first singular state, as `rollout` stops (the
+    extension's kernel does this itself): NaN after the state, no input or saturation from it."""
+    if metadata(model.model_name).REGULARITY is None or min_regularity <= 0 or flight.x.size == 0:
+        return flight
+    near, crossed = singular_states(margins_of(model, flight.x), min_regularity)
     hit = (near | crossed).any(axis=-1)
     if not hit.any():
         return flight
     X, U, S = flight.x.copy(), flight.u.copy(), flight.saturated.copy()
-    stopped = np.where(hit.any(axis=-1), np.argmax(hit, axis=-1), -1)
-    flat = lambda a: a.reshape(-1, *a.shape[hit.ndim - 1:])  # noqa: E731 - vehicles first
-    for vehicle, k in enumerate(stopped.reshape(-1)):
+    first = np.where(hit.any(axis=-1), np.argmax(hit, axis=-1), -1)
+    for vehicle, k in enumerate(first.reshape(-1)):
         if k >= 0:
-            flat(X)[vehicle, k + 1:] = np.nan
-            flat(U)[vehicle, k:] = np.nan
-            flat(S)[vehicle, k:] = False
-    result = ClosedLoop(X, U, S, stopped, flight.dt)
-    if on_singular == "stop":
-        return result
-    vehicle = int(np.flatnonzero(stopped.reshape(-1) >= 0)[0])
-    k = int(stopped.reshape(-1)[vehicle])
-    where = flat(near)[vehicle, k] | flat(crossed)[vehicle, k]
-    j = int(np.argmax(where))
-    value = float(flat(margins)[vehicle, k, j])
-    previous = None if flat(near)[vehicle, k, j] else float(flat(margins)[vehicle, k - 1, j])
-    error = ModelRules(meta, None).error("closed_loop", vehicle if hit.ndim == 2 else None, k, value, min_regularity,
-                                         states=X, previous=previous)
-    error.flight = result
+            _vehicles(X)[vehicle, k + 1:] = np.nan
+            _vehicles(U)[vehicle, k:] = np.nan
+            _vehicles(S, 1)[vehicle, k:] = False
+    return ClosedLoop(X, U, S, first, flight.dt)
+
+
+def _vehicles(array: np.ndarray, tail: int = 2) -> np.ndarray:
+    """(vehicle, …) view of a flight's array whose last `tail` axes are a vehicle's own."""
+    return array.reshape(-1, *array.shape[array.ndim - tail:])
+
+
+def raised(model, flight: ClosedLoop, min_regularity: float, on_singular: str) -> ClosedLoop:
+    """The flight, or with on_singular="raise" where a vehicle stopped, the SingularStateError of
+    the first (rollout's message), carrying the states as `.states` and the flight as `.flight`."""
+    stops = flight.stopped.reshape(-1)
+    if on_singular == "stop" or not (stops >= 0).any():
+        return flight
+    vehicle = int(np.flatnonzero(stops >= 0)[0])
+    k = int(stops[vehicle])
+    path = _vehicles(flight.x)[vehicle, max(k - 1, 0):k + 1]
+    near, crossed = singular_states(margins_of(model, path), min_regularity)
+    j = int(np.argmax(near[-1] | crossed[-1]))
+    margins = margins_of(model, path)
+    previous = None if near[-1, j] else float(margins[0, j])
+    error = ModelRules(metadata(model.model_name), None).error(
+        "closed_loop", vehicle if flight.stopped.ndim == 1 else None, k, float(margins[-1, j]), min_regularity,
+        states=flight.x, previous=previous)
+    error.flight = flight
     raise error
 
 
 def closed_loop(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor_limits=None,
                 on_singular="raise") -> ClosedLoop:
     """`model.closed_loop`: in C for the extension, here for the other backends."""
+    if on_singular not in ON_SINGULAR:
+        raise ValueError(f"closed_loop: on_singular must be 'raise' or 'stop', got {on_singular!r}")
     plan = flight(model, x0, controller, dt, p, steps, reference, bias, rotor_limits)
     compiled = model._functions.get("closed_loop")
     if compiled is not None:
-        flown = ClosedLoop(*compiled(plan), plan.dt)
+        K = plan.K.reshape(*plan.K.shape[:-2], -1)
+        flown = ClosedLoop(*compiled(plan.x0, K, plan.x_ref, plan.u_ref, plan.bias, plan.limits, plan.p, plan.dt,
+                                     plan.steps, plan.reference, model.min_regularity), plan.dt)
     else:
-        flown = fly(model, plan, lambda x, u, dt, p: model._functions["step"](x, u, dt, p, 0.0))
-    return stops(model, flown, model.min_regularity, on_singular)
+        flown = stopped(model, fly(model, plan, lambda x, u, dt, p: model._functions["step"](x, u, dt, p, 0.0)),
+                        model.min_regularity)
+    return raised(model, flown, model.min_regularity, on_singular)

@@ -8,10 +8,7 @@ import math
 
 import numpy as np
 
-# The state whose error is an angle about an axis the vehicle turns all the way round (notes 1.4:
-# θ1 is yaw); roll and pitch stay within ±π/2 of level, away from gimbal lock.
-YAW = "theta1"
-
+from quadgen.backends import DEFAULT_MODEL, metadata
 
 def wrapped_angle(angle):
     """`angle` into (−π, π]: angle − 2π ⌈(angle − π) / 2π⌉ (the C closed loop's formula too)."""
@@ -41,7 +38,8 @@ class LinearController:
     """u(x) = u_ref − K (x − x_ref), the yaw error wrapped into (−π, π].
 
     K: (4, 12) gains (or (N, 4, 12), one per vehicle); x_ref: (12,) the state held (or (N, 12));
-    u_ref: (4,) the input that holds it (or (N, 4)); yaw: the index of θ1 in x. What `lqr`
+    u_ref: (4,) the input that holds it (or (N, 4)); yaw: the index in x of the state whose error
+    is wrapped, the model's (its metadata's WRAPPED, θ1) unless given. What `lqr`
     designed it from, where it did: model (its name), dt (None: continuous), Q, R, P (the Riccati
     solution) and the closed loop's eigenvalues (of A − BK, or Ad − Bd K).
     """
@@ -49,7 +47,7 @@ class LinearController:
     K: np.ndarray
     x_ref: np.ndarray
     u_ref: np.ndarray
-    yaw: int = 6
+    yaw: int | None = None
     model: str = ""
     dt: float | None = None
     Q: np.ndarray | None = None
@@ -58,6 +56,9 @@ class LinearController:
     eigenvalues: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        if self.yaw is None:
+            meta = metadata(self.model or DEFAULT_MODEL)
+            object.__setattr__(self, "yaw", meta.NAMES["x"].index(meta.WRAPPED[0]))
         object.__setattr__(self, "K", _frozen(self.K, "K", (4, 12)))
         object.__setattr__(self, "x_ref", _frozen(self.x_ref, "x_ref", (12,)))
         object.__setattr__(self, "u_ref", _frozen(self.u_ref, "u_ref", (4,)))

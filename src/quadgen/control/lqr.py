@@ -8,7 +8,7 @@ import numpy as np
 
 from quadgen.control.checks import largest_entry, unobservable_modes
 from quadgen.control.discrete import discretize, positive_dt
-from quadgen.control.linear import YAW, LinearController
+from quadgen.control.linear import LinearController
 from quadgen.control.scipy_needed import linalg
 from quadgen.control.weights import bryson, kind
 
@@ -56,7 +56,7 @@ def lqr(model, p, Q=None, R=None, dt=None, x_ref=None) -> LinearController:
     if not stable:
         raise ArithmeticError("lqr: the gains found do not stabilize the linearization (eigenvalues of the closed "
                               f"loop {np.sort_complex(eigenvalues)})")
-    return LinearController(K, x_ref, u_ref, names.index(YAW), model.model_name, dt, Q, R, P, eigenvalues)
+    return LinearController(K, x_ref, u_ref, None, model.model_name, dt, Q, R, P, eigenvalues)
 
 
 def riccati_residual(A, B, Q, R, P, discrete: bool) -> float:

@@ -170,6 +170,22 @@ int qg_take_min_regularity(PyObject *object, double *min_regularity)
     return 1;
 }
 
+int qg_take_steps(PyObject *object, size_t *steps)
+{
+    if (!PyIndex_Check(object)) {
+        PyErr_Format(PyExc_TypeError, "steps: expected an int, got %.100s", Py_TYPE(object)->tp_name);
+        return 0;
+    }
+    const Py_ssize_t value = PyNumber_AsSsize_t(object, PyExc_OverflowError);
+    if (value == -1 && PyErr_Occurred()) return 0;
+    if (value < 0) {
+        PyErr_Format(PyExc_ValueError, "steps: must be >= 0, got %zd", value);
+        return 0;
+    }
+    *steps = (size_t)value;
+    return 1;
+}
+
 /* A new float64 array of shape (N, *tail) for a batch, or tail alone for a single point; a
  * MemoryError names the function and the shape it needed. */
 PyArrayObject *qg_new_output(const char *function, npy_intp n, int rank, const Py_ssize_t *tail)

@@ -12,6 +12,16 @@
  * in whole tiles, so that each point is computed the same whatever the split. */
 #define TILE 8
 
+/* A closed loop's controller u = u_ref - K (x - x_ref) (K row-major, inputs by states), its
+ * per-step reference (NULL: x_ref), the vehicles' input bias and rotor-speed limits (sigma_min,
+ * sigma_max), each one per vehicle or, with stride 0, shared; and its results beside the states. */
+typedef struct {
+    const double *K, *x_ref, *u_ref, *bias, *limits, *reference;
+    size_t K_stride, x_ref_stride, u_ref_stride, bias_stride, limits_stride, reference_stride;
+    double *u;                 /* out: (vehicle, step, input), the inputs applied */
+    unsigned char *saturated;  /* out: (vehicle, step), whether a rotor was at a limit */
+} qg_control;
+
 /* One batch, split between threads by points (vehicles for a rollout). */
 typedef struct {
     const double *x, *u, *p;
@@ -24,6 +34,7 @@ typedef struct {
     double margin;         /* out: its regularity */
     int (*look)(void *);   /* of a watched batch (watch not NULL): nonzero when it must stop */
     void *watch;           /* look's argument */
+    const qg_control *control;  /* a closed loop's; NULL otherwise */
 } qg_batch;
 
 /* A kernel's work: the points (vehicles, for a rollout) [begin, end) of a batch. */

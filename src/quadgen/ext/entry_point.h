@@ -30,6 +30,8 @@ void qg_raise_singular(const qg_model *model, const char *function, npy_intp poi
                        double min_regularity, int crossed, double previous, PyObject *states);
 PyObject *qg_run_rollout(const qg_model *model, const qg_function *function, const qg_argument *in, npy_intp n,
                          double dt, double min_regularity);
+PyObject *qg_run_closed_loop(const qg_function *function, const qg_argument *in, npy_intp n, double dt, size_t steps,
+                             double min_regularity);
 
 /* Every parameter point admissible, or a ParamsError naming the field, the value and the point. */
 QG_ALWAYS_INLINE int qg_valid_parameters(const qg_model *model, const qg_argument *p)
@@ -89,7 +91,7 @@ QG_ALWAYS_INLINE PyObject *qg_run_kernel(const qg_model *model, const qg_functio
         .x_stride = qg_stride(&in[0], (size_t)in[0].width), .u_stride = qg_stride(&in[1], (size_t)in[1].width),
         .p_stride = qg_stride(&in[2], (size_t)in[2].width), .steps = 0, .dt = dt, .min_regularity = min_regularity,
         .out = {NULL, NULL}, .regular_states = NULL, .dense = function->dense, .singular = SIZE_MAX, .margin = 0.0,
-        .look = NULL, .watch = NULL,
+        .look = NULL, .watch = NULL, .control = NULL,
     };
     for (int r = 0; r < count; ++r) batch.out[function->results[r].slot] = (double *)PyArray_DATA(out[r]);
     if (!qg_run_batch(function->name, function->work, &batch, n < 0 ? 1 : (size_t)n, function->grain,
@@ -118,20 +120,29 @@ QG_ALWAYS_INLINE PyObject *qg_call(const qg_model *model, const qg_function *fun
     qg_argument in[QG_MAX_INPUTS];
     int arrays = 0, parameters = -1;
     double dt = 0.0, min_regularity = 0.0;
+    size_t steps = 0;
     npy_intp n;
     PyObject *returned = NULL;
-    if (!qg_check_count(function->name, function->signature, nargs, inputs,
+    if (!qg_check_count(function->name, function->signature, nargs, inputs - function->optional,
                         inputs + function->guarded + function->takes_out)) return NULL;
     /* unrolled, so that each input's kind is a constant of its function's own copy */
-#pragma GCC unroll 4 /* QG_MAX_INPUTS: a pragma takes no macro */
+#pragma GCC unroll 10 /* QG_MAX_INPUTS: a pragma takes no macro */
     for (Py_ssize_t i = 0; i < inputs; ++i) {
         const qg_input *input = &function->inputs[i];
         if (input->kind == QG_DT) {
             if (!qg_take_dt(args[i], &dt)) goto done;
             continue;
         }
+        if (input->kind == QG_STEPS) {
+            if (!qg_take_steps(args[i], &steps)) goto done;
+            continue;
+        }
         if (input->kind == QG_PARAMETERS) parameters = arrays;
         in[arrays] = (qg_argument){input->name, input->width, NULL, -1};
+        if (i >= inputs - function->optional && (i >= nargs || args[i] == Py_None)) {  /* left out: no array */
+            ++arrays;
+            continue;
+        }
         if (!qg_take(&in[arrays++], args[i], input->kind == QG_SCHEDULE ? 2 : 1)) goto done;
     }
     if (!qg_batch_size(in, arrays, &n)) goto done;
@@ -149,6 +160,9 @@ QG_ALWAYS_INLINE PyObject *qg_call(const qg_model *model, const qg_function *fun
     }
     case QG_ROLLOUT:
         returned = qg_run_rollout(model, function, in, n, dt, min_regularity);
+        break;
+    case QG_CLOSED_LOOP:
+        returned = qg_run_closed_loop(function, in, n, dt, steps, min_regularity);
         break;
     }
 done:

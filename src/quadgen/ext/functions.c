@@ -1,6 +1,6 @@
 /*
  * What the entry point (entry_point.h) calls out of line: the model's errors (ParamsError,
- * SingularStateError), a rollout, and the module's creation with threads().
+ * SingularStateError), a rollout, a closed loop, and the module's creation with threads().
  */
 #include "entry_point.h"
 
@@ -96,7 +96,7 @@ PyObject *qg_run_rollout(const qg_model *model, const qg_function *function, con
         .u_stride = qg_stride(&in[1], (size_t)steps * (size_t)in[1].width),
         .p_stride = qg_stride(&in[2], (size_t)in[2].width), .steps = (size_t)steps, .dt = dt,
         .min_regularity = min_regularity, .out = {(double *)PyArray_DATA(out), NULL}, .regular_states = regular_states,
-        .dense = 0, .singular = SIZE_MAX, .margin = 0.0, .look = NULL, .watch = NULL,
+        .dense = 0, .singular = SIZE_MAX, .margin = 0.0, .look = NULL, .watch = NULL, .control = NULL,
     };
     /* the grain counts states: a thread is given whole tiles of vehicles of at least that many */
     const size_t grain = steps > 0 ? function->grain / (size_t)steps + TILE : function->grain;
@@ -116,6 +116,88 @@ PyObject *qg_run_rollout(const qg_model *model, const qg_function *function, con
 done:
     PyMem_Free(regular_states);
     return (PyObject *)out;
+}
+
+/* Whether every vehicle's rotor limits are 0 <= sigma_min < sigma_max; else a ValueError. */
+static int valid_limits(const qg_argument *limits)
+{
+    const npy_intp count = limits->n < 0 ? 1 : limits->n;
+    for (npy_intp i = 0; i < count; ++i) {
+        const double low = qg_data(limits)[2 * i], high = qg_data(limits)[2 * i + 1];
+        if (low >= 0.0 && low < high) continue;
+        PyObject *low_object = PyFloat_FromDouble(low), *high_object = PyFloat_FromDouble(high);
+        PyErr_Format(PyExc_ValueError, "rotor_limits: need 0 <= sigma_min < sigma_max (rad/s), got [%R, %R]%s",
+                     low_object, high_object, limits->n < 0 ? "" : " for a vehicle");
+        Py_XDECREF(low_object);
+        Py_XDECREF(high_object);
+        return 0;
+    }
+    return 1;
+}
+
+/* The closed-loop kernel of in[] = (x0, K, x_ref, u_ref, bias, rotor_limits, p, reference or no
+ * array): (states, inputs applied, saturated, stopped) of every vehicle, each stopped at its first
+ * singular state (stopped: its index, -1 for none); the caller raises the error, if it is to. */
+PyObject *qg_run_closed_loop(const qg_function *function, const qg_argument *in, npy_intp n, double dt, size_t steps,
+                             double min_regularity)
+{
+    const qg_argument *x0 = &in[0], *K = &in[1], *x_ref = &in[2], *u_ref = &in[3], *bias = &in[4], *limits = &in[5],
+                      *p = &in[6], *reference = &in[7];
+    const Py_ssize_t nx = function->results[0].tail[1], nu = function->results[1].tail[1];
+    if (!valid_limits(limits)) return NULL;
+    if (reference->array != NULL) {
+        const npy_intp given = PyArray_DIMS(reference->array)[PyArray_NDIM(reference->array) - 2];
+        if ((size_t)given != steps) {
+            PyErr_Format(PyExc_ValueError, "reference: expected %zu states, one per step, got %zd", steps,
+                         (Py_ssize_t)given);
+            return NULL;
+        }
+    }
+    const Py_ssize_t states_tail[] = {(Py_ssize_t)steps + 1, nx}, inputs_tail[] = {(Py_ssize_t)steps, nu};
+    PyArrayObject *states = qg_new_output(function->name, n, 2, states_tail);
+    PyArrayObject *inputs = states == NULL ? NULL : qg_new_output(function->name, n, 2, inputs_tail);
+    npy_intp shape[] = {n, (npy_intp)steps};
+    PyArrayObject *saturated = inputs == NULL ? NULL
+        : (PyArrayObject *)PyArray_SimpleNew(n < 0 ? 1 : 2, n < 0 ? shape + 1 : shape, NPY_BOOL);
+    PyArrayObject *stopped = saturated == NULL ? NULL : (PyArrayObject *)PyArray_SimpleNew(n < 0 ? 0 : 1, shape, NPY_INT64);
+    const size_t vehicles = n < 0 ? 1 : (size_t)n;
+    size_t *regular_states = PyMem_Malloc(sizeof(size_t) * (vehicles + 1));
+    PyObject *returned = NULL;
+    if (stopped == NULL || regular_states == NULL) {
+        if (regular_states == NULL) PyErr_NoMemory();
+        goto done;
+    }
+    const qg_control control = {
+        .K = qg_data(K), .x_ref = qg_data(x_ref), .u_ref = qg_data(u_ref), .bias = qg_data(bias),
+        .limits = qg_data(limits), .reference = reference->array != NULL ? qg_data(reference) : NULL,
+        .K_stride = qg_stride(K, (size_t)K->width), .x_ref_stride = qg_stride(x_ref, (size_t)x_ref->width),
+        .u_ref_stride = qg_stride(u_ref, (size_t)u_ref->width), .bias_stride = qg_stride(bias, (size_t)bias->width),
+        .limits_stride = qg_stride(limits, 2),
+        .reference_stride = reference->array != NULL ? qg_stride(reference, steps * (size_t)nx) : 0,
+        .u = (double *)PyArray_DATA(inputs), .saturated = (unsigned char *)PyArray_DATA(saturated),
+    };
+    qg_batch batch = {
+        .x = qg_data(x0), .u = NULL, .p = qg_data(p), .x_stride = qg_stride(x0, (size_t)nx), .u_stride = 0,
+        .p_stride = qg_stride(p, (size_t)p->width), .steps = steps, .dt = dt, .min_regularity = min_regularity,
+        .out = {(double *)PyArray_DATA(states), NULL}, .regular_states = regular_states, .dense = 0,
+        .singular = SIZE_MAX, .margin = 0.0, .look = NULL, .watch = NULL, .control = &control,
+    };
+    /* the grain counts states: a thread is given whole tiles of vehicles of at least that many */
+    const size_t grain = steps > 0 ? function->grain / steps + TILE : function->grain;
+    if (!qg_run_batch(function->name, function->work, &batch, vehicles, grain, vehicles * steps >= QG_KEEP_GIL_BELOW)) {
+        goto done;
+    }
+    for (size_t i = 0; i < vehicles; ++i) {
+        ((int64_t *)PyArray_DATA(stopped))[i] = regular_states[i] > steps ? -1 : (int64_t)regular_states[i];
+    }
+    returned = PyTuple_Pack(4, (PyObject *)states, (PyObject *)inputs, (PyObject *)saturated, (PyObject *)stopped);
+done:
+    PyMem_Free(regular_states);
+    Py_XDECREF(states);
+    Py_XDECREF(inputs);
+    Py_XDECREF(saturated);
+    Py_XDECREF(stopped);
+    return returned;
 }
 
 PyDoc_STRVAR(doc_threads, "threads(n=None)\n--\n\nSet how many threads a large batch may use (0: every CPU); returns the number in effect.");

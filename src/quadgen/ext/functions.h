@@ -24,6 +24,7 @@ typedef enum {
     QG_PARAMETERS,  /* points of p, (w,) or (N, w), each checked against the model's parameter rules */
     QG_SCHEDULE,    /* a rollout's inputs: (T, w) or (N, T, w) */
     QG_DT,          /* a finite real number */
+    QG_STEPS,       /* a number of steps: an int >= 0 */
 } qg_kind;
 
 typedef struct {
@@ -44,18 +45,20 @@ typedef enum {
     QG_LIBRARY,  /* by the C library, point by point, in the caller's thread */
     QG_KERNEL,   /* by a tile kernel of (x, u[, dt], p), in threads */
     QG_ROLLOUT,  /* by the rollout kernel of (x0, U, dt, p), in threads */
+    QG_CLOSED_LOOP,  /* by the closed-loop kernel (functions.c: qg_run_closed_loop), in threads */
 } qg_method;
 
 /* A C library function's batched form: in[i] and stride[i] are its i-th argument's. */
 typedef void (*qg_library)(size_t n, const double *const in[], const size_t stride[], double *out);
 
-#define QG_MAX_INPUTS 4
+#define QG_MAX_INPUTS 10
 
 typedef struct {
     const char *name;
     const char *signature;  /* as a TypeError quotes it: "(x, u, p, min_regularity=0, out=None)" */
     qg_method method;
     int input_count;
+    int optional;           /* the last input may be left out or None (the closed loop's reference) */
     qg_input inputs[QG_MAX_INPUTS];
     int guarded;            /* takes min_regularity after its inputs (0 when absent): nearer the
                                singularity, a SingularStateError */

@@ -24,6 +24,9 @@
 #define QG_CLONES
 #endif
 
+/* π as the nearest double (Python's math.pi), for angles wrapped into (-π, π]. */
+#define QG_PI 3.141592653589793
+
 /* A lane with an angle beyond this uses libm: the reduction below is exact only while
  * |a| / (π/2) < 2^20. */
 #define QG_SINCOS_LIMIT 1.0e6
