@@ -81,15 +81,16 @@ def assert_each_step_is_the_loops(model, flight, design, p, limits, f_size, bias
     W, W_plus = mixer(checker, p)
     for k in range(flight.u.shape[0]):
         x = flight.x[k]
-        expected_x, expected_u, expected_flag = by_hand(checker, x, design, p, 1, limits, bias)
+        _, expected_u, expected_flag = by_hand(checker, x, design, p, 1, limits, bias)
         error = x - design.x_ref
         command_terms = np.abs(design.u_ref) + np.abs(design.K) @ np.abs(error)
         squares = np.abs(W_plus) @ command_terms
         u_terms = np.abs(W) @ np.maximum(squares, np.clip(squares, limits[0] ** 2, limits[1] ** 2)) + np.abs(bias)
         assert np.all(np.abs(flight.u[k] - expected_u[0]) <= RELATIVE * u_terms), k
         assert flight.saturated[k] == expected_flag[0], k
+        # the step from the input the flight applied: its rounding is the input check's, above
         terms = step_terms(f_size, x, flight.u[k], p)
-        assert np.all(np.abs(flight.x[k + 1] - expected_x[1]) <= RELATIVE * terms), k
+        assert np.all(np.abs(flight.x[k + 1] - checker.step(x, flight.u[k], DT, p)) <= RELATIVE * terms), k
 
 
 @pytest.mark.parametrize("preset", ["crazyflie", "hummingbird", "firefly"])
@@ -153,7 +154,7 @@ def test_rotor_limits_bound_every_speed_applied():
     model, p = quadgen.vehicle("crazyflie")
     design = control.lqr(model, p)
     hover = model.rotor_speeds_from_inputs(design.u_ref, p)[0]
-    limits = (0.8 * hover, 1.1 * hover)
+    limits = (0.9 * hover, 1.05 * hover)
     x0 = np.zeros(12)
     x0[0] = 1.0
     flight = model.closed_loop(x0, design, DT, p, 500, rotor_limits=limits)
@@ -162,7 +163,7 @@ def test_rotor_limits_bound_every_speed_applied():
     assert np.all(speeds >= limits[0] * (1 - 1e-12)) and np.all(speeds <= limits[1] * (1 + 1e-12))
     at_limit = np.isclose(speeds, limits[0], rtol=1e-9) | np.isclose(speeds, limits[1], rtol=1e-9)
     assert np.array_equal(flight.saturated, at_limit.any(axis=-1))
-    assert flight.saturated[:10].all()  # a 1 m step asks more than ±10 % at first
+    assert flight.saturated[:15].all()  # a 1 m step asks more than that at first
     # with no upper limit a rotor saturates only where the command needs σ² < 0: it stops
     free = model.closed_loop(x0, design, DT, p, 500, rotor_limits=(0.0, np.inf))
     stopped_rotor = (model.rotor_speed_squares_from_inputs(free.u, p) <= 1e-9 * hover**2).any(axis=-1)

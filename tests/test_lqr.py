@@ -14,7 +14,7 @@ from quadgen import control
 
 PRESETS = ("crazyflie", "hummingbird", "firefly")  # on x, plus and hexa
 # What the README states a default design does from a 1 m step and a 45° yaw step (2 % bands).
-POSITION_SETTLES = 1.5   # s, to within 2 cm
+POSITION_SETTLES = 2.0   # s, to within 2 cm
 YAW_SETTLES = 4.5        # s, to within 0.9°
 
 
@@ -179,7 +179,7 @@ def test_the_yaw_error_is_wrapped():
     ("q1", "lqr: no weight on position: q1 is not detectable"),
     ("theta1", "lqr: no weight on yaw: theta1 is not detectable"),
     ("R", "lqr: R must be positive definite"),
-    ("-Q", "lqr: Q must be positive semidefinite, but it has the eigenvalue -100"),
+    ("-Q", "lqr: Q must be positive semidefinite, but it has the eigenvalue -25"),
     ("asymmetric", "lqr: Q must be symmetric"),
     ("shape", r"lqr: R must have shape \(4, 4\), got \(3, 3\)"),
     ("nan", "lqr: Q has a value that is not finite"),

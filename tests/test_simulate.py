@@ -20,7 +20,9 @@ from quadgen import simulate
 from quadgen.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+# The examples flown open loop, by a schedule of inputs; those with a [controller] fly closed loop.
+EXAMPLES = sorted(p for p in (ROOT / "examples").glob("*.toml") if "[controller]" not in p.read_text())
+CLOSED_LOOP_EXAMPLE = ROOT / "examples" / "lqr_setpoints.toml"
 STATES = ("q1", "q2", "q3", "v1", "v2", "v3", "theta1", "theta2", "theta3", "w1", "w2", "w3")
 # Each built-in airframe's rotors in order, as its source gives them: the angle in degrees from
 # body x (forward) towards body y (right), at distance l, and the spin seen from above (+1
@@ -155,7 +157,25 @@ MALFORMED = {
     "missing param": ('dt = 0.01\nduration = 1.0\n[params]\nm = 1\n[[schedule]]\nat = 0.0\nhover = true\n', "key 'params.g': missing"),
     "bad start": ('dt = 0.01\nduration = 1.0\n[start]\nz = 1\n[[schedule]]\nat = 0.0\nhover = true\n', "key 'start.z': unknown"),
     "start not a number": ('dt = 0.01\nduration = 1.0\n[start]\nq1 = "up"\n[[schedule]]\nat = 0.0\nhover = true\n', "key 'start.q1'"),
-    "no schedule": ('dt = 0.01\nduration = 1.0\n', "missing key 'schedule'"),
+    "no schedule": ('dt = 0.01\nduration = 1.0\n', "needs a [[schedule]] of inputs or a [controller], got neither"),
+    "schedule and controller": ('dt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\nhover = true\n[controller]\n',
+                                "needs a [[schedule]] of inputs or a [controller], not both"),
+    "controller key": ('dt = 0.01\nduration = 1.0\n[controller]\ngains = 1\n', "key 'controller.gains': unknown"),
+    "setpoint state": ('dt = 0.01\nduration = 1.0\n[controller.setpoint]\nv1 = 1.0\n',
+                       "key 'controller.setpoint[0].v1': unknown (a setpoint is a hover state: at and any of q1, q2, q3, "
+                       "theta1)"),
+    "setpoint order": ('dt = 0.01\nduration = 1.0\n[[controller.setpoint]]\nat = 0.0\n[[controller.setpoint]]\nat = 2.0\n',
+                       "key 'controller.setpoint[1].at': the first setpoint must be at 0"),
+    "tolerance": ('dt = 0.01\nduration = 1.0\n[controller.tolerances]\nposition = 0\n',
+                  "key 'controller.tolerances.position': must be > 0, got 0.0"),
+    "Q alone": ('dt = 0.01\nduration = 1.0\n[controller]\nQ = [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n',
+                "key 'controller': give both Q and R"),
+    "R length": ('dt = 0.01\nduration = 1.0\n[controller]\nQ = [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\nR = [1, 1]\n',
+                 "key 'controller.R': expected 4 numbers (the diagonal of R, one per input u1 … u4), got [1, 1]"),
+    "undetectable": ('dt = 0.01\nduration = 1.0\n[controller]\nQ = [0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n'
+                     'R = [1, 1, 1, 1]\n', "key 'controller': lqr: no weight on position: q1 is not detectable"),
+    "bias": ('dt = 0.01\nduration = 1.0\n[controller]\nbias = [0, 0, 0]\n',
+             "key 'controller.bias': expected 4 numbers (u1 … u4: N·m, N·m, N·m, N), got [0, 0, 0]"),
     "late start": ('dt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.5\nhover = true\n', "key 'schedule[0].at'"),
     "out of order": ('dt = 0.01\nduration = 1.0\n[[schedule]]\nat = 0.0\nhover = true\n[[schedule]]\nat = 0.0\nhover = true\n',
                      "key 'schedule[1].at'"),
@@ -462,3 +482,23 @@ def test_the_animation_draws_the_rotors_where_the_airframe_has_them(airframe):
     assert drawing.labels == LABELS[airframe]
     nearest = min(np.linalg.norm(a - b) for a, b in itertools.combinations(l * ring(angles), 2))
     assert 0 < 2 * drawing.radius < nearest
+
+
+def test_the_closed_loop_example_flies_to_its_setpoints(tmp_path, capsys):
+    """examples/lqr_setpoints.toml: the CSV holds the closed loop of the LQR designed here from the
+    file's own numbers, and the vehicle ends at the last setpoint."""
+    assert main(["simulate", str(CLOSED_LOOP_EXAMPLE), "--out", str(tmp_path)]) == 0
+    assert "in closed loop (LQR)" in capsys.readouterr().out
+    header, table = read_csv(tmp_path / "lqr_setpoints.csv")
+    assert header == ["t", *STATES, "u1", "u2", "u3", "u4"]
+    data = tomllib.loads(CLOSED_LOOP_EXAMPLE.read_text())
+    dt, steps = data["dt"], round(data["duration"] / data["dt"])
+    model, p = quadgen.vehicle(data["params"])
+    setpoints = data["controller"]["setpoint"]
+    hover_state = lambda entry: np.array([entry.get(name, 0.0) for name in STATES])  # noqa: E731
+    design = quadgen.control.lqr(model, p, dt=data["controller"]["dt"], x_ref=hover_state(setpoints[0]))
+    reference = np.array([hover_state([e for e in setpoints if e["at"] <= (k + 1e-9) * dt][-1]) for k in range(steps)])
+    flight = model.closed_loop(np.zeros(12), design, dt, p, steps, reference=reference)
+    np.testing.assert_array_equal(table[:, 1:13], flight.x)
+    np.testing.assert_array_equal(table[:-1, 13:], flight.u)
+    assert np.abs(table[-1, 1:13] - hover_state(setpoints[-1])).max() < 1e-3

@@ -19,6 +19,9 @@ speeds or inputs:
     # sigma = [σ1, σ2, σ3, σ4]  #   rotor speeds in rad/s
     # u = [u1, u2, u3, u4]      #   inputs: torques (N·m) and thrust (N)
 
+Instead of a schedule, a `[controller]` table flies the closed loop: an LQR about hover and the
+setpoints it holds (quadgen.control.scenario); the CSV's inputs are then the ones applied.
+
 The airframe is the scenario's `airframe`, else its parameters' (a preset's, or a parameter file's
 `airframe`), else the notes' "plus" (a [params] table, or a file that names none); parameters of
 another airframe are refused. Rotor speeds list one number per rotor of the airframe, in its
@@ -43,6 +46,8 @@ from pathlib import Path
 import numpy as np
 
 from quadgen.backends import metadata
+from quadgen.control import scenario as controller_table
+from quadgen.control.scenario import ControllerTable
 from quadgen.errors import ParamsError, SingularStateError
 from quadgen.params import NAMES as PARAM_NAMES
 from quadgen.params import Params, _number
@@ -52,7 +57,7 @@ from quadgen.userfiles import printable, read_toml, shown
 
 STATE_NAMES = ("q1", "q2", "q3", "v1", "v2", "v3", "theta1", "theta2", "theta3", "w1", "w2", "w3")
 COMMANDS = ("hover", "sigma", "sigma_hover_factor", "u")
-TOP_LEVEL = ("name", "description", "dt", "duration", "params", "airframe", "start", "schedule")
+TOP_LEVEL = ("name", "description", "dt", "duration", "params", "airframe", "start", "schedule", "controller")
 DEFAULT_PRESET = "crazyflie"
 # The airframe of parameters that name none: the notes'.
 DEFAULT_AIRFRAME = "plus"
@@ -81,6 +86,7 @@ class Scenario:
     airframe: str
     x0: np.ndarray
     schedule: tuple[tuple[float, str, tuple[float, ...] | None], ...]  # (at, command kind, values)
+    controller: ControllerTable | None = None  # flown in closed loop instead of a schedule
 
     def model(self, backend: str = "extension") -> Dynamics:
         """The generated model of the scenario's airframe over `backend`."""
@@ -114,9 +120,12 @@ def load(path: str | Path) -> Scenario:
     unknown = sorted(set(data) - set(TOP_LEVEL))
     if unknown:
         raise ScenarioError(f"{where(unknown[0])}: unknown (expected {', '.join(TOP_LEVEL)})")
-    for key in ("dt", "duration", "schedule"):
+    for key in ("dt", "duration"):
         if key not in data:
             raise ScenarioError(f"{file}: missing key {key!r}")
+    if ("schedule" in data) == ("controller" in data):
+        raise ScenarioError(f"{file}: needs a [[schedule]] of inputs or a [controller], "
+                            f"{'not both' if 'schedule' in data else 'got neither'}")
     dt, duration = (_positive(data[key], where(key)) for key in ("dt", "duration"))
     steps = _steps(dt, duration, where("duration"))
     texts = {}
@@ -126,9 +135,11 @@ def load(path: str | Path) -> Scenario:
         texts[key] = data.get(key, "")
     params = _params(data.get("params", DEFAULT_PRESET), path, file)
     airframe = _airframe(data.get("airframe"), params, file)
-    schedule = _schedule(data["schedule"], file, duration, airframe)
+    schedule = _schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
+    controller = (controller_table.parse(data["controller"], file, STATE_NAMES, duration, ScenarioError)
+                  if "controller" in data else None)
     return Scenario(texts["name"] or path.stem, texts["description"], dt, steps, params, airframe,
-                    _start(data.get("start", {}), file), schedule)
+                    _start(data.get("start", {}), file), schedule, controller)
 
 
 def _steps(dt: float, duration: float, where: str) -> int:
@@ -268,10 +279,13 @@ def _schedule(entries, file: str, duration: float, airframe: str):
     return tuple(schedule)
 
 
-def fly(scenario: Scenario, model: Dynamics):
+def fly(scenario: Scenario, model: Dynamics, design=None):
     """(t, X, U, error): times (steps + 1,), states (steps + 1, 12), inputs (steps, 4) from one
-    rollout of `model` (the scenario's airframe's). A rollout stopped at gimbal lock returns the
-    states up to there and the error."""
+    rollout of `model` (the scenario's airframe's), or with a [controller] from its closed loop
+    (U the inputs applied). A flight stopped at gimbal lock returns the states up to there and
+    the error. `design`: the controller's, if already made (`designed`)."""
+    if scenario.controller is not None:
+        return _fly_closed_loop(scenario, model, design or designed(scenario, model))
     U = scenario.inputs(model)
     error = None
     try:
@@ -280,6 +294,29 @@ def fly(scenario: Scenario, model: Dynamics):
         error, X = stopped, stopped.states[: stopped.step + 1]
         U = U[: len(X) - 1]
     return scenario.dt * np.arange(len(X)), X, U, error
+
+
+def designed(scenario: Scenario, model: Dynamics):
+    """The LQR of the scenario's [controller] (None without one); one that cannot be solved is a
+    ScenarioError saying what fails."""
+    if scenario.controller is None:
+        return None
+    try:
+        return scenario.controller.design(model, scenario.params)
+    except ValueError as failure:
+        raise ScenarioError(f"{scenario.controller.file}: key 'controller': {failure}") from None
+
+
+def _fly_closed_loop(scenario: Scenario, model: Dynamics, design):
+    table = scenario.controller
+    error = None
+    try:
+        flight = model.closed_loop(scenario.x0, design, scenario.dt, scenario.params, scenario.steps,
+                                   reference=table.reference(scenario.steps, scenario.dt), bias=table.bias)
+    except SingularStateError as stopped:
+        error, flight = stopped, stopped.flight
+    last = flight.x.shape[0] if error is None else error.step + 1
+    return scenario.dt * np.arange(last), flight.x[:last], flight.u[: last - 1], error
 
 
 def write_csv(path: Path, t, X, U) -> None:
@@ -432,10 +469,11 @@ def run(scenario_path: str | Path, out: str | Path = ".", animate: bool = False,
     scenario_path = Path(scenario_path)
     scenario = load(scenario_path)
     out = Path(out)
-    _folder(out)
     model = scenario.model(backend)
+    design = designed(scenario, model)  # before anything is written
+    _folder(out)
     try:
-        t, X, U, error = fly(scenario, model)
+        t, X, U, error = fly(scenario, model, design)
     except MemoryError:
         raise ScenarioError(f"{printable(scenario_path)}: not enough memory to fly {scenario.steps:,} steps: they need "
                             f"{_size(BYTES_PER_STEP * (scenario.steps + 1))} for the inputs, states and times") from None
@@ -465,5 +503,6 @@ def describe(scenario: Scenario) -> str:
     """One line for a terminal; the file's texts escaped (`\x1b`, `\x00`), never sent raw."""
     return (f"{printable(scenario.name)}: {scenario.steps} steps of {scenario.dt} s "
             f"({scenario.steps * scenario.dt:g} s), {printable(scenario.params.name)} on the {scenario.airframe} airframe"
+            + (", in closed loop (LQR)" if scenario.controller is not None else "")
             + (f" — {printable(scenario.description)}" if scenario.description else ""))
 

@@ -29,7 +29,7 @@ class Tolerances:
     attitude (roll and pitch, rad), angular rate (rad/s), and rotor_thrust, the fraction of each
     rotor's hover thrust a command may change it by."""
 
-    position: float = 0.1
+    position: float = 0.2
     velocity: float = 0.5
     yaw: float = 0.2
     attitude: float = 0.3

@@ -1,0 +1,141 @@
+"""A scenario's `[controller]` table (`quadgen simulate`): an LQR about hover and the setpoints it
+is flown to, instead of a schedule of inputs.
+
+    [controller]                  # LQR about hover, Bryson's default weights
+    dt = 0.01                     # optional: the discrete LQR for this step; else the continuous one
+    bias = [0.0, 0.0, 0.0, 0.05]  # optional: a constant offset of the applied u (N·m, N·m, N·m, N)
+    [controller.tolerances]       # optional, Bryson's rule (quadgen.control.Tolerances): any of
+    position = 0.1                #   position, velocity, yaw, attitude, rate, rotor_thrust
+    [[controller.setpoint]]       # from `at` seconds on: q1, q2, q3 (m) and theta1 (rad); the rest 0
+    at = 0.0
+    q1 = 1.0
+    [[controller.setpoint]]
+    at = 2.0
+    theta1 = 0.785
+
+`Q` and `R` (lists of the diagonal's 12 and 4 numbers) may replace the tolerances. The rotors
+saturate at the parameters' [rotor_speed] limits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from quadgen.control.lqr import HOVER_FREE
+from quadgen.control.weights import Tolerances
+from quadgen.errors import ParamsError
+from quadgen.params import _number
+from quadgen.userfiles import shown
+
+KEYS = ("dt", "bias", "tolerances", "Q", "R", "setpoint")
+# Steps of a setpoint's start within this fraction of dt of a step count start on that step.
+SNAP = 1e-9
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerTable:
+    """What a [controller] table asks for: the design's step (None: continuous), its weights
+    (tolerances, or the diagonals of Q and R), the bias and the setpoints (at, hover state)."""
+
+    dt: float | None
+    tolerances: Tolerances
+    Q: tuple[float, ...] | None
+    R: tuple[float, ...] | None
+    bias: tuple[float, ...]
+    setpoints: tuple[tuple[float, tuple[float, ...]], ...]
+    file: str = ""  # the scenario's, as its errors name it
+
+    def design(self, model, params):
+        """The LQR of the first setpoint; the later ones move its reference."""
+        from quadgen.control.lqr import lqr
+        from quadgen.control.weights import bryson
+
+        Q, R = bryson(model, params, self.tolerances) if self.Q is None or self.R is None else (None, None)
+        Q = np.diag(self.Q) if self.Q is not None else Q
+        R = np.diag(self.R) if self.R is not None else R
+        return lqr(model, params, Q, R, self.dt, np.array(self.setpoints[0][1]))
+
+    def reference(self, steps: int, dt: float) -> np.ndarray:
+        """The setpoint in force over each step, (steps, 12)."""
+        starts = np.array([at for at, _ in self.setpoints])
+        entry = np.searchsorted(starts, (np.arange(steps) + SNAP) * dt, side="right") - 1
+        return np.array([state for _, state in self.setpoints])[entry]
+
+
+def parse(table, file: str, states: tuple[str, ...], duration: float, error) -> ControllerTable:
+    """The [controller] table of the scenario `file`, checked; `error` the exception to raise."""
+    where = lambda key: f"{file}: key {shown('controller.' + key)}"  # noqa: E731
+
+    def number(value, key):
+        try:
+            return _number(value, where(key))
+        except ParamsError as failure:
+            raise error(str(failure)) from None
+
+    def numbers(key, count, what):
+        values = table[key]
+        if not isinstance(values, list) or len(values) != count:
+            raise error(f"{where(key)}: expected {count} numbers ({what}), got {shown(values)}")
+        return tuple(number(v, key) for v in values)
+
+    if not isinstance(table, dict):
+        raise error(f"{file}: key 'controller': expected a table")
+    unknown = sorted(set(table) - set(KEYS))
+    if unknown:
+        raise error(f"{where(unknown[0])}: unknown (expected {', '.join(KEYS)})")
+    dt = None
+    if "dt" in table:
+        dt = number(table["dt"], "dt")
+        if not dt > 0:
+            raise error(f"{where('dt')}: must be > 0, got {dt}")
+    bias = numbers("bias", 4, "u1 … u4: N·m, N·m, N·m, N") if "bias" in table else (0.0, 0.0, 0.0, 0.0)
+    if ("Q" in table) != ("R" in table):
+        raise error(f"{file}: key 'controller': give both Q and R (their diagonals), or neither")
+    if "Q" in table and "tolerances" in table:
+        raise error(f"{file}: key 'controller': give Q and R, or tolerances, not both")
+    Q = numbers("Q", len(states), f"the diagonal of Q, one per state {states[0]} … {states[-1]}") if "Q" in table else None
+    R = numbers("R", 4, "the diagonal of R, one per input u1 … u4") if "R" in table else None
+    tolerances = _tolerances(table.get("tolerances", {}), where, number, error)
+    setpoints = _setpoints(table.get("setpoint", {}), where, number, states, duration, error)
+    return ControllerTable(dt, tolerances, Q, R, bias, setpoints, file)
+
+
+def _tolerances(table, where, number, error) -> Tolerances:
+    fields = [field.name for field in dataclasses.fields(Tolerances)]
+    if not isinstance(table, dict):
+        raise error(f"{where('tolerances')}: expected a table of any of {', '.join(fields)}")
+    unknown = sorted(set(table) - set(fields))
+    if unknown:
+        raise error(f"{where('tolerances.' + unknown[0])}: unknown (expected {', '.join(fields)})")
+    values = {key: number(value, f"tolerances.{key}") for key, value in table.items()}
+    for key, value in values.items():
+        if not value > 0:
+            raise error(f"{where('tolerances.' + key)}: must be > 0, got {value}")
+    return Tolerances(**values)
+
+
+def _setpoints(entries, where, number, states, duration, error):
+    """(at, hover state) of each setpoint: a table (from t = 0) or [[controller.setpoint]] entries."""
+    entries = [dict(entries, at=entries.get("at", 0.0))] if isinstance(entries, dict) else entries
+    if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
+        raise error(f"{where('setpoint')}: expected a table or [[controller.setpoint]] tables")
+    made = []
+    for i, entry in enumerate(entries):
+        key = lambda name: f"setpoint[{i}].{name}"  # noqa: E731
+        unknown = sorted(set(entry) - {"at", *HOVER_FREE})
+        if unknown:
+            raise error(f"{where(key(unknown[0]))}: unknown (a setpoint is a hover state: at and any of "
+                        f"{', '.join(HOVER_FREE)})")
+        at = number(entry.get("at", 0.0), key("at"))
+        previous = made[-1][0] if made else None
+        if (previous is None and at != 0) or (previous is not None and not at > previous) or at >= duration:
+            raise error(f"{where(key('at'))}: the first setpoint must be at 0 and each later one after the one "
+                        f"before and before the duration ({duration} s), got {at}")
+        state = [0.0] * len(states)
+        for name in HOVER_FREE:
+            if name in entry:
+                state[states.index(name)] = number(entry[name], key(name))
+        made.append((at, tuple(state)))
+    return tuple(made)
