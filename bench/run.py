@@ -9,6 +9,7 @@ every path once at tiny sizes so that the benchmark cannot rot (tests/test_bench
 from __future__ import annotations
 
 import argparse
+import math
 import functools
 import os
 import platform
@@ -186,17 +187,18 @@ def numba_paths():
     model = derive()
     printer = PythonCodePrinter()
     source = ["import math"]
-    for name in ("f", "A", "B"):
+    for name in ("f", "A", "B", "rotor_speed_squares_from_inputs", "inputs_from_rotor_speeds"):
         code = straight_line(model, model.function(name))
-        lines = [f"def {name}_point(x, u, p, out):"]
+        lines = [f"def {name}_point({', '.join(a.name for a in code.arguments)}, out):"]
         lines += [f"    {s.name} = {a.name}[{i}]" for a in code.arguments for i, s in code.used(a)]
         lines += [f"    {t.name} = {printer.doprint(v)}" for t, v in code.temporaries]
         lines += [f"    out[{i}] = {printer.doprint(e)}" for i, e in enumerate(code.outputs)]
         source.append("\n".join(lines))
     namespace: dict = {}
     exec("\n\n".join(source), namespace)  # noqa: S102 - our own generated source
-    point = {name: numba.njit(error_model="numpy")(namespace[f"{name}_point"]) for name in ("f", "A", "B")}
-    f_point = point["f"]
+    point = {name: numba.njit(error_model="numpy")(namespace[f"{name}_point"])
+             for name in ("f", "A", "B", "rotor_speed_squares_from_inputs", "inputs_from_rotor_speeds")}
+    f_point, squares_point, mixer_point = point["f"], point["rotor_speed_squares_from_inputs"], point["inputs_from_rotor_speeds"]
 
     def batch(kernel, size):
         @numba.njit(error_model="numpy")
@@ -227,10 +229,85 @@ def numba_paths():
                 out[i, j] = x[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         return out
 
+    @numba.njit(error_model="numpy")
+    def rk4(x, u, p, dt, out, k1, k2, k3, k4, s):
+        f_point(x, u, p, k1)
+        for j in range(12):
+            s[j] = x[j] + 0.5 * dt * k1[j]
+        f_point(s, u, p, k2)
+        for j in range(12):
+            s[j] = x[j] + 0.5 * dt * k2[j]
+        f_point(s, u, p, k3)
+        for j in range(12):
+            s[j] = x[j] + dt * k3[j]
+        f_point(s, u, p, k4)
+        for j in range(12):
+            out[j] = x[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+    @numba.njit(error_model="numpy")
+    def closed_loop(X0, K, x_ref, u_ref, limits, p, dt, steps):
+        """The closed loop of quadgen.control, vehicle by vehicle: the same controller (yaw
+        wrapped), saturation through the mixer and RK4, keeping the states, inputs and flags."""
+        n = X0.shape[0]
+        X, U, S = np.empty((n, steps + 1, 12)), np.empty((n, steps, 4)), np.zeros((n, steps), dtype=np.bool_)
+        k1, k2, k3, k4, s = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+        error, command, squares, sigma = np.empty(12), np.empty(4), np.empty(4), np.empty(4)
+        low, high = limits[0] ** 2, limits[1] ** 2
+        for i in range(n):
+            X[i, 0] = X0[i]
+            for t in range(steps):
+                x = X[i, t]
+                for j in range(12):
+                    error[j] = x[j] - x_ref[j]
+                error[6] -= 2.0 * math.pi * math.ceil((error[6] - math.pi) / (2.0 * math.pi))
+                for r in range(4):
+                    feedback = 0.0
+                    for j in range(12):
+                        feedback += K[r, j] * error[j]
+                    command[r] = u_ref[r] - feedback
+                squares_point(command, p, squares)
+                saturated = False
+                for r in range(4):
+                    clipped = min(max(squares[r], low), high)
+                    saturated |= clipped != squares[r]
+                    sigma[r] = math.sqrt(clipped)
+                mixer_point(sigma, p, U[i, t])
+                S[i, t] = saturated
+                rk4(x, U[i, t], p, dt, X[i, t + 1], k1, k2, k3, k4, s)
+        return X, U, S
+
     f, A, B = batch(point["f"], 12), batch(point["A"], 144), batch(point["B"], 48)
     p = P.array
     return {"f": lambda X, U: f(X, U, p), "A+B": lambda X, U: (A(X, U, p), B(X, U, p)),
-            "step": lambda X, U: step(X, U, p, DT)}
+            "step": lambda X, U: step(X, U, p, DT), "closed loop": closed_loop}
+
+
+def closed_loop_rows(closed_loop_numba, vehicles: int, steps: int, budget: float, rounds: int):
+    """The closed loop of `vehicles` vehicles over `steps` steps (the default LQR, rotor limits of
+    the preset) in C and in numba, and one open-loop batched step of as many vehicles, in turn:
+    rows of ns per vehicle-step, and the ratios."""
+    from quadgen import control
+
+    model = quadgen.load()
+    design = control.lqr(model, P)
+    X0 = np.zeros((vehicles, 12))
+    X0[:, :3] = np.random.default_rng(2).normal(scale=0.3, size=(vehicles, 3))
+    limits = np.array([P.sigma_min, P.sigma_max])
+    ours = model.closed_loop(X0, design, DT, P, steps)
+    theirs = closed_loop_numba(X0, design.K, design.x_ref, design.u_ref, limits, P.array, DT, steps)
+    agree("numba", "closed loop", theirs[0], ours.x, tolerance=1e-6)
+    U = np.tile(model.hover_input(P), (vehicles, 1))
+    calls = {"quadgen": lambda: model.closed_loop(X0, design, DT, P, steps),
+             "numba": lambda: closed_loop_numba(X0, design.K, design.x_ref, design.u_ref, limits, P.array, DT, steps),
+             "step": lambda: model.step(X0, U, DT, P.array)}
+    times, ratios = in_turn(calls, budget, rounds)
+    per_step = vehicles * steps
+    rows = [(f"closed loop, {vehicles} vehicles × {steps} steps (per vehicle-step)", vehicles,
+             {"quadgen": times["quadgen"] / per_step, "numba": times["numba"] / per_step}),
+            ("one open-loop batched step of the same vehicles (per state)", vehicles, {"quadgen": times["step"] / vehicles})]
+    # per vehicle-step over per state: a ratio of medians of calls made in turn
+    closed_over_step = ratios["quadgen"] / ratios["step"] * vehicles / per_step
+    return rows, {"closed/step": closed_over_step, "numba/closed": ratios["numba"]}
 
 
 def in_turn(calls: dict, budget: float, rounds: int) -> tuple[dict, dict]:
@@ -503,6 +580,8 @@ def main() -> None:
     rows.append((f"rollout, {vehicles} vehicles × {steps} steps (per step)", vehicles, {"quadgen": rollout}))
     rows.append(("one batched step of the same vehicles", vehicles, {"quadgen": single}))
 
+    closed_table, closed_ratios = closed_loop_rows(paths["numba"]["closed loop"], *((5, 4) if args.tiny else (10_000, 1000)),
+                                                   budget, 3 if args.tiny else 5)
     airframe_table, airframe_ratios = airframe_rows(sizes[-2] if args.tiny else 100_000, budget,
                                                     3 if args.tiny else 15, args.previous)
     jax_table, compile_seconds = jax_rows([10] if args.tiny else [100_000, 1_000_000],
@@ -520,6 +599,12 @@ def main() -> None:
           f"time of single batched steps; 2 threads: {1 / speedup[2]:.2f} × the throughput of one; one "
           f"point into out=: {one_ratio['out']:.2f} × the time with a fresh result (medians of the ratios "
           f"of calls made in turn).")
+    print("\n## Closed loop (quadgen.control)\n")
+    print(table(closed_table, ["quadgen", "numba"]))
+    print(f"\nThe default LQR about hover flown with the preset's rotor limits, the states, inputs and saturation "
+          f"flags of every step kept: {closed_ratios['closed/step']:.2f} × the time per state of one open-loop "
+          f"batched step; numba's loop over the same equations and controller {closed_ratios['numba/closed']:.2f} × "
+          f"quadgen's (timed in turn).")
     print("\n## Airframes side by side\n")
     print(table(airframe_table, ["quadgen plus", "quadgen x", "quadgen hexa", "quadgen hexa, beyond W⁺u",
                                  "previous build"]))

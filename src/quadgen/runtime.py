@@ -58,6 +58,8 @@ class Dynamics:
     min_regularity: how near gimbal lock (|cos θ2|) f, A, B and step evaluate and a rollout goes
     before raising SingularStateError; 0 turns the guard off.
 
+    metadata: the generated model's facts (quadgen._metadata.<model>: names, units, rules, WRAPPED …).
+
     airframe: the description the model was derived for (`quadgen.airframe.Airframe`: .name,
     .positions (n, 3) in units of l, .spins (n,), +1 clockwise seen from above); rotor_count, n.
     A `Params` of another airframe is refused (raw arrays carry none and are taken).
@@ -66,7 +68,7 @@ class Dynamics:
     def __init__(self, backend: str, min_regularity: float = MIN_REGULARITY, airframe: str = backends.DEFAULT_MODEL):
         if backend not in backends.BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(backends.BACKENDS)}")
-        meta = backends.metadata(airframe)
+        meta = self.metadata = backends.metadata(airframe)
         self.backend, self.min_regularity = backend, backends.min_regularity(min_regularity)
         self.model_name = airframe
         self._functions = _made(backend, airframe)

@@ -23,7 +23,7 @@ import operator
 import numpy as np
 
 from quadgen.arrays import as_points, batch_size
-from quadgen.backends import ModelRules, metadata
+from quadgen.backends import ModelRules
 from quadgen.control.discrete import positive_dt
 from quadgen.control.linear import LinearController, wrapped_error
 from quadgen.params import Params
@@ -80,7 +80,7 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
     if controller.model and controller.model != model.model_name:
         raise ValueError(f"closed_loop: the controller was designed for the {controller.model!r} model, and this is "
                          f"the {model.model_name!r} model's")
-    meta = metadata(model.model_name)
+    meta = model.metadata
     wrapped = [meta.NAMES["x"].index(name) for name in meta.WRAPPED]
     if wrapped != [controller.yaw]:
         raise ValueError(f"closed_loop: the controller wraps the error of state {controller.yaw}, and the model "
@@ -111,7 +111,6 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
     low, high = arrays["rotor_limits"][..., 0], arrays["rotor_limits"][..., 1]
     if not (np.all(low >= 0) and np.all(low < high)) or np.isnan(arrays["rotor_limits"]).any():
         raise ValueError("rotor_limits: need 0 ≤ sigma_min < sigma_max (rad/s) for every vehicle")
-    ModelRules(meta, None).check_parameters(arrays["p"])
     return Flight(arrays["x0"], K, controller.x_ref, controller.u_ref, arrays.get("reference"), arrays["bias"],
                   arrays["rotor_limits"], arrays["p"], dt, steps, vehicles, controller.yaw)
 
@@ -189,7 +188,7 @@ def singular_states(margins: np.ndarray, min_regularity: float) -> tuple[np.ndar
 def stopped(model, flight: ClosedLoop, min_regularity: float) -> ClosedLoop:
     """The flight with every vehicle stopped at its first singular state, as `rollout` stops (the
     extension's kernel does this itself): NaN after the state, no input or saturation from it."""
-    if metadata(model.model_name).REGULARITY is None or min_regularity <= 0 or flight.x.size == 0:
+    if model.metadata.REGULARITY is None or min_regularity <= 0 or flight.x.size == 0:
         return flight
     near, crossed = singular_states(margins_of(model, flight.x), min_regularity)
     hit = (near | crossed).any(axis=-1)
@@ -223,7 +222,7 @@ def raised(model, flight: ClosedLoop, min_regularity: float, on_singular: str) -
     j = int(np.argmax(near[-1] | crossed[-1]))
     margins = margins_of(model, path)
     previous = None if near[-1, j] else float(margins[0, j])
-    error = ModelRules(metadata(model.model_name), None).error(
+    error = ModelRules(model.metadata, None).error(
         "closed_loop", vehicle if flight.stopped.ndim == 1 else None, k, float(margins[-1, j]), min_regularity,
         states=flight.x, previous=previous)
     error.flight = flight
@@ -241,7 +240,8 @@ def closed_loop(model, x0, controller, dt, p, steps, reference=None, bias=None, 
         K = plan.K.reshape(*plan.K.shape[:-2], -1)
         flown = ClosedLoop(*compiled(plan.x0, K, plan.x_ref, plan.u_ref, plan.bias, plan.limits, plan.p, plan.dt,
                                      plan.steps, plan.reference, model.min_regularity), plan.dt)
-    else:
+    else:  # the extension checks the parameters in C
+        ModelRules(model.metadata, None).check_parameters(plan.p)
         flown = stopped(model, fly(model, plan, lambda x, u, dt, p: model._functions["step"](x, u, dt, p, 0.0)),
                         model.min_regularity)
     return raised(model, flown, model.min_regularity, on_singular)
