@@ -46,6 +46,12 @@ if sys.argv[1] == "rollout":  # one vehicle: the calling thread alone, looking b
     per = seconds_per(lambda t: model.rollout(X[0], np.tile(hover, (t, 1)), 1e-4, P), 100_000)
     schedule = np.tile(hover, (int(min(5 / per, 2e7)), 1))
     long_call = lambda: model.rollout(X[0], schedule, 1e-4, P)
+elif sys.argv[1] == "closed_loop":  # one vehicle's closed loop: the controller and saturation in the loop
+    from quadgen import control
+    design = control.lqr(model, P)
+    per = seconds_per(lambda t: model.closed_loop(X[0], design, 1e-4, P, t), 100_000)
+    steps = int(min(5 / per, 1e7))
+    long_call = lambda: model.closed_loop(X[0], design, 1e-4, P, steps)
 else:  # step on a huge batch: the pool's workers too
     per = seconds_per(lambda n: model.step(np.zeros((n, 12)), hover, 0.01, P), 1_000_000)
     states = np.zeros((int(min(5 / per, 6e7)), 12))  # pages of zeros: read, they take no memory
@@ -96,7 +102,7 @@ class Lines:
         return line.decode()
 
 
-@pytest.mark.parametrize("call", ["rollout", "step"])
+@pytest.mark.parametrize("call", ["rollout", "closed_loop", "step"])
 def test_ctrl_c_stops_a_long_call_at_once(call):
     process = subprocess.Popen([sys.executable, "-c", textwrap.dedent(CHILD), call], stdout=subprocess.PIPE)
     lines = Lines(process.stdout)
