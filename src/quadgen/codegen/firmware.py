@@ -45,18 +45,22 @@ class FloatPrinter(CPrinter):
 def nearest_float32(value: sp.Float) -> np.float32:
     """The float nearest `value` (ties to even), from its exact value: a constant of 40 digits (√3
     of a hexacopter's arm) rounded to a double first could round to the other neighbour."""
+    with np.errstate(over="ignore"):
+        guess = np.float32(float(value))
+    if not np.isfinite(guess):
+        return guess
     exact = sp.Rational(value)
-    guess = np.float32(float(value))
     neighbours = (np.nextafter(guess, np.float32(-np.inf)), guess, np.nextafter(guess, np.float32(np.inf)))
-    return min(neighbours, key=lambda c: (abs(sp.Rational(float(c)) - exact), int(c.view(np.uint32)) & 1))
+    return min((c for c in neighbours if np.isfinite(c)),
+               key=lambda c: (abs(sp.Rational(float(c)) - exact), int(c.view(np.uint32)) & 1))
 
 
 def float_literal(value) -> str:
     """The shortest text that reads back as the float nearest `value`, with an f suffix."""
-    with np.errstate(over="ignore"):
-        single = nearest_float32(sp.Float(value, 40) if not isinstance(value, sp.Float) else value)
-    if not np.isfinite(single) or (single != 0 and abs(single) < np.finfo(np.float32).tiny) or (single == 0) != (value == 0):
-        raise ValueError(f"cannot print the constant {value} as a normal float: firmware code computes in single precision")
+    single = nearest_float32(value if isinstance(value, sp.Float) else sp.Float(value, 40))
+    if not (np.isfinite(single) and (value == 0 or abs(single) >= np.finfo(np.float32).tiny)):
+        raise ValueError(f"cannot print the constant {value} as a normal float: the firmware target computes in "
+                         "single precision")
     text = str(single)  # NumPy's shortest round trip for a float32
     return f"{text}f" if "." in text or "e" in text else f"{text}.0f"
 
