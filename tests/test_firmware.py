@@ -9,6 +9,7 @@ of the double library's. docs/targets.md has the bounds and the worst ratios mea
 
 import ctypes
 import math
+import os
 import platform
 import re
 import shutil
@@ -27,10 +28,11 @@ MODELS = ("plus", "x", "hexa")
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wdouble-promotion", "-Wfloat-conversion"]
 EPS32 = 2.0**-24  # float32's unit roundoff
 # |f32 − f64| ≤ c · 2^-24 · (|f64| + size of the terms): c for each function, about twice the worst
-# ratio measured over 2 million points per airframe (f 3.0, mixer 2.8, inverse 3.1, controller 4.3,
+# ratio measured over 1.8 million points per airframe (f 3.0, mixer 2.8, inverse 3.1, controller 4.3,
 # whose sums of 12 products round more often); these 20,000 give 2.6, 2.3, 2.5 and 3.8.
 BOUNDS = {"f": 6, "mixer": 6, "inverse": 6, "controller": 8}
-POINTS = 20_000
+# QUADGEN_FIRMWARE_POINTS=500000 measures more (pytest -s prints the worst ratios).
+POINTS = int(os.environ.get("QUADGEN_FIRMWARE_POINTS", 20_000))
 # Each airframe's preset, for points near hover besides the random ones.
 PRESETS = {"plus": "hummingbird", "x": "crazyflie", "hexa": "firefly"}
 
