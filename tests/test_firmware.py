@@ -108,8 +108,8 @@ int main(void) {
     const float u_ref[4] = {0.0f, 0.0f, 0.0f, 0.25f};
     quadgen_x_f32_controller(x, x_ref, u_ref, K, u);
     printf("yaw %.9g %.9g\n", (double)u[2], (double)u[3]);
-    /* The same through the mixer, and a yaw torque with no thrust: rotors 2 and 4 would need
-     * sigma^2 < 0 (as in the double library), clipped to sigma_min = 100. */
+    /* A yaw torque with no thrust: M2 and M4, the clockwise rotors, would need sigma^2 < 0 (as the
+     * double library says too); clipped to sigma_min = 100. Then the controller's u through the mixer. */
     const float torque[4] = {0.0f, 0.0f, 0.01f, 0.0f};
     unsigned yaw = quadgen_x_f32_rotor_speeds_from_inputs(torque, p, 100.0f, 2618.0f, sigma);
     double torque64[4] = {0.0, 0.0, 0.01, 0.0};
@@ -348,7 +348,8 @@ def test_rotor_speeds_are_clipped_into_the_range_and_flagged(libraries):
     (-12.0, 0.5, -12.5 + 2 * 2 * math.pi),
 ])
 def test_the_yaw_error_is_wrapped_the_short_way(libraries, yaw, reference, error):
-    """K reads the yaw error alone into u3, with the other states' errors too (unwrapped)."""
+    """K reads the yaw error alone into u3, and the roll's into u1 (not wrapped)."""
+    assert derived("x").wrapped == ("theta1",) and derived("x").names("x")[6] == "theta1"
     x, x_ref = np.zeros((1, 12)), np.zeros((1, 12))
     x[0, 6], x_ref[0, 6] = yaw, reference
     x[0, 8], x_ref[0, 8] = 3.1, -3.1  # the roll is not wrapped: 6.2

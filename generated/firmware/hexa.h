@@ -94,8 +94,9 @@ unsigned quadgen_hexa_f32_rotor_speeds_from_inputs(const float u[4], const float
 
 /*
  * The linear state feedback u = u_ref - K (x - x_ref), K row-major 4 x 12 (K[i * 12 + j]
- * multiplies the error of x[j] in u[i]), with the yaw error x[6] - x_ref[6] wrapped
- * into (-pi, pi], so that a yaw of 3.1 against a reference of -3.1 is an error of -0.083 rad, not 6.2.
+ * multiplies the error of x[j] in u[i]), with the error of x[6] (theta1), an
+ * angle about an axis the vehicle turns all the way round, taken into (-pi, pi] (pi as a float rounds it):
+ * 3.1 rad against a reference of -3.1 rad is an error of -0.083 rad, not 6.2.
  * u may be u_ref.
  */
 void quadgen_hexa_f32_controller(const float x[12], const float x_ref[12], const float u_ref[4], const float K[48],

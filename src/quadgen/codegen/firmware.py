@@ -4,7 +4,8 @@ float alone (the Crazyflie's STM32F405, a Cortex-M4F, where every double is emul
 One header and one source per model beside the double library (`generated/c`), with their own
 prefix, `quadgen_<model>_f32_`, so that both link into one firmware: f, the hover input, the
 mixer and its inverse with the rotor speeds clipped into a range (a mask of the rotors clipped),
-the linear state feedback u = u_ref − K (x − x_ref) with the yaw error the short way round, and
+the linear state feedback u = u_ref − K (x − x_ref) with the yaw error the short way round (the
+model's `wrapped` states), and
 the singularity test. The straight lines are the shared CSE pass's, printed by the C target's
 printer in float.
 """
@@ -23,8 +24,6 @@ from quadgen.render import render
 
 # What the templates print, by the model's function names; the regularity is the model's own.
 NEEDED = ("f", "hover_input", "inputs_from_rotor_speeds", "rotor_speed_squares_from_inputs")
-# The state whose feedback error is wrapped into (−π, π]: the yaw, which has no end stop.
-YAW = "theta1"
 # The saturation mask is an unsigned, which C99 promises 16 bits of.
 MAX_ROTORS = 16
 
@@ -83,7 +82,6 @@ def context(model: Model, code: dict[str, StraightLine]) -> dict:
                          f"model {model.name!r} has {len(model.groups['sigma'])}")
     printer = FloatPrinter()
     printed = {name: function_context(code[name], printer) for name in (*NEEDED, *filter(None, [model.regularity]))}
-    states = model.names("x")
     return {
         "model": model,
         # Beside the double library's quadgen_<model>_ in one program.
@@ -91,7 +89,8 @@ def context(model: Model, code: dict[str, StraightLine]) -> dict:
         "header_file": f"{model.name}.h",
         "groups": {g: [(v.name, v.unit, v.description) for v in vs] for g, vs in model.groups.items()},
         "rotors": rotors(model),
-        "yaw": states.index(YAW) if YAW in states else None,
+        # The states whose feedback error is taken into (−π, π] (a quadrotor's yaw), by index.
+        "wrapped": [model.names("x").index(name) for name in model.wrapped],
         "min_regularity": float_literal(model.min_regularity),
         "turn": float_literal((2 * sp.pi).evalf(40)),
         "regularity": printed.get(model.regularity),
