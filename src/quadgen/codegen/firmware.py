@@ -5,9 +5,8 @@ One header and one source per model beside the double library (`generated/c`), w
 prefix, `quadgen_<model>_f32_`, so that both link into one firmware: f, the hover input, the
 mixer and its inverse with the rotor speeds clipped into a range (a mask of the rotors clipped),
 the linear state feedback u = u_ref − K (x − x_ref) with the yaw error the short way round (the
-model's `wrapped` states), and
-the singularity test. The straight lines are the shared CSE pass's, printed by the C target's
-printer in float.
+model's `wrapped` states), and the singularity test. The straight lines are the shared CSE pass's,
+printed by the C target's printer in float.
 """
 
 from __future__ import annotations
