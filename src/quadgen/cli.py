@@ -285,8 +285,7 @@ def cmd_params(args: argparse.Namespace) -> int:
     from quadgen.params import NAMES, UNITS, Params
     from quadgen.userfiles import printable
 
-    source = args.source
-    params = Params.from_toml(source) if source.endswith(".toml") or os.sep in source else Params.preset(source)
+    params = _vehicle_params(args.source)
     title = printable(params.name)  # the file's text, escaped for the terminal
     print(f"{title}: {printable(params.source)}" if params.source else title)
     if params.airframe:
@@ -294,6 +293,62 @@ def cmd_params(args: argparse.Namespace) -> int:
     for name in NAMES:
         print(f"  {name:<4} = {getattr(params, name)!r:<14} {UNITS[name]}")
     print(f"  rotor speed in [{params.sigma_min!r}, {params.sigma_max!r}] rad/s")
+    return 0
+
+
+def _vehicle_params(source: str):
+    from quadgen.params import Params
+
+    return Params.from_toml(source) if source.endswith(".toml") or os.sep in source else Params.preset(source)
+
+
+def _assignments(pairs: list[str] | None, option: str, known: tuple[str, ...]) -> dict[str, float]:
+    """NAME=VALUE pairs of an option as numbers, each NAME one of `known`."""
+    values = {}
+    for pair in pairs or []:
+        name, _, text = pair.partition("=")
+        if name not in known or not text:
+            raise CommandError(f"{option}: expected NAME=VALUE with NAME one of {', '.join(known)}, got {pair!r}")
+        try:
+            values[name] = float(text)
+        except ValueError:
+            raise CommandError(f"{option}: {name} must be a number, got {text!r}") from None
+    return values
+
+
+def cmd_export_controller(args: argparse.Namespace) -> int:
+    """Design the LQR of a vehicle and write the firmware files with its gains baked in."""
+    import dataclasses
+
+    import numpy as np
+
+    from quadgen import control, runtime
+    from quadgen.control.export import export
+    from quadgen.control.lqr import HOVER_FREE
+    from quadgen.userfiles import printable
+
+    params = _vehicle_params(args.vehicle)
+    model = runtime.load("numpy", airframe=params.airframe or runtime.backends.DEFAULT_MODEL)
+    fields = tuple(field.name for field in dataclasses.fields(control.Tolerances))
+    try:
+        tolerances = control.Tolerances(**_assignments(args.tolerance, "--tolerance", fields))
+        setpoint = _assignments(args.setpoint, "--setpoint", HOVER_FREE)
+        x_ref = np.array([setpoint.get(name, 0.0) for name in model.state_names])
+        Q, R = control.bryson(model, params, tolerances)
+        design = control.lqr(model, params, Q, R, args.dt, x_ref)
+    except (ValueError, ModuleNotFoundError) as error:
+        raise CommandError(str(error)) from None
+    kind = "continuous" if args.dt is None else f"dt = {args.dt} s"
+    command = f"quadgen export-controller {args.vehicle}" + "".join(
+        f" --{option} {pair}" for option in ("tolerance", "setpoint") for pair in getattr(args, option) or [])
+    command += f" --dt {args.dt}" if args.dt is not None else ""
+    try:
+        written = export(Path(args.out), model.model_name, design, params, printable(command))
+    except OSError as error:
+        raise _refused(error) from None
+    print(f"LQR ({kind}) for {printable(params.name)} on the {model.model_name} airframe:")
+    for path in written:
+        print(f"  wrote {printable(path)}")
     return 0
 
 
@@ -412,6 +467,18 @@ def parser() -> argparse.ArgumentParser:
     params = commands.add_parser("params", help="validate and print a preset or a parameter file (TOML)")
     params.add_argument("source", help=f"a preset name ({', '.join(preset_names())}) or a path to a .toml file")
     params.set_defaults(run=cmd_params)
+    exported = commands.add_parser("export-controller", help="design an LQR about hover and write the firmware files "
+                                                             "(single precision) with its gains baked into a header")
+    exported.add_argument("vehicle", help=f"a preset ({', '.join(preset_names())}) or a parameter file (.toml): its "
+                                          "airframe's model is the one exported")
+    exported.add_argument("--out", required=True, help="folder for <airframe>.h, <airframe>.c and <airframe>_gains.h")
+    exported.add_argument("--dt", type=float, help="the control period (s): a discrete LQR for it (default: continuous)")
+    exported.add_argument("--tolerance", action="append", metavar="NAME=VALUE",
+                          help="Bryson's rule: position, velocity, yaw, attitude, rate (SI units) or rotor_thrust "
+                               "(a fraction of the hover thrust); repeatable")
+    exported.add_argument("--setpoint", action="append", metavar="NAME=VALUE",
+                          help="the hover state held: q1, q2, q3 (m), theta1 (rad); the rest 0; repeatable")
+    exported.set_defaults(run=cmd_export_controller)
     simulate = commands.add_parser("simulate", help="fly a scenario file: trajectory (CSV), figure (PNG), --animate (GIF)")
     simulate.add_argument("scenario", help="a scenario file (TOML), e.g. examples/hover.toml")
     simulate.add_argument("--out", default=".", help="folder for the files written (default: the current one)")

@@ -1,0 +1,85 @@
+"""`quadgen export-controller`: the files a firmware build includes, compiled with the firmware
+target's strict flags into a program that flies the design, against quadgen.control in float64."""
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import quadgen
+from quadgen import control
+from quadgen.cli import main
+
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wdouble-promotion", "-Wfloat-conversion"]
+PROGRAM = r"""
+#include <stdio.h>
+#include "x_gains.h"
+
+int main(void) {
+    float x[12];
+    for (int i = 0; i < 12; ++i) if (scanf("%f", &x[i]) != 1) return 2;
+    float sigma[QUADGEN_X_F32_NSIGMA];
+    unsigned clipped = quadgen_x_f32_control_rotor_speeds(x, QUADGEN_X_F32_X_REF, QUADGEN_X_F32_U_REF,
+        QUADGEN_X_F32_K, QUADGEN_X_F32_P, QUADGEN_X_F32_SIGMA_MIN, QUADGEN_X_F32_SIGMA_MAX, sigma);
+    printf("%u", clipped);
+    for (int i = 0; i < QUADGEN_X_F32_NSIGMA; ++i) printf(" %.9g", (double)sigma[i]);
+    printf(" %.9g\n", (double)QUADGEN_X_F32_DT);
+    return 0;
+}
+"""
+
+
+def test_the_exported_controller_flies_the_design_in_single_precision(tmp_path, capsys):
+    out = tmp_path / "firmware"
+    assert main(["export-controller", "crazyflie", "--out", str(out), "--dt", "0.002", "--setpoint", "q3=-1",
+                 "--tolerance", "position=0.3"]) == 0
+    assert [line.split()[-1] for line in capsys.readouterr().out.splitlines()[1:]] == [
+        str(out / name) for name in ("x.h", "x.c", "x_gains.h")]
+    (tmp_path / "program.c").write_text(PROGRAM)
+    build = subprocess.run(["gcc", *STRICT, "-O2", f"-I{out}", str(tmp_path / "program.c"), str(out / "x.c"), "-lm",
+                            "-o", str(tmp_path / "program")], capture_output=True, text=True)
+    assert build.returncode == 0 and build.stderr == "", build.stderr
+
+    model, p = quadgen.vehicle("crazyflie")
+    setpoint = np.zeros(12)
+    setpoint[2] = -1.0
+    Q, R = control.bryson(model, p, control.Tolerances(position=0.3))
+    design = control.lqr(model, p, Q, R, dt=0.002, x_ref=setpoint)
+    limits = np.array([p.sigma_min, p.sigma_max])
+    rng = np.random.default_rng(5)
+    for trial in range(20):
+        x = setpoint + rng.normal(size=12) * np.r_[0.3, 0.3, 0.3, 0.5, 0.5, 0.5, 0.5, 0.2, 0.2, 2, 2, 2] * (trial % 4) / 3
+        x = x.astype(np.float32).astype(float)  # what the program reads
+        run = subprocess.run([str(tmp_path / "program")], input=" ".join(repr(float(v)) for v in x), capture_output=True,
+                             text=True, check=True)
+        mask, *speeds, dt = run.stdout.split()
+        squares = model.rotor_speed_squares_from_inputs(design.u(x), p)
+        clipped = np.clip(squares, limits[0] ** 2, limits[1] ** 2)
+        saturated, sigma = bool((clipped != squares).any()), np.sqrt(clipped)
+        assert float(dt) == np.float32(0.002)
+        assert (int(mask) != 0) == saturated, trial
+        # the float design against the double one: gains and state rounded to float, sums of 12 products
+        assert np.allclose([float(s) for s in speeds], sigma, rtol=2e-4, atol=1e-3 * p.sigma_max), (trial, speeds, sigma)
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--tolerance", "speed=1"], "--tolerance: expected NAME=VALUE with NAME one of position, velocity"),
+    (["--tolerance", "position=fast"], "--tolerance: position must be a number, got 'fast'"),
+    (["--tolerance", "position=-1"], "Tolerances: position must be a positive number, got -1.0"),
+    (["--setpoint", "v1=1"], "--setpoint: expected NAME=VALUE with NAME one of q1, q2, q3, theta1"),
+    (["--dt", "0"], "dt: must be > 0"),
+])
+def test_a_design_that_cannot_be_made_is_one_line_and_writes_nothing(arguments, message, tmp_path, capsys):
+    out = tmp_path / "firmware"
+    assert main(["export-controller", "hummingbird", "--out", str(out), *arguments]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("quadgen: ") and message in error and "\n" not in error, error
+    assert not out.exists()
+
+
+def test_an_out_that_is_a_file_is_one_line(tmp_path, capsys):
+    taken = tmp_path / "taken"
+    taken.write_text("mine")
+    assert main(["export-controller", "hummingbird", "--out", str(taken)]) == 2
+    assert "quadgen: " in capsys.readouterr().err and taken.read_text() == "mine"
