@@ -47,7 +47,7 @@ def test_the_first_example_runs_and_means_what_it_says(capsys):
 
 
 def test_the_casadi_example_finds_the_hover_thrust(capsys):
-    names = run_python(blocks("python")[1])
+    names = run_python(blocks("python")[2])
     p = names["p"]
     thrust = float(capsys.readouterr().out.split("hover thrust:")[1].split()[0])
     assert thrust == pytest.approx(p.m * p.g, rel=1e-6)
@@ -56,7 +56,7 @@ def test_the_casadi_example_finds_the_hover_thrust(capsys):
 def test_the_jax_example_differentiates_through_the_rollout(capsys):
     jax = pytest.importorskip("jax")
     try:
-        names = run_python(blocks("python")[2])
+        names = run_python(blocks("python")[3])
     finally:
         jax.config.update("jax_enable_x64", False)  # the block sets it for the process: JAX's default back
     gradient, A, B = (np.asarray(names[n]) for n in ("gradient", "A", "B"))
@@ -69,11 +69,24 @@ def test_the_jax_example_differentiates_through_the_rollout(capsys):
     assert names["swarm"].shape == (1000, 12)
     printed = capsys.readouterr().out.splitlines()
     assert float(printed[0].split(":")[1].split()[0]) == pytest.approx(gradient[0, 3], rel=1e-6)
-    assert printed[1] == "jacfwd of f is the generated A: True"
+    assert printed[0].endswith("per N; jacfwd of f is the generated A: True")
+
+
+def test_the_control_example_designs_and_flies(capsys):
+    names = run_python(blocks("python")[1])
+    flight, design, model, p = names["flight"], names["design"], names["model"], names["p"]
+    assert flight.x.shape == (2, 2001, 12) and design.K.shape == (4, 12) and design.dt == 0.002
+    assert np.abs(flight.x[:, -1]).max() < 1e-3  # both back at the setpoint after 4 s
+    assert np.abs(names["c"]).max() < 1e-15  # hover is an equilibrium: no offset
+    assert names["Jx"].shape == (2, 12, 12) and names["Ju"].shape == (2, 12, 4)
+    # the hold over 2 ms is the step's derivative to the step's own order
+    np.testing.assert_allclose(names["Ju"][1], names["Bd"], rtol=0, atol=1e-6 * np.abs(names["Bd"]).max())
+    printed = capsys.readouterr().out
+    assert printed.startswith("after 4 s:") and "saturated steps:" in printed
 
 
 def test_every_python_block_is_tested():
-    assert len(blocks("python")) == 3
+    assert len(blocks("python")) == 4
 
 
 def test_the_c_program_compiles_warning_free_and_runs(tmp_path):
