@@ -79,8 +79,8 @@ def test_the_control_example_designs_and_flies(capsys):
     assert np.abs(flight.x[:, -1]).max() < 1e-3  # both back at the setpoint after 4 s
     assert np.abs(names["c"]).max() < 1e-15  # hover is an equilibrium: no offset
     assert names["Jx"].shape == (2, 12, 12) and names["Ju"].shape == (2, 12, 4)
-    # the hold over 2 ms is the step's derivative to the step's own order
-    np.testing.assert_allclose(names["Ju"][1], names["Bd"], rtol=0, atol=1e-6 * np.abs(names["Bd"]).max())
+    # at 1 m off (A and B do not depend on position) the RK4 step's ∂x⁺/∂u is the exact hold's Bd, to RK4's order
+    np.testing.assert_allclose(names["Ju"][0], names["Bd"], rtol=0, atol=1e-6 * np.abs(names["Bd"]).max())
     printed = capsys.readouterr().out
     assert printed.startswith("after 4 s:") and "saturated steps:" in printed
 
