@@ -121,6 +121,19 @@ void quadgen_plus_step_batch(size_t n, const double *x, size_t x_stride, const d
     const double *p, size_t p_stride, double *out);
 
 /*
+ * The derivative of quadgen_plus_step's next state x+ with respect to x and to u: dx = dx+/dx
+ * (12 x 12) and du = dx+/du (12 x 4), row-major, of that very RK4 step (u held
+ * constant). It is the chain rule through the four stages, each stage's dk/dx and dk/du from
+ * the previous stage's with A and B at the stage's state, the products over A's nonzero entries
+ * alone: not a symbolic derivative of the composed step. dx and du are written last. The batched
+ * form writes n results back to back into each.
+ */
+void quadgen_plus_step_jacobians(const double x[12], const double u[4], double dt, const double p[8], double dx[144],
+    double du[48]);
+void quadgen_plus_step_jacobians_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride,
+    double dt, const double *p, size_t p_stride, double *dx, double *du);
+
+/*
  * Returns 0 when every parameter is admissible (finite; m > 0, g >= 0, l > 0, k_f > 0, k_m > 0, J1 > 0, J2 > 0, J3 > 0),
  * else 1 + the index of the first that is not. No other function checks p.
  */

@@ -531,6 +531,68 @@ void quadgen_x_step_batch(size_t n, const double *x, size_t x_stride, const doub
     }
 }
 
+/*
+ * One stage's Jacobians for quadgen_x_step_jacobians: the stage evaluates slope = f(stage, u) at
+ * stage = x + stage_dt * (the previous stage's slope), so by the chain rule its slope's derivatives are
+ * A(stage) (I + stage_dt jacobian_x) and A(stage) (stage_dt jacobian_u) + B(stage), where
+ * jacobian_x and jacobian_u hold the previous stage's on entry and this stage's on return. The
+ * products run over A's 29 nonzero entries, row by row in column order.
+ */
+static void stage_jacobians(const double stage[12], const double u[4], const double p[8], double stage_dt,
+    double jacobian_x[144], double jacobian_u[48])
+{
+    static const int nonzero_row[29] = {0, 1, 2, 3, 3, 3, 4, 4, 4, 5, 5, 6, 6, 6, 6, 7, 7, 7, 8, 8, 8, 8, 8, 9, 9, 10, 10, 11, 11};
+    static const int nonzero_column[29] = {3, 4, 5, 6, 7, 8, 6, 7, 8, 7, 8, 7, 8, 10, 11, 8, 10, 11, 7, 8, 9, 10, 11, 10, 11, 9, 11, 9, 10};
+    double A_stage[144], B_stage[48], ahead_x[144], ahead_u[48];
+    quadgen_x_A(stage, u, p, A_stage);
+    quadgen_x_B(stage, u, p, B_stage);
+    for (int i = 0; i < 12; ++i) {
+        for (int j = 0; j < 12; ++j) ahead_x[i * 12 + j] = (i == j ? 1.0 : 0.0) + stage_dt * jacobian_x[i * 12 + j];
+    }
+    for (int i = 0; i < 48; ++i) ahead_u[i] = stage_dt * jacobian_u[i];
+    for (int i = 0; i < 144; ++i) jacobian_x[i] = 0.0;
+    for (int i = 0; i < 48; ++i) jacobian_u[i] = 0.0;
+    for (int i = 0; i < 29; ++i) {
+        const double entry = A_stage[nonzero_row[i] * 12 + nonzero_column[i]];
+        for (int j = 0; j < 12; ++j) jacobian_x[nonzero_row[i] * 12 + j] += entry * ahead_x[nonzero_column[i] * 12 + j];
+        for (int j = 0; j < 4; ++j) jacobian_u[nonzero_row[i] * 4 + j] += entry * ahead_u[nonzero_column[i] * 4 + j];
+    }
+    for (int i = 0; i < 48; ++i) jacobian_u[i] += B_stage[i];
+}
+
+void quadgen_x_step_jacobians(const double x[12], const double u[4], double dt, const double p[8], double dx[144],
+    double du[48])
+{
+    /* stages 2, 3 and 4: stage = x + fraction dt (the previous stage's slope), weighted as in the step */
+    const double fraction[3] = {0.5, 0.5, 1.0}, weight[3] = {2.0, 2.0, 1.0};
+    double slope[12], stage[12], jacobian_x[144], jacobian_u[48], sum_x[144], sum_u[48];
+    quadgen_x_A(x, u, p, jacobian_x);  /* stage 1, at x: A and B themselves */
+    quadgen_x_B(x, u, p, jacobian_u);
+    for (int i = 0; i < 12; ++i) stage[i] = x[i];
+    for (int i = 0; i < 144; ++i) sum_x[i] = jacobian_x[i];
+    for (int i = 0; i < 48; ++i) sum_u[i] = jacobian_u[i];
+    for (int stage_index = 0; stage_index < 3; ++stage_index) {
+        const double stage_dt = fraction[stage_index] * dt;
+        quadgen_x_f(stage, u, p, slope);
+        for (int i = 0; i < 12; ++i) stage[i] = x[i] + stage_dt * slope[i];
+        stage_jacobians(stage, u, p, stage_dt, jacobian_x, jacobian_u);
+        for (int i = 0; i < 144; ++i) sum_x[i] += weight[stage_index] * jacobian_x[i];
+        for (int i = 0; i < 48; ++i) sum_u[i] += weight[stage_index] * jacobian_u[i];
+    }
+    for (int i = 0; i < 12; ++i) {
+        for (int j = 0; j < 12; ++j) dx[i * 12 + j] = (i == j ? 1.0 : 0.0) + dt / 6.0 * sum_x[i * 12 + j];
+    }
+    for (int i = 0; i < 48; ++i) du[i] = dt / 6.0 * sum_u[i];
+}
+
+void quadgen_x_step_jacobians_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride,
+    double dt, const double *p, size_t p_stride, double *dx, double *du)
+{
+    for (size_t i = 0; i < n; ++i) {
+        quadgen_x_step_jacobians(x + i * x_stride, u + i * u_stride, dt, p + i * p_stride, dx + i * 144, du + i * 48);
+    }
+}
+
 int quadgen_x_invalid_parameter(const double p[8])
 {
     if (!isfinite(p[0]) || !(p[0] > 0.0)) return 1;  /* m */

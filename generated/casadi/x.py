@@ -305,8 +305,28 @@ def step_expression(x, u, dt, p):
     return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+def step_jacobians_expression(x, u, dt, p):
+    """The derivatives of step's next state with respect to x and to u, as SX expressions, by the
+    chain rule through its four stages: each stage's slope f(stage, u), at stage = x + fraction dt
+    (the previous stage's slope), has the derivatives A (I + fraction dt jacobian_x) and
+    A (fraction dt jacobian_u) + B from the previous stage's, A and B at the stage. Returns
+    (dx_next/dx, 12 x 12; dx_next/du, 12 x 4), with A's structural zeros kept."""
+    identity = casadi.SX.eye(12)
+    stage, jacobian_x, jacobian_u = x, A_expression(x, u, p), B_expression(x, u, p)
+    sum_x, sum_u = jacobian_x, jacobian_u
+    for fraction, weight in ((0.5, 2.0), (0.5, 2.0), (1.0, 1.0)):
+        stage_dt = fraction * dt
+        stage = x + stage_dt * f_expression(stage, u, p)
+        A_stage = A_expression(stage, u, p)
+        jacobian_x = casadi.mtimes(A_stage, identity + stage_dt * jacobian_x)
+        jacobian_u = casadi.mtimes(A_stage, stage_dt * jacobian_u) + B_expression(stage, u, p)
+        sum_x, sum_u = sum_x + weight * jacobian_x, sum_u + weight * jacobian_u
+    return identity + dt / 6.0 * sum_x, dt / 6.0 * sum_u
+
+
 def functions():
-    """Every function of the model as a casadi.Function, by name, plus "step" (x, u, dt, p)."""
+    """Every function of the model as a casadi.Function, by name, plus "step" (x, u, dt, p) -> x_next
+    and "step_jacobians" (x, u, dt, p) -> (dx_next_dx, dx_next_du)."""
     symbols = {
         "x": casadi.SX.sym("x", 12),
         "u": casadi.SX.sym("u", 4),
@@ -380,6 +400,8 @@ def functions():
     dt = casadi.SX.sym("dt")
     x, u, p = symbols["x"], symbols["u"], symbols["p"]
     made["step"] = casadi.Function("step", [x, u, dt, p], [step_expression(x, u, dt, p)], ["x", "u", "dt", "p"], ["x_next"])
+    made["step_jacobians"] = casadi.Function("step_jacobians", [x, u, dt, p], list(step_jacobians_expression(x, u, dt, p)),
+                                             ["x", "u", "dt", "p"], ["dx_next_dx", "dx_next_du"])
     return made
 
 

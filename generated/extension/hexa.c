@@ -204,6 +204,15 @@ static const qg_function function_step = {
 PyDoc_STRVAR(doc_step, "step(x, u, dt, p, min_regularity=0, out=None)\n--\n\nOne RK4 step of size dt with u held constant. Returns the next state, shape (12,) per point.");
 ENTRY_POINT(step)
 
+static const qg_function function_step_jacobians = {
+    .name = "step_jacobians", .signature = "(x, u, dt, p, min_regularity=0, out=None)", .method = QG_KERNEL,
+    .input_count = 4, .inputs = {{"x", QG_POINTS, 12}, {"u", QG_POINTS, 4}, {"dt", QG_DT, 0}, {"p", QG_PARAMETERS, 8}},
+    .guarded = 1, .takes_out = 1, .result_count = 2, .results = {{0, 2, {12, 12}}, {1, 2, {12, 4}}},
+    .work = qg_step_jacobians_work, .grain = 512, .dense = 1,
+};
+PyDoc_STRVAR(doc_step_jacobians, "step_jacobians(x, u, dt, p, min_regularity=0, out=None)\n--\n\nThe derivatives of step's next state with respect to x and to u, by the chain rule through its four stages with A and B at each stage's state. Returns a tuple of them, shapes (12, 12) and (12, 4) per point.");
+ENTRY_POINT(step_jacobians)
+
 static const qg_function function_rollout = {
     .name = "rollout", .signature = "(x0, U, dt, p, min_regularity=0)", .method = QG_ROLLOUT,
     .input_count = 4, .inputs = {{"x0", QG_POINTS, 12}, {"U", QG_SCHEDULE, 4}, {"dt", QG_DT, 0}, {"p", QG_PARAMETERS, 8}},
@@ -228,6 +237,7 @@ static PyMethodDef methods[] = {
     {"linearize", (PyCFunction)(void (*)(void))py_linearize, METH_FASTCALL, doc_linearize},
     {"linearize_nonzeros", (PyCFunction)(void (*)(void))py_linearize_nonzeros, METH_FASTCALL, doc_linearize_nonzeros},
     {"step", (PyCFunction)(void (*)(void))py_step, METH_FASTCALL, doc_step},
+    {"step_jacobians", (PyCFunction)(void (*)(void))py_step_jacobians, METH_FASTCALL, doc_step_jacobians},
     {"rollout", (PyCFunction)(void (*)(void))py_rollout, METH_FASTCALL, doc_rollout},
     {NULL, NULL, 0, NULL},
 };

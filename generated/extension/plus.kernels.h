@@ -439,6 +439,97 @@ QG_INLINE void qg_step_run(qg_batch *b, size_t begin, size_t end, const int lane
 
 QG_WORK(step)
 
+/* The derivatives of qg_step_tile's next state with respect to x (dx, 12 x 12) and u (du, 12 x 4),
+ * quadgen_plus_step_jacobians's arithmetic lane by lane: the chain rule through the four stages,
+ * each stage's slope derivatives A (I + stage_dt jacobian_x) and A (stage_dt jacobian_u) + B from the
+ * previous stage's, A and B from the AB tile at the stage's state, the products over A's
+ * 29 nonzeros. `ab`, the caller's, keeps stage 1's AB tile: the margins of x are among it. */
+QG_INLINE void qg_step_jacobians_tile(double x[][TILE], double u[][TILE], double p[][TILE], double dt, double dx[][TILE],
+                                      double du[][TILE], double ab[][TILE], int lanes)
+{
+    const double fraction[3] = {0.5, 0.5, 1.0}, weight[3] = {2.0, 2.0, 1.0};
+    double slope[13][TILE], stage[12][TILE], stage_ab[36][TILE];
+    double jacobian_x[144][TILE], jacobian_u[48][TILE], ahead_x[144][TILE], ahead_u[48][TILE];
+    qg_AB_tile(x, u, p, ab, qg_large_angles(x, lanes), lanes);
+    /* stage 1, at x: A and B themselves; dx and du hold the weighted sums until the end */
+    for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) jacobian_x[j][k] = 0.0;
+    for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) jacobian_u[j][k] = 0.0;
+    for (int e = 0; e < 29; ++e) {
+        for (int k = 0; k < lanes; ++k) jacobian_x[qg_A_nonzero[e]][k] = ab[0 + e][k];
+    }
+    for (int e = 0; e < 6; ++e) {
+        for (int k = 0; k < lanes; ++k) jacobian_u[qg_B_nonzero[e]][k] = ab[29 + e][k];
+    }
+    for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) dx[j][k] = jacobian_x[j][k];
+    for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] = jacobian_u[j][k];
+    for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k];
+    for (int stage_index = 0; stage_index < 3; ++stage_index) {
+        const double stage_dt = fraction[stage_index] * dt;
+        qg_f_tile(stage, u, p, slope, qg_large_angles(stage, lanes), lanes);
+        for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + stage_dt * slope[j][k];
+        qg_AB_tile(stage, u, p, stage_ab, qg_large_angles(stage, lanes), lanes);
+        for (int i = 0; i < 12; ++i) {
+            for (int j = 0; j < 12; ++j) {
+                for (int k = 0; k < lanes; ++k) {
+                    ahead_x[i * 12 + j][k] = (i == j ? 1.0 : 0.0) + stage_dt * jacobian_x[i * 12 + j][k];
+                    jacobian_x[i * 12 + j][k] = 0.0;
+                }
+            }
+        }
+        for (int j = 0; j < 48; ++j) {
+            for (int k = 0; k < lanes; ++k) {
+                ahead_u[j][k] = stage_dt * jacobian_u[j][k];
+                jacobian_u[j][k] = 0.0;
+            }
+        }
+        for (int e = 0; e < 29; ++e) {
+            const size_t row = qg_A_nonzero[e] / 12, column = qg_A_nonzero[e] % 12;
+            for (int j = 0; j < 12; ++j) {
+                for (int k = 0; k < lanes; ++k) jacobian_x[row * 12 + j][k] += stage_ab[0 + e][k] * ahead_x[column * 12 + j][k];
+            }
+            for (int j = 0; j < 4; ++j) {
+                for (int k = 0; k < lanes; ++k) jacobian_u[row * 4 + j][k] += stage_ab[0 + e][k] * ahead_u[column * 4 + j][k];
+            }
+        }
+        for (int e = 0; e < 6; ++e) {
+            for (int k = 0; k < lanes; ++k) jacobian_u[qg_B_nonzero[e]][k] += stage_ab[29 + e][k];
+        }
+        for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) dx[j][k] += weight[stage_index] * jacobian_x[j][k];
+        for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] += weight[stage_index] * jacobian_u[j][k];
+    }
+    for (int i = 0; i < 12; ++i) {
+        for (int j = 0; j < 12; ++j) {
+            for (int k = 0; k < lanes; ++k) dx[i * 12 + j][k] = (i == j ? 1.0 : 0.0) + dt / 6.0 * dx[i * 12 + j][k];
+        }
+    }
+    for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] = dt / 6.0 * du[j][k];
+}
+
+QG_INLINE void qg_step_jacobians_run(qg_batch *b, size_t begin, size_t end, const int lanes)
+{
+    double x[12][TILE], u[4][TILE], p[8][TILE];
+    double dx[144][TILE], du[48][TILE], ab[36][TILE];
+    if (begin >= end) return;  /* an empty batch has no point to read */
+    /* A point shared by the whole batch (stride 0) is put in its tile once, here; a batch of
+     * points overwrites this tile by tile. */
+    qg_gather(4, b->u, 0, 1, u, lanes);
+    qg_gather(8, b->p, 0, 1, p, lanes);
+    size_t work = 0;
+    for (size_t i = begin; i < end; i += TILE) {
+        if (qg_stop(b, &work)) return;
+        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
+        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
+        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
+        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
+        qg_step_jacobians_tile(x, u, p, b->dt, dx, du, ab, lanes);
+        if (b->min_regularity > 0.0) qg_check_margins(b, ab + 35, i, count);
+        qg_scatter(144, dx, count, b->out[0] + i * 144, 144);
+        qg_scatter(48, du, count, b->out[1] + i * 48, 48);
+    }
+}
+
+QG_WORK(step_jacobians)
+
 /* `steps` RK4 steps of the vehicles [begin, end): states to out (vehicle, step, entry), and per
  * vehicle how many leading states are regular, as quadgen_plus_rollout does it: the first state
  * too near the singularity (or whose regularity changed sign) is kept, those after it are NaN. */

@@ -351,6 +351,34 @@ def step(x, u, dt, p):
     return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+def step_jacobians(x, u, dt, p):
+    """The derivatives of step's next state with respect to x and to u, by the chain rule through its
+    four stages: each stage's slope f(stage, u), at stage = x + fraction dt (the previous stage's
+    slope), has the derivatives A (I + fraction dt jacobian_x) and A (fraction dt jacobian_u) + B
+    from the previous stage's, A and B at the stage. Returns (dx_next/dx, dx_next/du), shapes
+    (..., 12, 12) and (..., 12, 4). Stages 2 to 4 are one jax.lax.scan, traced and compiled once
+    (an unrolled loop takes several times as long to compile)."""
+    jacobian_x, jacobian_u = A(x, u, p), B(x, u, p)
+    dtype, batch = jacobian_x.dtype, jacobian_x.shape[:-2]
+    identity = jax.numpy.eye(12, dtype=dtype)
+
+    def advance(carry, stage_of):
+        stage, jacobian_x, jacobian_u, sum_x, sum_u = carry
+        fraction, weight = stage_of
+        stage_dt = fraction * dt
+        stage = x + stage_dt * f(stage, u, p)
+        A_stage = A(stage, u, p)
+        jacobian_x = jax.numpy.matmul(A_stage, identity + stage_dt * jacobian_x)
+        jacobian_u = jax.numpy.matmul(A_stage, stage_dt * jacobian_u) + B(stage, u, p)
+        return (stage, jacobian_x, jacobian_u, sum_x + weight * jacobian_x, sum_u + weight * jacobian_u), None
+
+    # The carry keeps one shape and type through the scan: the whole batch's, the result's.
+    start = (jax.numpy.broadcast_to(x, batch + x.shape[-1:]).astype(dtype), jacobian_x, jacobian_u, jacobian_x, jacobian_u)
+    stages = (jax.numpy.array([0.5, 0.5, 1.0], dtype), jax.numpy.array([2.0, 2.0, 1.0], dtype))
+    (_, _, _, sum_x, sum_u), _ = jax.lax.scan(advance, start, stages)
+    return identity + dt / 6.0 * sum_x, dt / 6.0 * sum_u
+
+
 def rollout(x0, U, dt, p):
     """RK4 steps of size dt from x0 (..., 12) under the inputs U (..., T, 4), one
     jax.lax.scan over the T steps. Returns the states from x0 on, shape (..., T + 1, 12)."""

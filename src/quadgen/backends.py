@@ -2,8 +2,9 @@
 
 Each backend is a mapping from function name to a callable taking the API's arrays — (w,) for one
 point or (N, w) for a batch, single points broadcasting — and returning new arrays: every
-function of the model, plus `step(x, u, dt, p)` and `rollout(x0, U, dt, p)`. Functions of x
-(and step, rollout) take a last, optional `min_regularity`. The extension checks its arguments
+function of the model, plus `step(x, u, dt, p)`, `step_jacobians(x, u, dt, p)` (the derivatives
+of the step's next state with respect to x and u) and `rollout(x0, U, dt, p)`. Functions of x
+(and step, step_jacobians, rollout) take a last, optional `min_regularity`. The extension checks its arguments
 in C; the Python backends (NumPy, CasADi, JAX) check them here, by the same rules and with the
 same messages:
 
@@ -58,7 +59,8 @@ def generated(target: str, model: str = DEFAULT_MODEL):
 def extension(model: str = DEFAULT_MODEL) -> Backend:
     meta = metadata(model)
     module = import_module(f"quadgen._ext_{model}")
-    names = (*meta.SIGNATURES, "step", "rollout", "A_nonzeros", "B_nonzeros", "linearize", "linearize_nonzeros")
+    names = (*meta.SIGNATURES, "step", "step_jacobians", "rollout", "A_nonzeros", "B_nonzeros", "linearize",
+             "linearize_nonzeros")
     return {name: getattr(module, name) for name in names if hasattr(module, name)}
 
 
@@ -215,14 +217,17 @@ def _checked(name, signature, rules: ModelRules, evaluate, results: int = 1):
     return call
 
 
-def _dynamics(rules: ModelRules, f_step, f_rollout):
-    """step(x, u, dt, p[, min_regularity]) and rollout(x0, U, dt, p[, min_regularity])."""
+def _dynamics(rules: ModelRules, f_step, f_jacobians, f_rollout) -> Backend:
+    """step(x, u, dt, p[, min_regularity[, out]]), step_jacobians(x, u, dt, p[, min_regularity[, out]])
+    (`f_jacobians` returns the two derivatives, `out` is a tuple of two) and rollout(x0, U, dt,
+    p[, min_regularity]), by name."""
 
     def take(function, args):
         """The extension's order: count, arguments, batch size, min_regularity, parameters."""
         first, second = ("x0", "U") if function == "rollout" else ("x", "u")
-        optional = ", min_regularity=0" + (", out=None" if function == "step" else "")
-        _check_count(function, f"({first}, {second}, dt, p{optional})", args, 4, 6 if function == "step" else 5)
+        takes_out = function != "rollout"
+        optional = ", min_regularity=0" + (", out=None" if takes_out else "")
+        _check_count(function, f"({first}, {second}, dt, p{optional})", args, 4, 6 if takes_out else 5)
         taken = [(first, *as_points(first, args[0], rules.widths["x"])),
                  (second, *as_points(second, args[1], rules.widths["u"], leading=2 if function == "rollout" else 1))]
         dt = as_dt(args[2])
@@ -239,6 +244,17 @@ def _dynamics(rules: ModelRules, f_step, f_rollout):
             raise error
         with _naming_memory_errors("step"):
             return _into(out, f_step(n, x, u, p, dt))
+
+    def step_jacobians(*args):
+        n, (x, u, p), dt, limit = take("step_jacobians", args)
+        width, inputs = rules.widths["x"], rules.widths["u"]
+        given = _out_items(args[5] if len(args) > 5 else None, 2)
+        shapes = [(width, width), (width, inputs)]
+        outs = [_take_out(item, shape if n < 0 else (n, *shape)) for item, shape in zip(given, shapes)]
+        if error := rules.singular("step_jacobians", x, limit):
+            raise error
+        with _naming_memory_errors("step_jacobians"):
+            return tuple(_into(out, value) for out, value in zip(outs, f_jacobians(n, x, u, p, dt)))
 
     def rollout(*args):
         n, (x0, U, p), dt, limit = take("rollout", args)
@@ -264,7 +280,7 @@ def _dynamics(rules: ModelRules, f_step, f_rollout):
         previous = float(margins.reshape(-1, *margins.shape[-2:])[vehicle, k - 1, j]) if not flat(near)[j] else None
         raise rules.error("rollout", vehicle if n >= 0 else None, k, value, limit, states=X, previous=previous)
 
-    return step, rollout
+    return {"step": step, "step_jacobians": step_jacobians, "rollout": rollout}
 
 
 def _linearize(meta, rules: ModelRules, evaluate) -> Backend:
@@ -313,7 +329,8 @@ def numpy(model: str = DEFAULT_MODEL) -> Backend:
             X[..., t + 1, :] = module.step(X[..., t, :], U[..., t, :], dt, p)
         return X
 
-    backend["step"], backend["rollout"] = _dynamics(rules, lambda n, x, u, p, dt: module.step(x, u, dt, p), rollout)
+    backend.update(_dynamics(rules, lambda n, x, u, p, dt: module.step(x, u, dt, p),
+                             lambda n, x, u, p, dt: module.step_jacobians(x, u, dt, p), rollout))
     return backend
 
 
@@ -327,12 +344,19 @@ def casadi(model: str = DEFAULT_MODEL) -> Backend:
 
     def evaluate(function, shape, n, inputs):
         """`function` at one point (n < 0) or mapped over n points, as the API's array."""
+        return evaluate_all(function, [shape], n, inputs)[0]
+
+    def evaluate_all(function, shapes, n, inputs):
+        """Every result of `function` (of the `shapes` at one point), as `evaluate` gives one."""
         if n == 0:
-            return np.zeros((0, *shape))
+            return [np.zeros((0, *shape)) for shape in shapes]
+        results = function(*inputs) if n < 0 else function.map(n)(*inputs)
+        results = results if isinstance(results, tuple) else (results,)
         if n < 0:
-            return np.array(function(*inputs), dtype=np.float64).reshape(shape)
-        result = np.array(function.map(n)(*inputs), dtype=np.float64)  # (rows, cols * n)
-        return result.reshape(shape[0], n, -1).transpose(1, 0, 2).reshape(n, *shape)
+            return [np.array(r, dtype=np.float64).reshape(shape) for r, shape in zip(results, shapes)]
+        # (rows, cols * n): the points' results side by side
+        return [np.array(r, dtype=np.float64).reshape(shape[0], n, -1).transpose(1, 0, 2).reshape(n, *shape)
+                for r, shape in zip(results, shapes)]
 
     def regularity(X):
         name = meta.REGULARITY[0]
@@ -359,11 +383,14 @@ def casadi(model: str = DEFAULT_MODEL) -> Backend:
         X = evaluate(rollout_of(steps), shape, n, [*columns(x0), schedule, dt, *columns(p)])
         return X.swapaxes(-1, -2)
 
-    backend["step"], backend["rollout"] = _dynamics(
+    width, inputs = rules.widths["x"], rules.widths["u"]
+    backend.update(_dynamics(
         rules,
-        lambda n, x, u, p, dt: evaluate(functions["step"], (rules.widths["x"],), n, [*columns(x, u), dt, *columns(p)]),
+        lambda n, x, u, p, dt: evaluate(functions["step"], (width,), n, [*columns(x, u), dt, *columns(p)]),
+        lambda n, x, u, p, dt: tuple(evaluate_all(functions["step_jacobians"], [(width, width), (width, inputs)], n,
+                                                  [*columns(x, u), dt, *columns(p)])),
         rollout,
-    )
+    ))
     return backend
 
 
@@ -373,18 +400,21 @@ def jax(model: str = DEFAULT_MODEL) -> Backend:
     results copied into new NumPy arrays. Every check happens here, on the NumPy arguments, before
     the compiled function is called: a traced function cannot raise on a value."""
     library, module, meta = import_module("jax"), generated("jax", model), metadata(model)
-    compiled = {name: library.jit(getattr(module, name)) for name in (*meta.SIGNATURES, "step", "rollout")}
+    compiled = {name: library.jit(getattr(module, name))
+                for name in (*meta.SIGNATURES, "step", "step_jacobians", "rollout")}
 
     def run(name, *arrays):
         with library.enable_x64(True):
             try:
                 # Waited for first: XLA aborts the process, not raising, when NumPy takes the
                 # memory of a result whose computation failed.
-                result = compiled[name](*arrays).block_until_ready()
+                result = library.block_until_ready(compiled[name](*arrays))
             except library.errors.JaxRuntimeError as error:
                 if "RESOURCE_EXHAUSTED" not in str(error):
                     raise
                 raise MemoryError(str(error)) from None
+            if isinstance(result, tuple):  # step_jacobians
+                return tuple(np.array(r) for r in result)
             return np.array(result)  # a writable copy
 
     rules = ModelRules(meta, functools.partial(run, meta.REGULARITY[0]) if meta.REGULARITY else None)
@@ -398,7 +428,8 @@ def jax(model: str = DEFAULT_MODEL) -> Backend:
             return np.empty((*vehicles, U.shape[-2] + 1, x0.shape[-1]))
         return run("rollout", x0, U, dt, p)
 
-    backend["step"], backend["rollout"] = _dynamics(rules, lambda n, x, u, p, dt: run("step", x, u, dt, p), rollout)
+    backend.update(_dynamics(rules, lambda n, x, u, p, dt: run("step", x, u, dt, p),
+                             lambda n, x, u, p, dt: run("step_jacobians", x, u, dt, p), rollout))
     return backend
 
 
@@ -424,5 +455,5 @@ def raw_functions(backend: str, model: str = DEFAULT_MODEL) -> Mapping[str, Call
     module = generated(backend, model)
     if backend == "casadi":
         return MappingProxyType(module.functions())
-    extra = ("step", "rollout") if backend == "jax" else ("step",)
+    extra = ("step", "step_jacobians", "rollout") if backend == "jax" else ("step", "step_jacobians")
     return MappingProxyType({name: getattr(module, name) for name in (*metadata(model).SIGNATURES, *extra)})

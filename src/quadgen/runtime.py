@@ -6,6 +6,7 @@
     A, B = model.A(x, u, p), model.B(x, u, p)   # (12, 12), (12, 4), batched with a leading N
     A, B = model.linearize(x, u, p)             # the same from one pass; nonzeros=True: entries only
     x1 = model.step(x, u, dt, p)                # one RK4 step
+    dx, du = model.step_jacobians(x, u, dt, p)  # its derivatives dx1/dx (12, 12), dx1/du (12, 4)
     X = model.rollout(x0, U, dt, p)             # U (T, 4) or (N, T, 4) -> (T + 1, 12) or (N, T + 1, 12)
     u = model.inputs_from_rotor_speeds(sigma, p)   # sigma (n,) or (N, n): the airframe's n rotors
     sigma = model.rotor_speeds_from_inputs(u, p)   # ValueError where no σ² ≥ 0 makes u
@@ -52,8 +53,8 @@ class Dynamics:
     Every function of the model's signatures (f, A, B, the mixer and its inverse, hover_input,
     regularity, rotation) is a method, made from the model's generated metadata (a subclass per
     model, made when it is first loaded); the
-    methods written below add what a signature cannot say (step, rollout, linearize, the
-    nonzeros, and the feasibility check of rotor_speeds_from_inputs).
+    methods written below add what a signature cannot say (step, step_jacobians, rollout,
+    linearize, the nonzeros, and the feasibility check of rotor_speeds_from_inputs).
 
     min_regularity: how near gimbal lock (|cos θ2|) f, A, B and step evaluate and a rollout goes
     before raising SingularStateError; 0 turns the guard off.
@@ -103,6 +104,19 @@ class Dynamics:
     def step(self, x, u, dt, p, out=None):
         """One classical Runge-Kutta (RK4) step of size dt, u held constant; `out` may be x."""
         return self._functions["step"](x, u, dt, self._p(p), self.min_regularity, out)
+
+    def step_jacobians(self, x, u, dt, p, out=None):
+        """The derivatives of step's next state x1 = step(x, u, dt, p): (dx1/dx, dx1/du), shapes
+        (12, 12) and (12, 4), or (N, 12, 12) and (N, 12, 4) for a batch, of that very RK4 step (u
+        held constant), exact but for rounding: the discrete-time dynamics linearized, for MPC or
+        an EKF's prediction. They come from the chain rule through the step's four stages, not
+        from differentiating the composed step symbolically: stage i's slope k_i = f(x + c_i dt
+        k_(i-1), u), c = (0, 1/2, 1/2, 1), has dk_i/dx = A_i (I + c_i dt dk_(i-1)/dx) and dk_i/du
+        = A_i c_i dt dk_(i-1)/du + B_i, with A_i and B_i at the stage's state; then dx1/dx = I +
+        dt/6 (dk_1/dx + 2 dk_2/dx + 2 dk_3/dx + dk_4/dx), and dx1/du the same sum without I.
+        Guarded at x as step is. `out`: a tuple of two float64 arrays of the results' shapes to
+        write into."""
+        return self._functions["step_jacobians"](x, u, dt, self._p(p), self.min_regularity, out)
 
     def linearize(self, x, u, p, nonzeros: bool = False, out=None):
         """(A, B) at (x, u, p) from one pass over the points (notes 1.5); with nonzeros=True, the

@@ -40,14 +40,17 @@ def _words(text: str) -> frozenset[str]:
 
 # Every generated function body uses these, whatever the language.
 SHARED_NAMES = _words("out n i j t k1 k2 k3 k4 stage steps dt min_regularity margin previous values count data "
-                      "stride regular singular step rollout x0 U sin cos tan sqrt pow exp log")
+                      "stride regular singular step rollout x0 U sin cos tan sqrt pow exp log "
+                      "step_jacobians slope stage_dt stage_index jacobian_x jacobian_u sum_x sum_u fraction weight "
+                      "identity A_stage")
 
 TABLE = (
     Target("metadata", "the model's names, units, rules and signatures, which every runtime backend reads",
            "metadata", _words("NAMES UNITS DOCS SIGNATURES PARAMETER_RULES REGULARITY SPARSITY MIN_REGULARITY "
                               "ROUNDING GUARDED AIRFRAME")),
     Target("c", "C99 library, libm only: for firmware and C programs", "c",
-           _words("fabs isfinite NAN violations")),
+           _words("fabs isfinite NAN violations stage_jacobians nonzero_row nonzero_column entry ahead_x ahead_u "
+                  "B_stage dx du")),
     Target("extension", "the CPython extension quadgen._ext over batched kernels", "extension",
            _words("self args nargs tail in_ argument release take"), backend="extension"),
     Target("numpy", "pure-Python vectorized NumPy", "numpy", _words("numpy np math"), backend="numpy"),

@@ -28,7 +28,7 @@ class CPrinter(SmallPowers, ExactFloats, C99CodePrinter):
 
 def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
     """The template context shared by the C-family templates (library and extension): every
-    target's, with the C prefix, f, and the singularity's constants as C reads them."""
+    target's, with the C prefix, f, A and B, and the singularity's constants as C reads them."""
     shared = template_context(model, printer, code)
     return {
         **shared,
@@ -37,6 +37,9 @@ def context(model: Model, printer, code: dict[str, StraightLine]) -> dict:
         "header_file": f"{model.name}.h",
         "module_name": f"_ext_{model.name}",
         "f": next(fn for fn in shared["functions"] if fn["name"] == "f"),
+        # step_jacobians chains A and B through the RK4 stages, over A's nonzeros.
+        "A": next(fn for fn in shared["functions"] if fn["name"] == "A"),
+        "B": next(fn for fn in shared["functions"] if fn["name"] == "B"),
         # The shortest text that reads back as the same float64, which C reads as a double too.
         "min_regularity": repr(float(model.min_regularity)),
         "rounding": repr(float(model.rounding)),

@@ -170,8 +170,9 @@ def _library_function(fn: dict) -> dict:
 def descriptors(model: Model, shared: dict, kernels: dict) -> list[dict]:
     """Every function of the module as the entry point's descriptor (src/quadgen/ext/functions.h),
     in the order of the module: the model's functions (through their kernel if they have one, else
-    the C library's), the kernels' other functions, then step and rollout. Inputs are (name, kind,
-    width); a guarded function takes min_regularity after them, one that takes out= that last."""
+    the C library's), the kernels' other functions, then step, step_jacobians and rollout. Inputs
+    are (name, kind, width); a guarded function takes min_regularity after them, one that takes
+    out= that last."""
     nx, nu, n_p = shared["f"]["size"], len(shared["groups"]["u"]), len(shared["groups"]["p"])
     x, u, p, dt = ("x", "QG_POINTS", nx), ("u", "QG_POINTS", nu), ("p", "QG_PARAMETERS", n_p), ("dt", "QG_DT", 0)
     kernel = {e["name"]: {**e, "method": "QG_KERNEL", "guarded": True, "takes_out": True, "inputs": [x, u, p]}
@@ -183,6 +184,14 @@ def descriptors(model: Model, shared: dict, kernels: dict) -> list[dict]:
         "name": "step", "method": "QG_KERNEL", "kernel": "step", "guarded": True, "takes_out": True, "dense": False,
         "inputs": [x, u, dt, p], "grain": 4096, "results": [{"slot": 0, "tail": (nx,)}],
         "doc": f"One RK4 step of size dt with u held constant. Returns the next state, shape {(nx,)} per point.",
+    })
+    entries.append({
+        "name": "step_jacobians", "method": "QG_KERNEL", "kernel": "step_jacobians", "guarded": True, "takes_out": True,
+        "dense": True, "inputs": [x, u, dt, p], "grain": 512,
+        "results": [{"slot": 0, "tail": (nx, nx)}, {"slot": 1, "tail": (nx, nu)}],
+        "doc": "The derivatives of step's next state with respect to x and to u, by the chain rule through its four "
+               f"stages with A and B at each stage's state. Returns a tuple of them, shapes {(nx, nx)} and {(nx, nu)} "
+               "per point.",
     })
     entries.append({
         "name": "rollout", "method": "QG_ROLLOUT", "kernel": "rollout", "guarded": True, "takes_out": False,
