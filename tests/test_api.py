@@ -22,6 +22,7 @@ SIGNATURES = metadata().SIGNATURES
 # The API's own functions beyond the generated ones: name -> (arguments, shape at one point).
 BEYOND = {
     "step": (("x", "u", "dt", "p"), (12,)),
+    "step_jacobians": (("x", "u", "dt", "p"), ((12, 12), (12, 4))),
     "rollout": (("x", "U", "dt", "p"), (11, 12)),
     "linearize": (("x", "u", "p"), ((12, 12), (12, 4))),
     "A_nonzeros": (("x", "u", "p"), (len(metadata().SPARSITY["A"][0]),)),
@@ -83,7 +84,7 @@ def test_every_function_agrees_across_backends(name):
 
 def test_raw_functions_are_the_targets_own(model):
     raw = model.functions
-    assert set(SIGNATURES) | {"step"} <= set(raw)
+    assert set(SIGNATURES) | {"step", "step_jacobians"} <= set(raw)
     x, u = argument("x"), argument("u")
     p = P.array
     if model.backend == "casadi":

@@ -16,12 +16,12 @@ P = quadgen.Params.preset("crazyflie")
 N = 37  # four whole tiles and a short one
 WIDTH = {"x": 12, "u": 4, "p": 8}
 RESULT = {"f": (12,), "step": (12,), "A": (12, 12), "B": (12, 4), "A_nonzeros": (29,), "B_nonzeros": (6,),
-          "linearize": ((12, 12), (12, 4)), "linearize_nonzeros": ((29,), (6,))}
+          "linearize": ((12, 12), (12, 4)), "linearize_nonzeros": ((29,), (6,)), "step_jacobians": ((12, 12), (12, 4))}
 
 
 def call(model, name, x, u, p, out=None):
-    if name == "step":
-        return model.step(x, u, 0.01, p, out=out)
+    if name.startswith("step"):
+        return getattr(model, name)(x, u, 0.01, p, out=out)
     if name.startswith("linearize"):
         return model.linearize(x, u, p, nonzeros=name.endswith("nonzeros"), out=out)
     return getattr(model, name)(x, u, p, out=out)
@@ -29,7 +29,7 @@ def call(model, name, x, u, p, out=None):
 
 def shapes(name, n):
     """The shape of each result of `name` for n points (n < 0: one point)."""
-    each = RESULT[name] if name.startswith("linearize") else (RESULT[name],)
+    each = RESULT[name] if name.startswith("linearize") or name == "step_jacobians" else (RESULT[name],)
     return [shape if n < 0 else (n, *shape) for shape in each]
 
 
@@ -53,6 +53,8 @@ CASES = [
     ("linearize", {"out": [(0, N), (N * 100, N)]}, "A's out and B's out overlapping"),
     ("linearize_nonzeros", {"u": (9, N), "out": [(0, N), (N * 29, N)]}, "u a view into A's out"),
     ("linearize_nonzeros", {"out": [(0, N), (N * 20, N)]}, "A's and B's nonzeros overlapping"),
+    ("step_jacobians", {"x": (N * 144 + 10, N), "out": [(0, N), (N * 144, N)]}, "x a view into du's out"),
+    ("step_jacobians", {"out": [(0, N), (N * 100, N)]}, "dx's out and du's out overlapping"),
     ("step", {"x": (0, N), "out": (0, N)}, "out is x: computed in place"),
     ("f", {"x": (0, N), "out": (0, N)}, "f's out is x"),
     ("step", {"x": (0, -1), "out": (0, -1)}, "out is x, one point"),

@@ -8,15 +8,17 @@ order h² (1e-30 of the third derivative) and its rounding 1e-40 of the step's t
 (~1e-24), both far below what is tested. The code under test chains A and B through the stages;
 the reference never sees A, B or that chain.
 
-The bound: |J − J_ref| ≤ 1e-10 · T + 1e-20, T the chain's term size, the magnitude idea of
-`reference.magnitude` carried through the chain: with |A|ₘ and |B|ₘ the entries of A and B with
-every operation made non-cancelling (`reference.compiled`'s magnitude) at the stage states,
-T1 = |A1|ₘ, T_i = |A_i|ₘ (I + c_i dt T_(i-1)), and T = I + dt/6 (T1 + 2 T2 + 2 T3 + T4) (for u:
-|B|ₘ added, no I). T bounds |J| entry by entry, and float64 evaluates each entry of the chain
-within a few hundred roundoffs of it (the measured worst is ~1e-15 T: `test_the_measured_error`);
-1e-20 covers the central difference's own error where T is 0. The step size is chosen per batch
-so that dt |A| is about 1/2: there the chain's higher-order terms are large (the test checks
-that the first-order I + dt A is far outside the bound), so a wrong stage would show.
+The bound: |J − J_ref| ≤ 1e-10 · T + 1e-20, T the chain's term size: the magnitude idea of
+`reference.magnitude` carried through the chain. With |A|ₘ and |B|ₘ the entries of A and B with
+every operation made non-cancelling (`reference.compiled`'s magnitude) at the exact stage states,
+plus what the rounding of a stage's state in float64 moves them by (`stage_sizes`), both in
+units of the roundoff: T1 = |A1|ₘ, T_i = |A_i|ₘ (I + c_i dt T_(i-1)), and T = I + dt/6 (T1 + 2 T2
++ 2 T3 + T4) (for u: |B_i|ₘ added, no I). T bounds |J| entry by entry, and any float64
+evaluation of the chain is within some roundoffs of T per entry (measured: at most 4, where
+T ≥ 1e-6; `test_the_measured_error` prints it); 1e-10 leaves a million times that, and 1e-20
+covers the central differences' own error (~1e-24) where T is tiny or 0. The step size is
+chosen per batch so that dt |A| is about 1/2: there the chain's higher-order terms are large (the
+test checks that the first-order I + dt A is far outside the bound), so a wrong stage shows.
 """
 
 from __future__ import annotations
@@ -96,7 +98,7 @@ def stage_sizes(X, U, h, P, stages):
     _, _, f_size = compiled("f")
     roundoff = mpmath.mpf(2) ** -53
     read = A.expr.free_symbols | B.expr.free_symbols
-    inputs = [k for k, symbol in enumerate(reference.model().symbols("x")) if symbol in read]  # the angles and rates
+    inputs = [k for k, symbol in enumerate(reference.model().symbols("x")) if symbol in read]  # angles, rates
     n, m = len(X), len(U)
     sizes, error = [], np.zeros(n)
     for s, (fraction, (state, _)) in enumerate(zip(FRACTIONS, stages)):
@@ -104,7 +106,8 @@ def stage_sizes(X, U, h, P, stages):
             before, slope = stages[s - 1]
             A_before = floats(A_size(*before, *U, *P)).reshape(n, n)
             slope_error = floats(f_size(*before, *U, *P)) + A_before @ error
-            error = np.abs(floats(X)) + 2 * np.abs(fraction * float(h) * floats(slope)) + fraction * float(h) * slope_error
+            step = fraction * float(h)
+            error = np.abs(floats(X)) + 2 * np.abs(step * floats(slope)) + step * slope_error
         A_here, B_here = floats(A_value(*state, *U, *P)), floats(B_value(*state, *U, *P))
         moved_A, moved_B = np.zeros(n * n), np.zeros(n * m)
         for k in (k for k in inputs if error[k] > 0):
@@ -150,8 +153,8 @@ def assert_within(implementation, where, which, actual, exact, size):
     seen[1] = max(seen[1], float((error[large] / (ROUNDOFF * size[large])).max(initial=0.0)))
     bad = error > allowed
     assert not bad.any(), (f"{implementation} {which} {where}: {int(bad.sum())} entries off, first at "
-                           f"{np.argwhere(bad)[0].tolist()}: got {np.asarray(actual)[bad][0]!r}, exact {exact[bad][0]!r}, "
-                           f"allowed {allowed[bad][0]:.3g}")
+                           f"{np.argwhere(bad)[0].tolist()}: got {np.asarray(actual)[bad][0]!r}, "
+                           f"exact {exact[bad][0]!r}, allowed {allowed[bad][0]:.3g}")
 
 
 @pytest.fixture(scope="module")
@@ -197,7 +200,8 @@ int main(void) {
             for (int i = 0; i < 48; ++i) printf(" %.17g", du[k][i]);
             printf("\\n");
         }
-        if (memcmp(dx, batch_dx, sizeof(double) * 144 * (size_t)n) || memcmp(du, batch_du, sizeof(double) * 48 * (size_t)n)) {
+        if (memcmp(dx, batch_dx, sizeof(double) * 144 * (size_t)n) != 0
+            || memcmp(du, batch_du, sizeof(double) * 48 * (size_t)n) != 0) {
             fprintf(stderr, "%s: the batched form differs from the single point's\\n", names[m]);
             return 1;
         }
@@ -215,9 +219,9 @@ def library(tmp_path_factory):
         pytest.skip("needs gcc")
     folder = tmp_path_factory.mktemp("jacobians")
     (folder / "jacobians.c").write_text(LIBRARY_PROGRAM)
-    done = subprocess.run(["gcc", *STRICT, "-O2", f"-I{ROOT / 'generated/c'}", str(folder / "jacobians.c"),
-                           *(str(ROOT / f"generated/c/{m}.c") for m in AIRFRAMES), "-lm", "-o", str(folder / "jacobians")],
-                          capture_output=True, text=True)
+    sources = [str(folder / "jacobians.c"), *(str(ROOT / f"generated/c/{m}.c") for m in AIRFRAMES)]
+    done = subprocess.run(["gcc", *STRICT, "-O2", f"-I{ROOT / 'generated/c'}", *sources, "-lm", "-o",
+                           str(folder / "jacobians")], capture_output=True, text=True)
     assert done.returncode == 0 and done.stderr == "", done.stderr
 
     def run(X, U, dt, P):
@@ -255,7 +259,8 @@ def test_every_backend_and_the_library_are_the_derivative_of_the_step(models, li
         # The first-order step I + dt A is far outside the bound: the test sees the chain.
         A, _ = evaluate("A", x, u, p)
         assert (np.abs(np.eye(12) + dt * A - dx_ref) > 1e3 * (RELATIVE * T_x + ABSOLUTE)).any()
-    results = {f"{backend} {airframe}": model.step_jacobians(X, U, dt, P) for (backend, airframe), model in models.items()}
+    results = {f"{backend} {airframe}": model.step_jacobians(X, U, dt, P)
+               for (backend, airframe), model in models.items()}
     for airframe, values in library(X, U, dt, P).items():
         results[f"C library {airframe}"] = tuple(np.stack(r) for r in zip(*values))
     for implementation, (DX, DU) in results.items():
@@ -268,10 +273,11 @@ def test_every_backend_and_the_library_are_the_derivative_of_the_step(models, li
 
 def test_the_measured_error():
     """What the test above saw (run with -s to print it): every implementation measured, each
-    within float64's rounding of the term sizes, far inside the bound."""
+    within a few roundoffs of the term sizes (held to 1000 here), far inside the bound."""
     if not WORST:
         pytest.skip("reports what test_every_backend_and_the_library_are_the_derivative_of_the_step measured")
-    print("\nstep_jacobians: the largest |J - J_ref|, over its bound 1e-10 T + 1e-20 and in roundoffs of T (T >= 1e-6):")
+    print("\nstep_jacobians: the largest |J - J_ref|, over its bound 1e-10 T + 1e-20, and in roundoffs of T "
+          "(where T >= 1e-6):")
     for (implementation, which), (of_bound, roundoffs) in sorted(WORST.items()):
         print(f"  {implementation:16s} {which}  {of_bound:.2e} of the bound, {roundoffs:6.1f} roundoffs of T")
     assert len(WORST) == 2 * 5 * len(AIRFRAMES)  # dx and du of 4 backends and the C library, per airframe
@@ -393,7 +399,8 @@ def test_bad_arguments_get_steps_rules_and_messages_in_every_backend(checked):
     assert raised(x, hover, 0.01, p, 0.0, np.empty((12, 12))) == (
         TypeError, "out: expected a tuple of 2 float64 arrays, got numpy.ndarray")
     kind, text = raised(x, hover, 0.01, p, 0.0, (np.empty((12, 12)), np.empty((12, 3))))
-    assert kind is ValueError and text.startswith("out: expected a writable C-contiguous float64 array of shape (12, 4)")
+    assert kind is ValueError
+    assert text.startswith("out: expected a writable C-contiguous float64 array of shape (12, 4),")
 
 
 def test_gimbal_lock_is_refused_at_x_as_step_refuses_it(models):

@@ -443,31 +443,37 @@ QG_WORK(step)
  * quadgen_plus_step_jacobians's arithmetic lane by lane: the chain rule through the four stages,
  * each stage's slope derivatives A (I + stage_dt jacobian_x) and A (stage_dt jacobian_u) + B from the
  * previous stage's, A and B from the AB tile at the stage's state, the products over A's
- * 29 nonzeros. `ab`, the caller's, keeps stage 1's AB tile: the margins of x are among it. */
+ * 29 nonzeros. The stages are one loop, so that the AB and f tiles are each compiled in
+ * once. `ab`, the caller's, keeps stage 1's AB tile: the margins of x are among it. */
 QG_INLINE void qg_step_jacobians_tile(double x[][TILE], double u[][TILE], double p[][TILE], double dt, double dx[][TILE],
                                       double du[][TILE], double ab[][TILE], int lanes)
 {
-    const double fraction[3] = {0.5, 0.5, 1.0}, weight[3] = {2.0, 2.0, 1.0};
-    double slope[13][TILE], stage[12][TILE], stage_ab[36][TILE];
+    /* stage s at x + fraction[s] dt (the previous stage's slope), weighted as in the step */
+    const double fraction[4] = {0.0, 0.5, 0.5, 1.0}, weight[4] = {1.0, 2.0, 2.0, 1.0};
+    double slope[13][TILE], stage[12][TILE], later_ab[36][TILE];
     double jacobian_x[144][TILE], jacobian_u[48][TILE], ahead_x[144][TILE], ahead_u[48][TILE];
-    qg_AB_tile(x, u, p, ab, qg_large_angles(x, lanes), lanes);
-    /* stage 1, at x: A and B themselves; dx and du hold the weighted sums until the end */
-    for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) jacobian_x[j][k] = 0.0;
-    for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) jacobian_u[j][k] = 0.0;
-    for (int e = 0; e < 29; ++e) {
-        for (int k = 0; k < lanes; ++k) jacobian_x[qg_A_nonzero[e]][k] = ab[0 + e][k];
-    }
-    for (int e = 0; e < 6; ++e) {
-        for (int k = 0; k < lanes; ++k) jacobian_u[qg_B_nonzero[e]][k] = ab[29 + e][k];
-    }
-    for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) dx[j][k] = jacobian_x[j][k];
-    for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] = jacobian_u[j][k];
     for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k];
-    for (int stage_index = 0; stage_index < 3; ++stage_index) {
+    for (int stage_index = 0; stage_index < 4; ++stage_index) {
         const double stage_dt = fraction[stage_index] * dt;
-        qg_f_tile(stage, u, p, slope, qg_large_angles(stage, lanes), lanes);
-        for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + stage_dt * slope[j][k];
-        qg_AB_tile(stage, u, p, stage_ab, qg_large_angles(stage, lanes), lanes);
+        double (*const at)[TILE] = stage_index == 0 ? ab : later_ab;
+        if (stage_index > 0) {
+            qg_f_tile(stage, u, p, slope, qg_large_angles(stage, lanes), lanes);
+            for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + stage_dt * slope[j][k];
+        }
+        qg_AB_tile(stage, u, p, at, qg_large_angles(stage, lanes), lanes);
+        if (stage_index == 0) { /* at x: A and B themselves; dx and du hold the weighted sums until the end */
+            for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) jacobian_x[j][k] = 0.0;
+            for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) jacobian_u[j][k] = 0.0;
+            for (int e = 0; e < 29; ++e) {
+                for (int k = 0; k < lanes; ++k) jacobian_x[qg_A_nonzero[e]][k] = at[0 + e][k];
+            }
+            for (int e = 0; e < 6; ++e) {
+                for (int k = 0; k < lanes; ++k) jacobian_u[qg_B_nonzero[e]][k] = at[29 + e][k];
+            }
+            for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) dx[j][k] = jacobian_x[j][k];
+            for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] = jacobian_u[j][k];
+            continue;
+        }
         for (int i = 0; i < 12; ++i) {
             for (int j = 0; j < 12; ++j) {
                 for (int k = 0; k < lanes; ++k) {
@@ -484,15 +490,15 @@ QG_INLINE void qg_step_jacobians_tile(double x[][TILE], double u[][TILE], double
         }
         for (int e = 0; e < 29; ++e) {
             const size_t row = qg_A_nonzero[e] / 12, column = qg_A_nonzero[e] % 12;
-            for (int j = 0; j < 12; ++j) {
-                for (int k = 0; k < lanes; ++k) jacobian_x[row * 12 + j][k] += stage_ab[0 + e][k] * ahead_x[column * 12 + j][k];
+            for (size_t j = 0; j < 12; ++j) {
+                for (int k = 0; k < lanes; ++k) jacobian_x[row * 12 + j][k] += at[0 + e][k] * ahead_x[column * 12 + j][k];
             }
-            for (int j = 0; j < 4; ++j) {
-                for (int k = 0; k < lanes; ++k) jacobian_u[row * 4 + j][k] += stage_ab[0 + e][k] * ahead_u[column * 4 + j][k];
+            for (size_t j = 0; j < 4; ++j) {
+                for (int k = 0; k < lanes; ++k) jacobian_u[row * 4 + j][k] += at[0 + e][k] * ahead_u[column * 4 + j][k];
             }
         }
         for (int e = 0; e < 6; ++e) {
-            for (int k = 0; k < lanes; ++k) jacobian_u[qg_B_nonzero[e]][k] += stage_ab[29 + e][k];
+            for (int k = 0; k < lanes; ++k) jacobian_u[qg_B_nonzero[e]][k] += at[29 + e][k];
         }
         for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) dx[j][k] += weight[stage_index] * jacobian_x[j][k];
         for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] += weight[stage_index] * jacobian_u[j][k];
