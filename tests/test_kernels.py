@@ -83,7 +83,8 @@ def test_results_do_not_depend_on_the_thread_count():
         results = []
         for n in (1, 2, 3):
             assert ext.threads(n) == n
-            results.append((model.step(X, U, 0.01, p), model.A(X, U, p), model.rollout(X[:300], U[:7], 0.01, p)))
+            results.append((model.step(X, U, 0.01, p), model.A(X, U, p), model.rollout(X[:300], U[:7], 0.01, p),
+                            *model.step_jacobians(X[:5000], U[:5000], 0.01, p)))
         for other in results[1:]:
             for a, b in zip(results[0], other):
                 np.testing.assert_array_equal(a, b)
@@ -126,7 +127,8 @@ def test_the_extension_compiles_warning_free_with_strict_flags(tmp_path, level):
 
 def test_one_point_alone_gives_the_bits_it_gets_in_a_tile():
     """A batch of one point runs in one lane, not a tile of repeats: the same arithmetic, so the
-    same bits, for ordinary and huge (libm) angles, in f, A and B, a step and a rollout."""
+    same bits, for ordinary and huge (libm) angles, in f, A and B, a step, its Jacobians and a
+    rollout."""
     model, p = quadgen.vehicle("crazyflie")
     rng = np.random.default_rng(10)
     X, U = rng.uniform(-3, 3, (11, 12)), rng.normal(size=(11, 4)) * 0.01 + [0, 0, 0, 0.3]
@@ -134,11 +136,11 @@ def test_one_point_alone_gives_the_bits_it_gets_in_a_tile():
     X[4, 6], X[9, 8] = 3e7, -2e6  # two lanes beyond qg_sincos's range
     schedule = np.tile(U[:, None, :], (1, 6, 1))
     tile = (model.f(X, U, p), *model.linearize(X, U, p), *model.linearize(X, U, p, nonzeros=True),
-            model.step(X, U, 0.01, p), model.rollout(X, schedule, 0.01, p))
+            model.step(X, U, 0.01, p), *model.step_jacobians(X, U, 0.01, p), model.rollout(X, schedule, 0.01, p))
     for i in range(len(X)):
         alone = (model.f(X[i], U[i], p), *model.linearize(X[i], U[i], p),
                  *model.linearize(X[i], U[i], p, nonzeros=True), model.step(X[i], U[i], 0.01, p),
-                 model.rollout(X[i], schedule[i], 0.01, p))
+                 *model.step_jacobians(X[i], U[i], 0.01, p), model.rollout(X[i], schedule[i], 0.01, p))
         for in_tile, single in zip(tile, alone):
             np.testing.assert_array_equal(single, in_tile[i])
         np.testing.assert_array_equal(model.f(X[i:i + 1], U[i:i + 1], p)[0], tile[0][i])  # (1, 12) too

@@ -335,7 +335,7 @@ def step_jacobians(x, u, dt, p):
     slope), has the derivatives A (I + fraction dt jacobian_x) and A (fraction dt jacobian_u) + B
     from the previous stage's, A and B at the stage. Returns (dx_next/dx, dx_next/du), shapes
     (..., 12, 12) and (..., 12, 4). Stages 2 to 4 are one jax.lax.scan, traced and compiled once
-    (an unrolled loop takes several times as long to compile)."""
+    (an unrolled loop takes about twice as long to compile)."""
     jacobian_x, jacobian_u = A(x, u, p), B(x, u, p)
     dtype, batch = jacobian_x.dtype, jacobian_x.shape[:-2]
     identity = jax.numpy.eye(12, dtype=dtype)
