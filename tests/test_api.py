@@ -23,6 +23,7 @@ SIGNATURES = metadata().SIGNATURES
 BEYOND = {
     "step": (("x", "u", "dt", "p"), (12,)),
     "step_jacobians": (("x", "u", "dt", "p"), ((12, 12), (12, 4))),
+    "discretize": (("x", "u", "dt", "p"), ((12, 12), (12, 4), (12,))),
     "rollout": (("x", "U", "dt", "p"), (11, 12)),
     "linearize": (("x", "u", "p"), ((12, 12), (12, 4))),
     "A_nonzeros": (("x", "u", "p"), (len(metadata().SPARSITY["A"][0]),)),
@@ -58,7 +59,8 @@ def model(request):
 def test_the_readme_names_only_what_exists():
     called = readme_calls()
     assert {"f", "step", "rollout", "regularity"} <= called  # the README shows these
-    assert called <= set(SIGNATURES) | set(BEYOND)
+    # closed_loop takes a controller: tests/test_closed_loop.py calls it in every backend
+    assert called <= set(SIGNATURES) | set(BEYOND) | {"closed_loop"}
 
 
 @pytest.mark.parametrize("name", [*SIGNATURES, *BEYOND])

@@ -47,7 +47,7 @@ def test_the_first_example_runs_and_means_what_it_says(capsys):
 
 
 def test_the_casadi_example_finds_the_hover_thrust(capsys):
-    names = run_python(blocks("python")[2])
+    names = run_python(blocks("python")[1])
     p = names["p"]
     thrust = float(capsys.readouterr().out.split("hover thrust:")[1].split()[0])
     assert thrust == pytest.approx(p.m * p.g, rel=1e-6)
@@ -56,7 +56,7 @@ def test_the_casadi_example_finds_the_hover_thrust(capsys):
 def test_the_jax_example_differentiates_through_the_rollout(capsys):
     jax = pytest.importorskip("jax")
     try:
-        names = run_python(blocks("python")[3])
+        names = run_python(blocks("python")[2])
     finally:
         jax.config.update("jax_enable_x64", False)  # the block sets it for the process: JAX's default back
     gradient, A, B = (np.asarray(names[n]) for n in ("gradient", "A", "B"))
@@ -73,7 +73,7 @@ def test_the_jax_example_differentiates_through_the_rollout(capsys):
 
 
 def test_the_control_example_designs_and_flies(capsys):
-    names = run_python(blocks("python")[1])
+    names = run_python(blocks("python")[3])
     flight, design, model, p = names["flight"], names["design"], names["model"], names["p"]
     assert flight.x.shape == (2, 2001, 12) and design.K.shape == (4, 12) and design.dt == 0.002
     assert np.abs(flight.x[:, -1]).max() < 1e-3  # both back at the setpoint after 4 s
