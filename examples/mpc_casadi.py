@@ -6,7 +6,8 @@ the previous solution (shifted by one step), x_k+1 = step(x̄_k, ū_k) + ∂x⁺
 ∂x⁺/∂u (u_k − ū_k), with the generated step and step_jacobians as casadi.Functions: the exact
 derivative of the integrator the plant flies (a real-time iteration, one Gauss-Newton step per
 control step). The rotor limits are linear constraints on u (σ² = W⁻¹u in [σ_min², σ_max²]), the
-terminal cost is the discrete LQR's P. The plant is the extension's step.
+terminal cost is the discrete LQR's P, and IPOPT solves each QP warm from the last plan. The plant
+is the extension's step.
 
     python examples/mpc_casadi.py [--steps 100]
 """
@@ -26,7 +27,7 @@ HORIZON = 20    # steps: 0.4 s ahead
 
 def problem(functions, p, Q, R, P):
     """The Opti problem of one control step, with its parameters."""
-    opti = casadi.Opti("conic")
+    opti = casadi.Opti()
     X, U = opti.variable(12, HORIZON + 1), opti.variable(4, HORIZON)
     x0, target, hover = opti.parameter(12), opti.parameter(12), opti.parameter(4)
     X_bar, U_bar = opti.parameter(12, HORIZON), opti.parameter(4, HORIZON)
@@ -44,7 +45,8 @@ def problem(functions, p, Q, R, P):
         cost += casadi.bilin(Q, error, error) + casadi.bilin(R, effort, effort)
     terminal = X[:, HORIZON] - target
     opti.minimize(cost + casadi.bilin(P, terminal, terminal))
-    opti.solver("qrqp", {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": True})
+    # a convex QP; CasADi's own qrqp stalls on its scaling (R ~ 1e5 against Q ~ 10)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes", "tol": 1e-10})
     return opti, (X, U), (x0, target, hover, X_bar, U_bar, limits)
 
 
@@ -72,6 +74,8 @@ def main():
         opti.set_value(x0, x)
         opti.set_value(X_bar, guess_x)
         opti.set_value(U_bar, guess_u)
+        opti.set_initial(X, np.column_stack([x, guess_x]))  # warm: the last plan, shifted
+        opti.set_initial(U, guess_u)
         start = time.perf_counter()
         solution = opti.solve()
         seconds.append(time.perf_counter() - start)

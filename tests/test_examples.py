@@ -24,3 +24,12 @@ def test_lqr_hover_designs_flies_and_plots(tmp_path):
     assert largest < 1
     png = (tmp_path / "lqr_hover.png").read_bytes()
     assert png.startswith(b"\x89PNG") and len(png) > 20_000
+
+
+def test_the_casadi_mpc_closes_the_loop_on_the_extension():
+    out = run("mpc_casadi.py", "--steps", "100")
+    error = float(re.search(r"final position error ([\d.]+) m", out).group(1))
+    low, high, limit_low, limit_high = map(float, re.search(
+        r"rotor speeds within \[([\d.]+), ([\d.]+)\] rad/s \(limits \[([\d.]+), ([\d.]+)\]\)", out).groups())
+    assert error < 0.02  # 1 m forward and 0.5 m up, reached in 2 s
+    assert limit_low <= low <= high <= limit_high
