@@ -34,9 +34,10 @@ def test_a_second_run_with_the_same_inputs_is_served_without_sympy(tmp_path):
     second = generate(tmp_path, "--out", str(out))
     assert second.returncode == 0 and "sympy imported: False" in second.stdout
     assert "derived, checked and generated before from the same inputs" in second.stdout
-    assert f"{out}/: 0 of 42 files changed" in second.stdout
+    files = len((out / "MANIFEST.sha256").read_text().splitlines())  # every file the manifest lists
+    assert f"{out}/: 0 of {files} files changed" in second.stdout
     fresh = generate(tmp_path, "--fresh", "--out", str(out))
-    assert "sympy imported: True" in fresh.stdout and "0 of 42 files changed" in fresh.stdout
+    assert "sympy imported: True" in fresh.stdout and f"0 of {files} files changed" in fresh.stdout
 
 
 def test_another_input_or_a_broken_entry_derives_again(tmp_path):

@@ -119,15 +119,15 @@ unsigned quadgen_plus_f32_rotor_speeds_from_inputs(const float u[4], const float
     const float low = sigma_min * sigma_min, high = sigma_max * sigma_max;
     unsigned saturated = 0u;
     for (int i = 0; i < 4; ++i) {
-        float square = squares[i];
-        if (!(square >= low)) {  /* below the range, or NaN */
-            square = low;
+        float sigma_sq = squares[i];
+        if (!(sigma_sq >= low)) {  /* below the range, or NaN */
+            sigma_sq = low;
             saturated |= 1u << i;
-        } else if (square > high) {
-            square = high;
+        } else if (sigma_sq > high) {
+            sigma_sq = high;
             saturated |= 1u << i;
         }
-        sigma[i] = sqrtf(square);
+        sigma[i] = sqrtf(sigma_sq);
     }
     return saturated;
 }

@@ -53,7 +53,7 @@ TABLE = (
                   "B_stage dx du")),
     Target("firmware", "single-precision C99 for flight controllers with a float-only FPU", "firmware",
            _words("sinf cosf tanf sqrtf powf expf logf fabsf remainderf x_ref u_ref K sigma_min sigma_max squares low "
-                  "high saturated square wrap_angle angle turn wrapped error feedback")),
+                  "high saturated sigma_sq wrap_angle angle turn wrapped error feedback")),
     Target("extension", "the CPython extension quadgen._ext over batched kernels", "extension",
            _words("self args nargs tail in_ argument release take"), backend="extension"),
     Target("numpy", "pure-Python vectorized NumPy", "numpy", _words("numpy np math"), backend="numpy"),

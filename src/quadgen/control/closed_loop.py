@@ -94,10 +94,9 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
              ("p", *as_points("p", p_array, widths["p"])),
              ("rotor_limits", *as_points("rotor_limits", limits, 2)),
              ("bias", *as_points("bias", np.zeros(widths["u"]) if bias is None else bias, widths["u"]))]
-    K = controller.K
-    taken += [("controller", K.reshape(K.shape[0], -1) if K.ndim == 3 else K.reshape(-1), K.shape[0] if K.ndim == 3 else -1),
-              ("controller x_ref", controller.x_ref, controller.x_ref.shape[0] if controller.x_ref.ndim == 2 else -1),
-              ("controller u_ref", controller.u_ref, controller.u_ref.shape[0] if controller.u_ref.ndim == 2 else -1)]
+    for name, array, rank in (("K", controller.K, 2), ("x_ref", controller.x_ref, 1), ("u_ref", controller.u_ref, 1)):
+        shared = array.ndim == rank  # else one per vehicle, a leading N
+        taken.append((f"controller {name}", array, -1 if shared else array.shape[0]))
     if reference is not None:
         array, n = as_points("reference", reference, widths["x"], leading=2)
         if array.shape[-2] != steps:
@@ -111,7 +110,7 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
     low, high = arrays["rotor_limits"][..., 0], arrays["rotor_limits"][..., 1]
     if not (np.all(low >= 0) and np.all(low < high)) or np.isnan(arrays["rotor_limits"]).any():
         raise ValueError("rotor_limits: need 0 ≤ sigma_min < sigma_max (rad/s) for every vehicle")
-    return Flight(arrays["x0"], K, controller.x_ref, controller.u_ref, arrays.get("reference"), arrays["bias"],
+    return Flight(arrays["x0"], controller.K, controller.x_ref, controller.u_ref, arrays.get("reference"), arrays["bias"],
                   arrays["rotor_limits"], arrays["p"], dt, steps, vehicles, controller.yaw)
 
 
