@@ -2,7 +2,8 @@
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-# Reinstalled whenever the project's dependencies change.
+# Reinstalled whenever the project's dependencies change; the extensions are compiled by
+# `quadgen build` alone (the `extension` target, which generate, test and bench run), once.
 STAMP  := $(VENV)/.quadgen-installed
 
 .PHONY: generate extension check test asan-test bench clean
@@ -10,7 +11,7 @@ STAMP  := $(VENV)/.quadgen-installed
 $(STAMP): pyproject.toml setup.py
 	@test -x $(BIN)/python || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
 	@echo "installing quadgen and its dependencies into $(VENV) (pip; about two minutes the first time)"
-	$(BIN)/python -m pip install --disable-pip-version-check --progress-bar on -e '.[dev]'
+	QUADGEN_SKIP_EXTENSIONS=1 $(BIN)/python -m pip install --disable-pip-version-check --progress-bar on -e '.[dev]'
 	@touch $@
 
 generate: $(STAMP)
@@ -27,7 +28,7 @@ check: $(STAMP)
 test: $(STAMP) extension
 	$(BIN)/python -m pytest
 
-# The extensions (one per model) built with AddressSanitizer into build/asan (a copy of the
+# The extensions (one per model, compiled side by side) built with AddressSanitizer into build/asan (a copy of the
 # package beside them) from setup.py's lists of sources, and the fuzz test and the runtime, fork,
 # out-overlap, Ctrl-C and closed-loop tests run against them with libasan preloaded. QUADGEN_FUZZ_EXAMPLES sets
 # the fuzz test's size.
@@ -37,12 +38,13 @@ asan-test: $(STAMP)
 	cp -r src/quadgen $(ASAN_DIR)/quadgen && rm -f $(ASAN_DIR)/quadgen/_ext*.so
 	cp -r generated/metadata $(ASAN_DIR)/quadgen/_metadata && cp -r generated/numpy $(ASAN_DIR)/quadgen/_numpy && cp -r generated/casadi $(ASAN_DIR)/quadgen/_casadi \
 	    && cp -r generated/jax $(ASAN_DIR)/quadgen/_jax
-	for model in $$($(BIN)/python -c 'import setup; print(*setup.MODELS)'); do \
-	    gcc -std=c99 -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined \
+	pids=; for model in $$($(BIN)/python -c 'import setup; print(*setup.MODELS)'); do \
+	    gcc -std=c99 -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -DQG_BASELINE_ONLY \
 	        -shared -fPIC -pthread $$($(BIN)/python -c 'import sysconfig, numpy, setup; print(*("-I" + d for d in setup.EXTENSION_INCLUDE_DIRS), "-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
 	        $$($(BIN)/python -c "import setup; print(*setup.extension_sources('$$model'))") -lm \
-	        -o $(ASAN_DIR)/quadgen/_ext_$$model$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))') || exit 1; \
-	done
+	        -o $(ASAN_DIR)/quadgen/_ext_$$model$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))') & \
+	    pids="$$pids $$!"; \
+	done; for pid in $$pids; do wait $$pid || exit 1; done
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
 	    QUADGEN_ASAN=1 QUADGEN_FUZZ_EXAMPLES=$${QUADGEN_FUZZ_EXAMPLES:-3000} PYTHONPATH=$(ASAN_DIR):. \
 	    $(BIN)/python -m pytest -p no:cacheprovider tests/test_fuzz.py tests/test_runtime.py tests/test_bad_input.py \

@@ -27,11 +27,16 @@ def extension_headers(model: str) -> list[str]:
 
 
 if __name__ == "__main__":
+    import os
+
     import numpy
     from setuptools import Extension, setup
 
+    # The Makefile's editable install sets it: `quadgen build` compiles the extensions right after,
+    # in place, once (an editable build would compile them in a folder of its own, then again).
+    skip = os.environ.get("QUADGEN_SKIP_EXTENSIONS") == "1"
     setup(
-        ext_modules=[
+        ext_modules=[] if skip else [
             Extension(
                 f"quadgen._ext_{model}",
                 sources=extension_sources(model),

@@ -15,7 +15,9 @@
 #include "batch.h"
 
 #define QG_INLINE static inline __attribute__((always_inline))
-#if defined(__x86_64__) && defined(__GNUC__) && defined(__has_attribute)
+/* QG_BASELINE_ONLY (the sanitized build's) compiles each kernel for the baseline alone: the clones
+ * differ in their instructions, not in the memory they touch. */
+#if defined(__x86_64__) && defined(__GNUC__) && defined(__has_attribute) && !defined(QG_BASELINE_ONLY)
 #if __has_attribute(target_clones)
 #define QG_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #endif
