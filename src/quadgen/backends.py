@@ -129,6 +129,15 @@ class ModelRules:
         return SingularStateError(message, point, step, value, states)
 
 
+def singular_states(margins: np.ndarray, min_regularity: float) -> tuple[np.ndarray, np.ndarray]:
+    """(near, crossed) for the margins of a path's states (…, T, k): each entry too near the
+    singularity, or across it since the state before (its sign changed): where a path stops."""
+    near = np.abs(margins) < min_regularity
+    crossed = np.zeros_like(near)
+    crossed[..., 1:, :] = margins[..., 1:, :] * margins[..., :-1, :] < 0
+    return near, crossed
+
+
 @contextlib.contextmanager
 def _naming_memory_errors(function: str):
     try:
@@ -263,9 +272,7 @@ def _dynamics(rules: ModelRules, f_step, f_jacobians, f_rollout) -> Backend:
         if rules.regularity is None or limit <= 0 or X.size == 0:
             return X
         margins = np.asarray(rules.regularity(X))  # (..., T + 1, k)
-        near = np.abs(margins) < limit
-        crossed = np.zeros_like(near)
-        crossed[..., 1:, :] = margins[..., 1:, :] * margins[..., :-1, :] < 0
+        near, crossed = singular_states(margins, limit)
         hit = (near | crossed).any(axis=-1)
         if not hit.any():
             return X

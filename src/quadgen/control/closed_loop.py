@@ -23,7 +23,7 @@ import operator
 import numpy as np
 
 from quadgen.arrays import as_points, batch_size
-from quadgen.backends import ModelRules
+from quadgen.backends import ModelRules, singular_states
 from quadgen.control.discrete import positive_dt
 from quadgen.control.linear import LinearController, wrapped_error
 from quadgen.params import Params
@@ -108,7 +108,7 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
         if name in arrays and not np.isfinite(arrays[name]).all():
             raise ValueError(f"{name}: has a value that is not finite")
     low, high = arrays["rotor_limits"][..., 0], arrays["rotor_limits"][..., 1]
-    if not (np.all(low >= 0) and np.all(low < high)) or np.isnan(arrays["rotor_limits"]).any():
+    if not (np.all(low >= 0) and np.all(low < high)):  # NaN fails both
         raise ValueError("rotor_limits: need 0 ≤ sigma_min < sigma_max (rad/s) for every vehicle")
     return Flight(arrays["x0"], controller.K, controller.x_ref, controller.u_ref, arrays.get("reference"), arrays["bias"],
                   arrays["rotor_limits"], arrays["p"], dt, steps, vehicles, controller.yaw)
@@ -150,9 +150,9 @@ def saturated_inputs(model, u, p, limits):
     return model.inputs_from_rotor_speeds(np.sqrt(clipped), p), (clipped != squares).any(axis=-1)
 
 
-def fly(model, plan: Flight, step) -> tuple[ClosedLoop, np.ndarray]:
-    """The flight of `plan`, all vehicles a step at a time with `step(x, u, dt, p)` (unguarded);
-    and the regularity of every state, for the stops."""
+def fly(model, plan: Flight, step) -> ClosedLoop:
+    """The flight of `plan`, all vehicles a step at a time with `step(x, u, dt, p)` (unguarded),
+    not yet stopped at gimbal lock (`stopped` does that)."""
     shape = () if plan.vehicles < 0 else (plan.vehicles,)
     X = np.empty((*shape, plan.steps + 1, plan.x0.shape[-1]))
     U = np.empty((*shape, plan.steps, plan.u_ref.shape[-1]))
@@ -174,14 +174,6 @@ def fly(model, plan: Flight, step) -> tuple[ClosedLoop, np.ndarray]:
 def margins_of(model, states: np.ndarray) -> np.ndarray:
     """The regularity at every state of (…, T, 12): (…, T, k)."""
     return np.asarray(model.regularity(states.reshape(-1, states.shape[-1]))).reshape(*states.shape[:-1], -1)
-
-
-def singular_states(margins: np.ndarray, min_regularity: float) -> tuple[np.ndarray, np.ndarray]:
-    """(near, crossed) per state and entry: too near the singularity, or across it since the state before."""
-    near = np.abs(margins) < min_regularity
-    crossed = np.zeros_like(near)
-    crossed[..., 1:, :] = margins[..., 1:, :] * margins[..., :-1, :] < 0
-    return near, crossed
 
 
 def stopped(model, flight: ClosedLoop, min_regularity: float) -> ClosedLoop:
@@ -217,9 +209,9 @@ def raised(model, flight: ClosedLoop, min_regularity: float, on_singular: str) -
     vehicle = int(np.flatnonzero(stops >= 0)[0])
     k = int(stops[vehicle])
     path = _vehicles(flight.x)[vehicle, max(k - 1, 0):k + 1]
-    near, crossed = singular_states(margins_of(model, path), min_regularity)
-    j = int(np.argmax(near[-1] | crossed[-1]))
     margins = margins_of(model, path)
+    near, crossed = singular_states(margins, min_regularity)
+    j = int(np.argmax(near[-1] | crossed[-1]))
     previous = None if near[-1, j] else float(margins[0, j])
     error = ModelRules(model.metadata, None).error(
         "closed_loop", vehicle if flight.stopped.ndim == 1 else None, k, float(margins[-1, j]), min_regularity,

@@ -52,9 +52,8 @@ class ControllerTable:
         from quadgen.control.lqr import lqr
         from quadgen.control.weights import bryson
 
-        Q, R = bryson(model, params, self.tolerances) if self.Q is None or self.R is None else (None, None)
-        Q = np.diag(self.Q) if self.Q is not None else Q
-        R = np.diag(self.R) if self.R is not None else R
+        # Q and R come together (parse refuses one alone), else the tolerances' weights
+        Q, R = bryson(model, params, self.tolerances) if self.Q is None else (np.diag(self.Q), np.diag(self.R))
         return lqr(model, params, Q, R, self.dt, np.array(self.setpoints[0][1]))
 
     def reference(self, steps: int, dt: float) -> np.ndarray:
