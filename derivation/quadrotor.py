@@ -313,6 +313,9 @@ def derive(airframe: Airframe | None = None) -> Model:
         guarded=("f", "A", "B"),
         # θ1, yaw, turns all the way round; roll and pitch stay within ±90° (gimbal lock, 1.4).
         wrapped=("theta1",),
+        # What a flight's metrics measure: where the vehicle is, and how it is turned.
+        position=("q1", "q2", "q3"),
+        attitude=("theta1", "theta2", "theta3"),
         regularity="regularity",
         # Within 1e-6 rad of θ2 = ±90° S(θ) is ~1e6 times its size at hover: refuse, or stop there.
         min_regularity=1e-6,

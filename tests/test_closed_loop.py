@@ -236,14 +236,21 @@ def test_the_extensions_closed_loop_checks_its_own_arguments():
     model, p = quadgen.vehicle("hummingbird")
     raw = model.functions["closed_loop"]
     design = control.lqr(model, p)
-    args = [np.zeros(12), design.K.reshape(-1), design.x_ref, design.u_ref, np.zeros(4), (0.0, 838.0), p.array, DT, 5]
+    args = [np.zeros(12), design.K.reshape(-1), design.x_ref, design.u_ref, np.zeros(4), (0.0, 838.0), p.array,
+            p.array, DT, 5]
     X, U, S, stopped = raw(*args)
     assert X.shape == (6, 12) and U.shape == (5, 4) and S.shape == (5,) and S.dtype == bool and stopped == -1
     with pytest.raises(ValueError, match=r"rotor_limits: need 0 <= sigma_min < sigma_max \(rad/s\), got \[-1.0, 838.0\]"):
         raw(*args[:5], (-1.0, 838.0), *args[6:])
     with pytest.raises(TypeError, match="steps: expected an int, got str"):
-        raw(*args[:8], "5")
+        raw(*args[:9], "5")
     with pytest.raises(ValueError, match="reference: expected 5 states, one per step, got 4"):
         raw(*args, np.zeros((4, 12)))
+    with pytest.raises(ValueError, match="feedforward: expected 5 inputs, one per step, got 3"):
+        raw(*args, None, np.zeros((3, 4)))
     with pytest.raises(quadgen.ParamsError, match="p: m must be > 0"):
         raw(*args[:6], np.r_[-1.0, p.array[1:]], *args[7:])
+    with pytest.raises(quadgen.ParamsError, match="mixer_p: k_f must be > 0"):
+        raw(*args[:7], np.r_[p.array[:3], 0.0, p.array[4:]], *args[8:])
+    metrics, stopped = model.functions["flight_metrics"](*args, [0.02])
+    assert metrics.shape == (5,) and stopped == -1

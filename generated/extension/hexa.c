@@ -223,13 +223,22 @@ PyDoc_STRVAR(doc_rollout, "rollout(x0, U, dt, p, min_regularity=0)\n--\n\nRK4 st
 ENTRY_POINT(rollout)
 
 static const qg_function function_closed_loop = {
-    .name = "closed_loop", .signature = "(x0, K, x_ref, u_ref, bias, rotor_limits, p, dt, steps, reference=None, min_regularity=0)", .method = QG_CLOSED_LOOP,
-    .input_count = 10, .optional = 1, .inputs = {{"x0", QG_POINTS, 12}, {"K", QG_POINTS, 48}, {"x_ref", QG_POINTS, 12}, {"u_ref", QG_POINTS, 4}, {"bias", QG_POINTS, 4}, {"rotor_limits", QG_POINTS, 2}, {"p", QG_PARAMETERS, 8}, {"dt", QG_DT, 0}, {"steps", QG_STEPS, 0}, {"reference", QG_SCHEDULE, 12}},
+    .name = "closed_loop", .signature = "(x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, dt, steps, reference=None, feedforward=None, min_regularity=0)", .method = QG_CLOSED_LOOP,
+    .input_count = 12, .optional = 2, .inputs = {{"x0", QG_POINTS, 12}, {"K", QG_POINTS, 48}, {"x_ref", QG_POINTS, 12}, {"u_ref", QG_POINTS, 4}, {"bias", QG_POINTS, 4}, {"rotor_limits", QG_POINTS, 2}, {"p", QG_PARAMETERS, 8}, {"mixer_p", QG_PARAMETERS, 8}, {"dt", QG_DT, 0}, {"steps", QG_STEPS, 0}, {"reference", QG_SCHEDULE, 12}, {"feedforward", QG_SCHEDULE, 4}},
     .guarded = 1, .takes_out = 0, .result_count = 2, .results = {{0, 2, {0, 12}}, {1, 2, {0, 4}}},
     .work = qg_closed_loop_work, .grain = 4096, .dense = 0,
 };
-PyDoc_STRVAR(doc_closed_loop, "closed_loop(x0, K, x_ref, u_ref, bias, rotor_limits, p, dt, steps, reference=None, min_regularity=0)\n--\n\n`steps` steps of the closed loop u = u_ref - K (x - x_ref) (K (4, 12) flattened, the wrapped states' error in (-pi, pi]; x_ref the reference of every step unless `reference` (steps, 12) gives one per step), each rotor's sigma^2 = W+ u clipped into rotor_limits^2, plus bias, held over an RK4 step. Returns (states, inputs applied, saturated, stopped), with a leading N for a batch: (steps + 1, 12), (steps, 4), (steps,), (); a vehicle stops at its first state within min_regularity of the singularity, as in rollout (NaN after it), stopped its index or -1; the runtime's closed_loop raises the error.");
+PyDoc_STRVAR(doc_closed_loop, "closed_loop(x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, dt, steps, reference=None, feedforward=None, min_regularity=0)\n--\n\n`steps` steps of the closed loop u = u_ref - K (x - x_ref) (K (4, 12) flattened, the wrapped states' error in (-pi, pi]; u_ref the feedforward of every step unless `feedforward` (steps, 4) gives one per step), each rotor's sigma^2 = W+ u (W of mixer_p) clipped into rotor_limits^2, the rotors' input (W of p) plus bias held over an RK4 step; x_ref the reference of every step unless `reference` (steps, 12) gives one per step. Returns (states, inputs applied, saturated, stopped), with a leading N for a batch: (steps + 1, 12), (steps, 4), (steps,), (); NaN after a stop; a vehicle stops at its first state within min_regularity of the singularity, as in rollout, stopped its index or -1; the runtime's closed_loop raises the error.");
 ENTRY_POINT(closed_loop)
+
+static const qg_function function_flight_metrics = {
+    .name = "flight_metrics", .signature = "(x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, dt, steps, settle_band, feedforward=None, min_regularity=0)", .method = QG_FLIGHT_METRICS,
+    .input_count = 12, .optional = 1, .inputs = {{"x0", QG_POINTS, 12}, {"K", QG_POINTS, 48}, {"x_ref", QG_POINTS, 12}, {"u_ref", QG_POINTS, 4}, {"bias", QG_POINTS, 4}, {"rotor_limits", QG_POINTS, 2}, {"p", QG_PARAMETERS, 8}, {"mixer_p", QG_PARAMETERS, 8}, {"dt", QG_DT, 0}, {"steps", QG_STEPS, 0}, {"settle_band", QG_POINTS, 1}, {"feedforward", QG_SCHEDULE, 4}},
+    .guarded = 1, .takes_out = 0, .result_count = 1, .results = {{0, 1, {5}}},
+    .work = qg_closed_loop_work, .grain = 4096, .dense = 0,
+};
+PyDoc_STRVAR(doc_flight_metrics, "flight_metrics(x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, dt, steps, settle_band, feedforward=None, min_regularity=0)\n--\n\n`steps` steps of the closed loop u = u_ref - K (x - x_ref) (K (4, 12) flattened, the wrapped states' error in (-pi, pi]; u_ref the feedforward of every step unless `feedforward` (steps, 4) gives one per step), each rotor's sigma^2 = W+ u (W of mixer_p) clipped into rotor_limits^2, the rotors' input (W of p) plus bias held over an RK4 step, reduced as they are flown to each flight's metrics against x_ref: the largest position error (m) and attitude error (rad), the final position error, the settling time (from when the position error stays within settle_band; inf if it never does) and the time a rotor was saturated (s). Returns (metrics, stopped), with a leading N for a batch: (5,), (); over the states up to a stop; a vehicle stops at its first state within min_regularity of the singularity, as in rollout, stopped its index or -1; the runtime's closed_loop raises the error.");
+ENTRY_POINT(flight_metrics)
 
 static PyMethodDef methods[] = {
     {"f", (PyCFunction)(void (*)(void))py_f, METH_FASTCALL, doc_f},
@@ -249,6 +258,7 @@ static PyMethodDef methods[] = {
     {"step_jacobians", (PyCFunction)(void (*)(void))py_step_jacobians, METH_FASTCALL, doc_step_jacobians},
     {"rollout", (PyCFunction)(void (*)(void))py_rollout, METH_FASTCALL, doc_rollout},
     {"closed_loop", (PyCFunction)(void (*)(void))py_closed_loop, METH_FASTCALL, doc_closed_loop},
+    {"flight_metrics", (PyCFunction)(void (*)(void))py_flight_metrics, METH_FASTCALL, doc_flight_metrics},
     {NULL, NULL, 0, NULL},
 };
 

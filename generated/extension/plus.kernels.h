@@ -634,37 +634,48 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
 QG_WORK(rollout)
 
 /* `steps` steps of the closed loop of the vehicles [begin, end), as quadgen.control's closed loop
- * computes it: u = u_ref - K (x - r) (theta1's error taken into (-pi, pi]), each rotor's
- * sigma^2 = W+ u clipped into [sigma_min^2, sigma_max^2], the rotors' input W sigma^2 plus the bias
- * held over an RK4 step. States to out[0] (vehicle, step, entry), the inputs applied and the
- * saturation flags to the control's; each vehicle stopped at its first singular state as
- * qg_rollout_run stops it (NaN after it, the inputs and flags from it NaN and 0). */
+ * computes it: u = u_ref - K (x - r) (theta1's error taken into (-pi, pi]; u_ref the step's
+ * feedforward when there is one), each rotor's sigma^2 = W+ u (W+ of the mixer's parameters)
+ * clipped into [sigma_min^2, sigma_max^2], the rotors' input W sigma^2 (W of the vehicle's own) plus
+ * the bias held over an RK4 step. Each vehicle stops at its first singular state as qg_rollout_run
+ * stops it. What is kept, each only where its pointer is not NULL: the states in out[0] (vehicle,
+ * step, entry; NaN after the stop), the inputs applied and the saturation flags in the control's u
+ * and saturated (NaN and 0 from the stop), and each vehicle's QG_METRICS in its metrics, reduced
+ * here step by step over the states it kept (quadgen.control.metrics says what each is). */
 QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const int lanes)
 {
     const qg_control *c = b->control;
     const size_t steps = b->steps, per_vehicle = (steps + 1) * 12;
-    double x[12][TILE], p[8][TILE], next[12][TILE], k1[13][TILE];
+    double x[12][TILE], p[8][TILE], mixer_p[8][TILE], next[12][TILE], k1[13][TILE];
     double K[48][TILE], reference[12][TILE], u_ref[4][TILE], bias[4][TILE], limits[2][TILE];
     double error[12][TILE], command[4][TILE], squares[4][TILE], sigma[4][TILE], applied[4][TILE];
-    double saturated[TILE];
+    double saturated[TILE], settle_band[1][TILE];
+    /* the metrics' running values: the largest errors, the last state outside the settling band
+     * (+ 1; 0 for none) and the saturated steps, per lane */
+    double largest_position[TILE], largest_attitude[TILE], final_position[TILE], outside_until[TILE], saturated_steps[TILE];
     double margin[1][TILE], previous[1][TILE] = { {0.0} };
     size_t work = 0;
     for (size_t i = begin; i < end; i += TILE) {
         const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
         size_t regular[TILE];
-        for (int k = 0; k < TILE; ++k) regular[k] = steps + 1;
+        for (int k = 0; k < TILE; ++k) {
+            regular[k] = steps + 1;
+            largest_position[k] = largest_attitude[k] = final_position[k] = outside_until[k] = saturated_steps[k] = 0.0;
+        }
         qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
         qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
+        qg_gather(8, c->mixer_p + i * c->mixer_p_stride, c->mixer_p_stride, count, mixer_p, lanes);
         qg_gather(48, c->K + i * c->K_stride, c->K_stride, count, K, lanes);
         qg_gather(12, c->x_ref + i * c->x_ref_stride, c->x_ref_stride, count, reference, lanes);
         qg_gather(4, c->u_ref + i * c->u_ref_stride, c->u_ref_stride, count, u_ref, lanes);
         qg_gather(4, c->bias + i * c->bias_stride, c->bias_stride, count, bias, lanes);
         qg_gather(2, c->limits + i * c->limits_stride, c->limits_stride, count, limits, lanes);
+        if (c->metrics != NULL) qg_gather(1, c->settle_band + i * c->settle_band_stride, c->settle_band_stride, count, settle_band, lanes);
         for (int k = 0; k < lanes; ++k) {  /* the limits of sigma^2 */
             limits[0][k] *= limits[0][k];
             limits[1][k] *= limits[1][k];
         }
-        qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
+        if (b->out[0] != NULL) qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
         for (size_t t = 0;; ++t) {
             if (qg_stop(b, &work)) return;  /* the caller discards a stopped closed loop */
             if (b->min_regularity > 0.0) {
@@ -677,8 +688,7 @@ QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const i
                     }
                 }
             }
-            if (t == steps) break;
-            if (c->reference != NULL) {
+            if (c->reference != NULL && t < steps) {
                 qg_gather(12, c->reference + i * c->reference_stride + t * 12, c->reference_stride, count,
                           reference, lanes);
             }
@@ -687,6 +697,26 @@ QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const i
                 const double angle = error[6][k];
                 error[6][k] = angle - 2.0 * QG_PI * ceil((angle - QG_PI) / (2.0 * QG_PI));
             }
+            if (c->metrics != NULL) {
+                for (int k = 0; k < lanes; ++k) {
+                    if (regular[k] < t) continue;  /* past the state it stopped at */
+                    const double position = sqrt(error[0][k] * error[0][k] + error[1][k] * error[1][k] + error[2][k] * error[2][k]);
+                    double attitude = 0.0;
+                    attitude = fabs(error[6][k]) > attitude || isnan(error[6][k]) ? fabs(error[6][k]) : attitude;
+                    attitude = fabs(error[7][k]) > attitude || isnan(error[7][k]) ? fabs(error[7][k]) : attitude;
+                    attitude = fabs(error[8][k]) > attitude || isnan(error[8][k]) ? fabs(error[8][k]) : attitude;
+                    /* NaN, once met, stays: NaN > m and m > NaN are both false */
+                    largest_position[k] = position > largest_position[k] || isnan(position) ? position : largest_position[k];
+                    largest_attitude[k] = attitude > largest_attitude[k] || isnan(attitude) ? attitude : largest_attitude[k];
+                    final_position[k] = position;
+                    if (!(position <= settle_band[0][k])) outside_until[k] = (double)(t + 1);
+                }
+            }
+            if (t == steps) break;
+            if (c->feedforward != NULL) {
+                qg_gather(4, c->feedforward + i * c->feedforward_stride + t * 4, c->feedforward_stride, count,
+                          u_ref, lanes);
+            }
             for (int r = 0; r < 4; ++r) {
                 double feedback[TILE] = {0.0};
                 for (int j = 0; j < 12; ++j) {
@@ -694,7 +724,7 @@ QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const i
                 }
                 for (int k = 0; k < lanes; ++k) command[r][k] = u_ref[r][k] - feedback[k];
             }
-            qg_rotor_speed_squares_from_inputs_tile(command, p, squares, 0, lanes);
+            qg_rotor_speed_squares_from_inputs_tile(command, mixer_p, squares, 0, lanes);
             for (int k = 0; k < lanes; ++k) saturated[k] = 0.0;
             for (int r = 0; r < 4; ++r) {
                 for (int k = 0; k < lanes; ++k) {
@@ -705,20 +735,37 @@ QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const i
                     sigma[r][k] = sqrt(clipped);
                 }
             }
+            for (int k = 0; k < lanes; ++k) saturated_steps[k] += regular[k] > t ? saturated[k] : 0.0;
             qg_inputs_from_rotor_speeds_tile(sigma, p, applied, 0, lanes);
             for (int r = 0; r < 4; ++r) for (int k = 0; k < lanes; ++k) applied[r][k] += bias[r][k];
             qg_step_tile(x, applied, p, b->dt, next, k1, lanes);
             for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) x[j][k] = next[j][k];
-            qg_scatter(12, x, count, b->out[0] + i * per_vehicle + (t + 1) * 12, per_vehicle);
-            qg_scatter(4, applied, count, c->u + (i * steps + t) * 4, steps * 4);
-            for (size_t k = 0; k < count; ++k) c->saturated[(i + k) * steps + t] = saturated[k] != 0.0;
+            if (b->out[0] != NULL) qg_scatter(12, x, count, b->out[0] + i * per_vehicle + (t + 1) * 12, per_vehicle);
+            if (c->u != NULL) {
+                qg_scatter(4, applied, count, c->u + (i * steps + t) * 4, steps * 4);
+                for (size_t k = 0; k < count; ++k) c->saturated[(i + k) * steps + t] = saturated[k] != 0.0;
+            }
         }
         for (size_t k = 0; k < count; ++k) {
             b->regular_states[i + k] = regular[k];
+            if (c->metrics != NULL) {
+                double *metrics = c->metrics + (i + k) * QG_METRICS;
+                const size_t last = regular[k] > steps ? steps : regular[k];  /* the last state kept */
+                metrics[0] = largest_position[k];
+                metrics[1] = largest_attitude[k];
+                metrics[2] = final_position[k];
+                /* never settled: outside the band at the last state kept, or stopped before the end */
+                metrics[3] = (outside_until[k] > (double)last || regular[k] <= steps) ? INFINITY : outside_until[k] * b->dt;
+                metrics[4] = saturated_steps[k] * b->dt;
+            }
             if (regular[k] > steps) continue;
-            for (size_t e = (regular[k] + 1) * 12; e < per_vehicle; ++e) b->out[0][(i + k) * per_vehicle + e] = NAN;
-            for (size_t e = regular[k] * 4; e < steps * 4; ++e) c->u[(i + k) * steps * 4 + e] = NAN;
-            for (size_t e = regular[k]; e < steps; ++e) c->saturated[(i + k) * steps + e] = 0;
+            if (b->out[0] != NULL) {
+                for (size_t e = (regular[k] + 1) * 12; e < per_vehicle; ++e) b->out[0][(i + k) * per_vehicle + e] = NAN;
+            }
+            if (c->u != NULL) {
+                for (size_t e = regular[k] * 4; e < steps * 4; ++e) c->u[(i + k) * steps * 4 + e] = NAN;
+                for (size_t e = regular[k]; e < steps; ++e) c->saturated[(i + k) * steps + e] = 0;
+            }
         }
     }
 }

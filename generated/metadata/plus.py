@@ -39,6 +39,9 @@ ROUNDING = 1e-12
 GUARDED = ("f", "A", "B", )
 # The states that are angles turned all the way round: a controller's error in them is taken into (−π, π].
 WRAPPED = ("theta1", )
+# What a flight's metrics measure: the Euclidean error of the position, the largest (wrapped) error of the attitude.
+POSITION = ("q1", "q2", "q3", )
+ATTITUDE = ("theta1", "theta2", "theta3", )
 # The airframe the model was derived for: rotors in order, positions in units of l in the body
 # frame (x forward, y right, z down), spins +1 clockwise / -1 anticlockwise seen from above.
 AIRFRAME = {

@@ -60,7 +60,7 @@ def extension(model: str = DEFAULT_MODEL) -> Backend:
     meta = metadata(model)
     module = import_module(f"quadgen._ext_{model}")
     names = (*meta.SIGNATURES, "step", "step_jacobians", "rollout", "A_nonzeros", "B_nonzeros", "linearize",
-             "linearize_nonzeros", "closed_loop")
+             "linearize_nonzeros", "closed_loop", "flight_metrics")
     return {name: getattr(module, name) for name in names if hasattr(module, name)}
 
 
@@ -94,14 +94,16 @@ class ModelRules:
                                        if "A" in meta.GUARDED else set())
         self.guarded = frozenset(guarded) if meta.REGULARITY else frozenset()
 
-    def check_parameters(self, p: np.ndarray) -> None:
+    def check_parameters(self, p: np.ndarray, name: str = "p") -> None:
+        argument = name
         points = p.reshape(-1, len(self.parameters))
         hit = inadmissible(points, self.parameters)
         if hit is not None:
             i, j = hit
             name, unit, admits = self.parameters[j]
             where = f" (point {i})" if p.ndim == 2 else ""
-            raise ParamsError(f"p: {name} must be {BOUNDS.get(admits, 'finite')} ({unit}), got {float(points[i, j])!r}{where}")
+            raise ParamsError(f"{argument}: {name} must be {BOUNDS.get(admits, 'finite')} ({unit}), "
+                              f"got {float(points[i, j])!r}{where}")
 
     def singular(self, function: str, x: np.ndarray, min_regularity: float):
         """The SingularStateError for the first point of x too near the singularity, or None."""

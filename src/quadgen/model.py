@@ -125,6 +125,9 @@ class Model:
         which the generated metadata carries, or None.
     wrapped: states that are angles about an axis the vehicle turns all the way round (a
         quadrotor's yaw): a controller's error in them is taken into (−π, π].
+    position, attitude: the states a flight's metrics measure (quadgen.control.metrics): the
+        position error is the Euclidean norm over the first, the attitude error the largest
+        (wrapped) error over the second.
     """
 
     name: str
@@ -139,6 +142,8 @@ class Model:
     guarded: tuple[str, ...] = ()
     airframe: Any = None
     wrapped: tuple[str, ...] = ()
+    position: tuple[str, ...] = ()
+    attitude: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for required in ("x", "u", "p"):
@@ -153,9 +158,10 @@ class Model:
         unknown = [name for name in self.guarded if name not in names]
         if unknown:
             raise ValueError(f"model {self.name!r}: guarded names no function {unknown[0]!r}")
-        unknown = [name for name in self.wrapped if name not in self.names("x")]
-        if unknown:
-            raise ValueError(f"model {self.name!r}: wrapped names no state {unknown[0]!r}")
+        for kind in ("wrapped", "position", "attitude"):
+            unknown = [name for name in getattr(self, kind) if name not in self.names("x")]
+            if unknown:
+                raise ValueError(f"model {self.name!r}: {kind} names no state {unknown[0]!r}")
         if self.regularity is not None and self.function(self.regularity).args != ("x",):
             raise ValueError(f"model {self.name!r}: regularity {self.regularity!r} must be a function of x alone")
         object.__setattr__(self, "groups", MappingProxyType(dict(self.groups)))

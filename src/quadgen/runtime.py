@@ -158,20 +158,38 @@ class Dynamics:
         return discretize(self, x, u, dt, p)
 
     def closed_loop(self, x0, controller, dt, p, steps, reference=None, bias=None, rotor_limits=None,
-                    on_singular="raise"):
+                    on_singular="raise", feedforward=None, mixer_params=None):
         """`steps` steps of the closed loop from x0 (12,) or (N, 12) under `controller` (a
         `quadgen.control.LinearController`, or one per vehicle), with no Python per step in the
         extension: u = u_ref − K (x − r) held over each RK4 step, through the mixer with every
         rotor saturated to rotor_limits (σ_min, σ_max; a Params' own by default), plus `bias`
         (4,) or (N, 4), a constant offset of the applied u. p: one parameter set or one per
         vehicle (N, 8) or a list of Params. reference: r per step, (steps, 12) or
-        (N, steps, 12); the controller's x_ref by default. Returns a `quadgen.control.ClosedLoop`
-        (x, u applied, saturated, stopped). A vehicle meeting gimbal lock stops as in rollout;
-        on_singular="raise" (the default) then raises SingularStateError (its .flight the
-        result), "stop" returns the flight with `stopped` marking it."""
+        (N, steps, 12); the controller's x_ref by default. feedforward: u_ref per step, (steps, 4)
+        or (N, steps, 4) (K = 0 makes it an open-loop schedule). mixer_params: the parameters of
+        the mixer the controller inverts (one set or one per vehicle; the vehicle's own p by
+        default), when the controller believes other parameters than the vehicle has. Returns
+        a `quadgen.control.ClosedLoop` (x, u applied, saturated, stopped). A vehicle meeting
+        gimbal lock stops as in rollout; on_singular="raise" (the default) then raises
+        SingularStateError (its .flight the result), "stop" returns the flight with `stopped`
+        marking it."""
         from quadgen.control.closed_loop import closed_loop
 
-        return closed_loop(self, x0, controller, dt, p, steps, reference, bias, rotor_limits, on_singular)
+        return closed_loop(self, x0, controller, dt, p, steps, reference, bias, rotor_limits, on_singular,
+                           feedforward, mixer_params)
+
+    def flight_metrics(self, x0, controller, dt, p, steps, settle_band, bias=None, rotor_limits=None,
+                       feedforward=None, mixer_params=None):
+        """The closed loop of `closed_loop` (the same arguments, no per-step reference), with
+        each flight reduced to its metrics as it is flown and no path kept: a
+        `quadgen.control.metrics.FlightMetrics` (the largest position and attitude errors
+        against the controller's x_ref, the final position error, the settling time into
+        settle_band (m) and the time saturated; `stopped` where a flight met gimbal lock, which
+        is never raised here). In C for the extension."""
+        from quadgen.control.closed_loop import flight_metrics
+
+        return flight_metrics(self, x0, controller, dt, p, steps, settle_band, bias, rotor_limits, feedforward,
+                              mixer_params)
 
     def rotor_speeds_from_inputs(self, u, p, clip: bool = False):
         """σ for the command u (notes 1.3): √(W⁻¹u) for four rotors; for more, the σ² ≥ 0 of least

@@ -202,20 +202,34 @@ def descriptors(model: Model, shared: dict, kernels: dict) -> list[dict]:
         "doc": f"RK4 steps from x0 under the inputs U, (T, {nu}) or (N, T, {nu}). Returns the states, "
                f"(T + 1, {nx}) or (N, T + 1, {nx}), starting with x0.",
     })
+    controller = [("x0", "QG_POINTS", nx), ("K", "QG_POINTS", nu * nx), ("x_ref", "QG_POINTS", nx),
+                  ("u_ref", "QG_POINTS", nu), ("bias", "QG_POINTS", nu), ("rotor_limits", "QG_POINTS", 2), p,
+                  ("mixer_p", "QG_PARAMETERS", n_p), dt, ("steps", "QG_STEPS", 0)]
+    loop = (f"the closed loop u = u_ref - K (x - x_ref) (K ({nu}, {nx}) flattened, the wrapped states' error in "
+            f"(-pi, pi]; u_ref the feedforward of every step unless `feedforward` (steps, {nu}) gives one per step), "
+            "each rotor's sigma^2 = W+ u (W of mixer_p) clipped into rotor_limits^2, the rotors' input (W of p) plus "
+            "bias held over an RK4 step")
+    stop = ("a vehicle stops at its first state within min_regularity of the singularity, as in rollout, stopped its "
+            "index or -1; the runtime's closed_loop raises the error.")
     entries.append({
         "name": "closed_loop", "method": "QG_CLOSED_LOOP", "kernel": "closed_loop", "guarded": True,
-        "takes_out": False, "dense": False, "optional": 1, "grain": 4096,
-        "inputs": [("x0", "QG_POINTS", nx), ("K", "QG_POINTS", nu * nx), ("x_ref", "QG_POINTS", nx),
-                   ("u_ref", "QG_POINTS", nu), ("bias", "QG_POINTS", nu), ("rotor_limits", "QG_POINTS", 2), p, dt,
-                   ("steps", "QG_STEPS", 0), ("reference", "QG_SCHEDULE", nx)],
+        "takes_out": False, "dense": False, "optional": 2, "grain": 4096,
+        "inputs": [*controller, ("reference", "QG_SCHEDULE", nx), ("feedforward", "QG_SCHEDULE", nu)],
         "results": [{"slot": 0, "tail": (0, nx)}, {"slot": 1, "tail": (0, nu)}],  # (steps + 1, nx), (steps, nu)
-        "doc": f"`steps` steps of the closed loop u = u_ref - K (x - x_ref) (K ({nu}, {nx}) flattened, the wrapped "
-               "states' error in (-pi, pi]; x_ref the reference of every step unless `reference` (steps, "
-               f"{nx}) gives one per step), each rotor's sigma^2 = W+ u clipped into rotor_limits^2, plus bias, "
-               "held over an RK4 step. Returns (states, inputs applied, saturated, stopped), with a leading N for "
-               f"a batch: (steps + 1, {nx}), (steps, {nu}), (steps,), (); a vehicle stops at its first state within "
-               "min_regularity of the singularity, as in rollout (NaN after it), stopped its index or -1; the "
-               "runtime's closed_loop raises the error.",
+        "doc": f"`steps` steps of {loop}; x_ref the reference of every step unless `reference` (steps, {nx}) gives "
+               "one per step. Returns (states, inputs applied, saturated, stopped), with a leading N for a batch: "
+               f"(steps + 1, {nx}), (steps, {nu}), (steps,), (); NaN after a stop; {stop}",
+    })
+    entries.append({
+        "name": "flight_metrics", "method": "QG_FLIGHT_METRICS", "kernel": "closed_loop", "guarded": True,
+        "takes_out": False, "dense": False, "optional": 1, "grain": 4096,
+        "inputs": [*controller, ("settle_band", "QG_POINTS", 1), ("feedforward", "QG_SCHEDULE", nu)],
+        "results": [{"slot": 0, "tail": (5,)}],  # QG_METRICS (src/quadgen/ext/batch.h), and stopped beside them
+        "doc": f"`steps` steps of {loop}, reduced as they are flown to each flight's metrics against x_ref: the "
+               "largest position error (m) and attitude error (rad), the final position error, the settling time "
+               "(from when the position error stays within settle_band; inf if it never does) and the time a rotor "
+               "was saturated (s). Returns (metrics, stopped), with a leading N for a batch: (5,), (); over the states "
+               f"up to a stop; {stop}",
     })
     for e in entries:
         e.setdefault("optional", 0)
@@ -244,6 +258,8 @@ def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
         path.format(model=model.name): render(template, header=header_lines(model, f"templates/{template}"),
                                               kernels=kernels, entries=entries, mixer=MIXER,
                                               wrapped=[model.names("x").index(name) for name in model.wrapped],
+                                              position=[model.names("x").index(name) for name in model.position],
+                                              attitude=[model.names("x").index(name) for name in model.attitude],
                                               kernels_file=f"{model.name}.kernels.h", **shared)
         for template, path in TEMPLATES
     }

@@ -1,13 +1,16 @@
 """The closed loop: each step, the controller's command at x_k, put through the mixer with every
 rotor saturated to its speed range, plus a constant input bias, held over an RK4 step.
 
-    u_k   = u_ref − K (x_k − r_k)              the controller (yaw error wrapped), r_k the reference
-    σ²    = W⁺ u_k, each clipped to [σ_min², σ_max²]      (W⁻¹ for four rotors; notes 1.3)
+    u_k   = u_k* − K (x_k − r_k)               the controller (yaw error wrapped), r_k the reference,
+                                               u_k* the feedforward (u_ref unless given per step)
+    σ²    = Ŵ⁺ u_k, each clipped to [σ_min², σ_max²]      (W⁻¹ for four rotors; notes 1.3)
     ū_k   = W σ² + b                           what the rotors make, plus the vehicle's bias b
     x_k+1 = step(x_k, ū_k, dt, p)              one RK4 step (every target's)
 
-ū_k is the "applied" input the flight records, with a flag for each step where a rotor was
-saturated. A vehicle that reaches gimbal lock stops there, as `rollout` does: the state that
+Ŵ is the mixer the controller inverts, W(p̂) of the parameters it was told (`mixer_params`; the
+vehicle's own p by default), and W = W(p) the rotors' own: a vehicle whose k_f is not what its
+controller believes makes another thrust than it was asked for. ū_k is the "applied" input the
+flight records, with a flag for each step where a rotor was saturated. A vehicle that reaches gimbal lock stops there, as `rollout` does: the state that
 reached it is kept and everything after it is NaN.
 
 The extension flies this in C (`quadgen._ext_<model>.closed_loop`); the other backends run the
@@ -60,16 +63,19 @@ class Flight:
     x_ref: np.ndarray       # (12,) or (N, 12): the reference when `reference` is None
     u_ref: np.ndarray       # (4,) or (N, 4)
     reference: np.ndarray | None   # (steps, 12) or (N, steps, 12)
+    feedforward: np.ndarray | None  # (steps, 4) or (N, steps, 4): u_ref per step
     bias: np.ndarray        # (4,) or (N, 4)
     limits: np.ndarray      # (2,) or (N, 2): σ_min, σ_max
     p: np.ndarray           # (8,) or (N, 8)
+    mixer_p: np.ndarray     # (8,) or (N, 8): the parameters of the mixer the controller inverts
     dt: float
     steps: int
     vehicles: int
     yaw: int
 
 
-def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor_limits=None) -> Flight:
+def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor_limits=None, feedforward=None,
+           mixer_params=None) -> Flight:
     """The arguments of `closed_loop`, checked, with errors naming the argument."""
     if not isinstance(controller, LinearController):
         if isinstance(controller, (list, tuple)) and all(isinstance(c, LinearController) for c in controller):
@@ -92,6 +98,8 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
     widths = dict(zip("xup", (len(model.state_names), len(model.input_names), len(model.param_names))))
     taken = [("x0", *as_points("x0", x0, widths["x"])),
              ("p", *as_points("p", p_array, widths["p"])),
+             ("mixer_params", *as_points("mixer_params", p_array if mixer_params is None else
+                                         _parameters(model, mixer_params), widths["p"])),
              ("rotor_limits", *as_points("rotor_limits", limits, 2)),
              ("bias", *as_points("bias", np.zeros(widths["u"]) if bias is None else bias, widths["u"]))]
     for name, array, rank in (("K", controller.K, 2), ("x_ref", controller.x_ref, 1), ("u_ref", controller.u_ref, 1)):
@@ -102,16 +110,24 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
         if array.shape[-2] != steps:
             raise ValueError(f"reference: expected {steps} states, one per step, got {array.shape[-2]}")
         taken.append(("reference", array, n))
+    if feedforward is not None:
+        array, n = as_points("feedforward", feedforward, widths["u"], leading=2)
+        if array.shape[-2] != steps:
+            raise ValueError(f"feedforward: expected {steps} inputs, one per step, got {array.shape[-2]}")
+        taken.append(("feedforward", array, n))
     vehicles = batch_size(taken)
     arrays = {name: array for name, array, _ in taken}
-    for name in ("x0", "bias", "reference"):
+    for name in ("x0", "bias", "reference", "feedforward"):
         if name in arrays and not np.isfinite(arrays[name]).all():
             raise ValueError(f"{name}: has a value that is not finite")
     low, high = arrays["rotor_limits"][..., 0], arrays["rotor_limits"][..., 1]
     if not (np.all(low >= 0) and np.all(low < high)):  # NaN fails both
         raise ValueError("rotor_limits: need 0 ≤ sigma_min < sigma_max (rad/s) for every vehicle")
-    return Flight(arrays["x0"], controller.K, controller.x_ref, controller.u_ref, arrays.get("reference"), arrays["bias"],
-                  arrays["rotor_limits"], arrays["p"], dt, steps, vehicles, controller.yaw)
+    if mixer_params is not None:
+        ModelRules(meta, None).check_parameters(arrays["mixer_params"], "mixer_params")
+    return Flight(arrays["x0"], controller.K, controller.x_ref, controller.u_ref, arrays.get("reference"),
+                  arrays.get("feedforward"), arrays["bias"], arrays["rotor_limits"], arrays["p"],
+                  arrays["mixer_params"], dt, steps, vehicles, controller.yaw)
 
 
 def _steps(value) -> int:
@@ -141,10 +157,11 @@ def _parameters(model, p):
     return model._p(p)
 
 
-def saturated_inputs(model, u, p, limits):
-    """(W σ², saturated): the input the rotors make when each σ² = (W⁺u)_i is clipped into
-    [σ_min², σ_max²] (limits (…, 2)), and whether any was."""
-    squares = model.rotor_speed_squares_from_inputs(u, p)
+def saturated_inputs(model, u, p, limits, mixer_p=None):
+    """(W σ², saturated): the input the rotors make when each σ² = (Ŵ⁺u)_i is clipped into
+    [σ_min², σ_max²] (limits (…, 2)), and whether any was; Ŵ the mixer of mixer_p (p's by
+    default), W the rotors' own, of p."""
+    squares = model.rotor_speed_squares_from_inputs(u, p if mixer_p is None else mixer_p)
     low, high = limits[..., :1], limits[..., 1:]
     clipped = np.minimum(np.maximum(squares, low * low), high * high)
     return model.inputs_from_rotor_speeds(np.sqrt(clipped), p), (clipped != squares).any(axis=-1)
@@ -163,8 +180,9 @@ def fly(model, plan: Flight, step) -> ClosedLoop:
         for t in range(plan.steps):
             target = plan.x_ref if plan.reference is None else plan.reference[..., t, :]
             error = wrapped_error(x, target, plan.yaw)
-            command = plan.u_ref - np.einsum("...ij,...j->...i", plan.K, error)
-            made, S[..., t] = saturated_inputs(model, command, plan.p, plan.limits)
+            feedforward = plan.u_ref if plan.feedforward is None else plan.feedforward[..., t, :]
+            command = feedforward - np.einsum("...ij,...j->...i", plan.K, error)
+            made, S[..., t] = saturated_inputs(model, command, plan.p, plan.limits, plan.mixer_p)
             U[..., t, :] = made + plan.bias
             x = step(x, U[..., t, :], plan.dt, plan.p)
             X[..., t + 1, :] = x
@@ -221,18 +239,44 @@ def raised(model, flight: ClosedLoop, min_regularity: float, on_singular: str) -
 
 
 def closed_loop(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor_limits=None,
-                on_singular="raise") -> ClosedLoop:
+                on_singular="raise", feedforward=None, mixer_params=None) -> ClosedLoop:
     """`model.closed_loop`: in C for the extension, here for the other backends."""
     if on_singular not in ON_SINGULAR:
         raise ValueError(f"closed_loop: on_singular must be 'raise' or 'stop', got {on_singular!r}")
-    plan = flight(model, x0, controller, dt, p, steps, reference, bias, rotor_limits)
+    plan = flight(model, x0, controller, dt, p, steps, reference, bias, rotor_limits, feedforward, mixer_params)
     compiled = model._functions.get("closed_loop")
     if compiled is not None:
-        K = plan.K.reshape(*plan.K.shape[:-2], -1)
-        flown = ClosedLoop(*compiled(plan.x0, K, plan.x_ref, plan.u_ref, plan.bias, plan.limits, plan.p, plan.dt,
-                                     plan.steps, plan.reference, model.min_regularity), plan.dt)
-    else:  # the extension checks the parameters in C
-        ModelRules(model.metadata, None).check_parameters(plan.p)
-        flown = stopped(model, fly(model, plan, lambda x, u, dt, p: model._functions["step"](x, u, dt, p, 0.0)),
-                        model.min_regularity)
+        flown = ClosedLoop(*compiled(*_kernel_arguments(plan), plan.reference, plan.feedforward, model.min_regularity),
+                           plan.dt)
+    else:
+        flown = stopped(model, _flown_here(model, plan), model.min_regularity)
     return raised(model, flown, model.min_regularity, on_singular)
+
+
+def _kernel_arguments(plan: Flight) -> tuple:
+    """The extension's closed-loop kernel's arguments of `plan`, up to steps."""
+    K = plan.K.reshape(*plan.K.shape[:-2], -1)
+    return (plan.x0, K, plan.x_ref, plan.u_ref, plan.bias, plan.limits, plan.p, plan.mixer_p, plan.dt, plan.steps)
+
+
+def _flown_here(model, plan: Flight) -> ClosedLoop:
+    """`plan` flown in Python a batched step at a time (the backends with no closed-loop kernel),
+    not yet stopped at gimbal lock; the extension checks the parameters in C."""
+    ModelRules(model.metadata, None).check_parameters(plan.p)
+    return fly(model, plan, lambda x, u, dt, p: model._functions["step"](x, u, dt, p, 0.0))
+
+
+def flight_metrics(model, x0, controller, dt, p, steps, settle_band, bias=None, rotor_limits=None, feedforward=None,
+                   mixer_params=None):
+    """`model.flight_metrics`: the closed loop's metrics alone, reduced in C as the extension flies
+    (no path kept), here from the paths for the other backends."""
+    from quadgen.control.metrics import FlightMetrics, band, reduced
+
+    plan = flight(model, x0, controller, dt, p, steps, None, bias, rotor_limits, feedforward, mixer_params)
+    settle = band(settle_band)
+    compiled = model._functions.get("flight_metrics")
+    if compiled is not None:
+        values, stops = compiled(*_kernel_arguments(plan), settle, plan.feedforward, model.min_regularity)
+        return FlightMetrics.of(values, stops)
+    flown = stopped(model, _flown_here(model, plan), model.min_regularity)
+    return reduced(model, flown, plan.x_ref, settle)

@@ -13,14 +13,22 @@
 #define TILE 8
 
 /* A closed loop's controller u = u_ref - K (x - x_ref) (K row-major, inputs by states), its
- * per-step reference (NULL: x_ref), the vehicles' input bias and rotor-speed limits (sigma_min,
- * sigma_max), each one per vehicle or, with stride 0, shared; and its results beside the states. */
+ * per-step reference (NULL: x_ref) and feedforward (NULL: u_ref), the parameters its mixer inverts
+ * W with, the vehicles' input bias and rotor-speed limits (sigma_min, sigma_max) and the metrics'
+ * settling band, each one per vehicle or, with stride 0, shared; and what it keeps, each left NULL
+ * when not wanted. */
 typedef struct {
-    const double *K, *x_ref, *u_ref, *bias, *limits, *reference;
-    size_t K_stride, x_ref_stride, u_ref_stride, bias_stride, limits_stride, reference_stride;
+    const double *K, *x_ref, *u_ref, *bias, *limits, *reference, *feedforward, *mixer_p, *settle_band;
+    size_t K_stride, x_ref_stride, u_ref_stride, bias_stride, limits_stride, reference_stride, feedforward_stride,
+        mixer_p_stride, settle_band_stride;
     double *u;                 /* out: (vehicle, step, input), the inputs applied */
-    unsigned char *saturated;  /* out: (vehicle, step), whether a rotor was at a limit */
+    unsigned char *saturated;  /* out: (vehicle, step), whether a rotor was at a limit (with u) */
+    double *metrics;           /* out: (vehicle, QG_METRICS), a flight's metrics */
 } qg_control;
+
+/* A flight's metrics, in order: the largest position error (m) and attitude error (rad), the final
+ * position error, the settling time and the time some rotor was saturated (s). */
+#define QG_METRICS 5
 
 /* One batch, split between threads by points (vehicles for a rollout). */
 typedef struct {

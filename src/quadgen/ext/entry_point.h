@@ -118,7 +118,7 @@ QG_ALWAYS_INLINE PyObject *qg_call(const qg_model *model, const qg_function *fun
 {
     const Py_ssize_t inputs = function->input_count;  /* min_regularity and out= follow */
     qg_argument in[QG_MAX_INPUTS];
-    int arrays = 0, parameters = -1;
+    int arrays = 0, parameters[QG_MAX_INPUTS], parameter_count = 0;
     double dt = 0.0, min_regularity = 0.0;
     size_t steps = 0;
     npy_intp n;
@@ -126,7 +126,7 @@ QG_ALWAYS_INLINE PyObject *qg_call(const qg_model *model, const qg_function *fun
     if (!qg_check_count(function->name, function->signature, nargs, inputs - function->optional,
                         inputs + function->guarded + function->takes_out)) return NULL;
     /* unrolled, so that each input's kind is a constant of its function's own copy */
-#pragma GCC unroll 10 /* QG_MAX_INPUTS: a pragma takes no macro */
+#pragma GCC unroll 12 /* QG_MAX_INPUTS: a pragma takes no macro */
     for (Py_ssize_t i = 0; i < inputs; ++i) {
         const qg_input *input = &function->inputs[i];
         if (input->kind == QG_DT) {
@@ -137,7 +137,7 @@ QG_ALWAYS_INLINE PyObject *qg_call(const qg_model *model, const qg_function *fun
             if (!qg_take_steps(args[i], &steps)) goto done;
             continue;
         }
-        if (input->kind == QG_PARAMETERS) parameters = arrays;
+        if (input->kind == QG_PARAMETERS) parameters[parameter_count++] = arrays;
         in[arrays] = (qg_argument){input->name, input->width, NULL, -1};
         if (i >= inputs - function->optional && (i >= nargs || args[i] == Py_None)) {  /* left out: no array */
             ++arrays;
@@ -147,7 +147,9 @@ QG_ALWAYS_INLINE PyObject *qg_call(const qg_model *model, const qg_function *fun
     }
     if (!qg_batch_size(in, arrays, &n)) goto done;
     if (function->guarded && nargs > inputs && !qg_take_min_regularity(args[inputs], &min_regularity)) goto done;
-    if (parameters >= 0 && !qg_valid_parameters(model, &in[parameters])) goto done;
+    for (int i = 0; i < parameter_count; ++i) {
+        if (in[parameters[i]].array != NULL && !qg_valid_parameters(model, &in[parameters[i]])) goto done;
+    }
     switch (function->method) {
     case QG_LIBRARY:
         returned = qg_run_library(function, in, arrays, n);
@@ -162,6 +164,7 @@ QG_ALWAYS_INLINE PyObject *qg_call(const qg_model *model, const qg_function *fun
         returned = qg_run_rollout(model, function, in, n, dt, min_regularity);
         break;
     case QG_CLOSED_LOOP:
+    case QG_FLIGHT_METRICS:
         returned = qg_run_closed_loop(function, in, n, dt, steps, min_regularity);
         break;
     }

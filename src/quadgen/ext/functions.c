@@ -12,9 +12,10 @@ int qg_parameters_error(const qg_model *model, const qg_argument *p, npy_intp i,
 {
     PyObject *value = PyFloat_FromDouble(qg_data(p)[i * p->width + bad - 1]);
     if (p->n < 0) {
-        PyErr_Format(ParamsError, "p: %s, got %R", model->parameter_rules[bad - 1], value);
+        PyErr_Format(ParamsError, "%s: %s, got %R", p->name, model->parameter_rules[bad - 1], value);
     } else {
-        PyErr_Format(ParamsError, "p: %s, got %R (point %zd)", model->parameter_rules[bad - 1], value, (Py_ssize_t)i);
+        PyErr_Format(ParamsError, "%s: %s, got %R (point %zd)", p->name, model->parameter_rules[bad - 1], value,
+                     (Py_ssize_t)i);
     }
     Py_XDECREF(value);
     return 0;
@@ -135,31 +136,40 @@ static int valid_limits(const qg_argument *limits)
     return 1;
 }
 
-/* The closed-loop kernel of in[] = (x0, K, x_ref, u_ref, bias, rotor_limits, p, reference or no
- * array): (states, inputs applied, saturated, stopped) of every vehicle, each stopped at its first
- * singular state (stopped: its index, -1 for none); the caller raises the error, if it is to. */
+/* The closed-loop kernel of in[] = (x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, then for
+ * QG_CLOSED_LOOP reference, for QG_FLIGHT_METRICS settle_band, then feedforward; the optional ones
+ * may have no array): for QG_CLOSED_LOOP (states, inputs applied, saturated, stopped) of every
+ * vehicle, for QG_FLIGHT_METRICS (metrics, stopped), each vehicle stopped at its first singular
+ * state (stopped: its index, -1 for none); the caller raises the error, if it is to. */
 PyObject *qg_run_closed_loop(const qg_function *function, const qg_argument *in, npy_intp n, double dt, size_t steps,
                              double min_regularity)
 {
     const qg_argument *x0 = &in[0], *K = &in[1], *x_ref = &in[2], *u_ref = &in[3], *bias = &in[4], *limits = &in[5],
-                      *p = &in[6], *reference = &in[7];
-    const Py_ssize_t nx = function->results[0].tail[1], nu = function->results[1].tail[1];
+                      *p = &in[6], *mixer_p = &in[7], *feedforward = &in[9];
+    const int paths = function->method == QG_CLOSED_LOOP;
+    const qg_argument *reference = paths ? &in[8] : NULL, *settle_band = paths ? NULL : &in[8];
+    const Py_ssize_t nx = x0->width, nu = u_ref->width;
     if (!valid_limits(limits)) return NULL;
-    if (reference->array != NULL) {
-        const npy_intp given = PyArray_DIMS(reference->array)[PyArray_NDIM(reference->array) - 2];
+    const qg_argument *per_step[] = {reference, feedforward};
+    for (int s = 0; s < 2; ++s) {
+        if (per_step[s] == NULL || per_step[s]->array == NULL) continue;
+        const npy_intp given = PyArray_DIMS(per_step[s]->array)[PyArray_NDIM(per_step[s]->array) - 2];
         if ((size_t)given != steps) {
-            PyErr_Format(PyExc_ValueError, "reference: expected %zu states, one per step, got %zd", steps,
-                         (Py_ssize_t)given);
+            PyErr_Format(PyExc_ValueError, "%s: expected %zu %s, one per step, got %zd", per_step[s]->name, steps,
+                         s == 0 ? "states" : "inputs", (Py_ssize_t)given);
             return NULL;
         }
     }
+    const npy_intp shape[] = {n, paths ? (npy_intp)steps : QG_METRICS};
     const Py_ssize_t states_tail[] = {(Py_ssize_t)steps + 1, nx}, inputs_tail[] = {(Py_ssize_t)steps, nu};
-    PyArrayObject *states = qg_new_output(function->name, n, 2, states_tail);
-    PyArrayObject *inputs = states == NULL ? NULL : qg_new_output(function->name, n, 2, inputs_tail);
-    npy_intp shape[] = {n, (npy_intp)steps};
-    PyArrayObject *saturated = inputs == NULL ? NULL
-        : (PyArrayObject *)PyArray_SimpleNew(n < 0 ? 1 : 2, n < 0 ? shape + 1 : shape, NPY_BOOL);
-    PyArrayObject *stopped = saturated == NULL ? NULL : (PyArrayObject *)PyArray_SimpleNew(n < 0 ? 0 : 1, shape, NPY_INT64);
+    PyArrayObject *states = paths ? qg_new_output(function->name, n, 2, states_tail) : NULL;
+    PyArrayObject *inputs = paths && states != NULL ? qg_new_output(function->name, n, 2, inputs_tail) : NULL;
+    PyArrayObject *per_vehicle = NULL;  /* the saturation flags, or the metrics */
+    if (!paths || inputs != NULL) {
+        per_vehicle = (PyArrayObject *)PyArray_SimpleNew(n < 0 ? 1 : 2, n < 0 ? shape + 1 : shape,
+                                                         paths ? NPY_BOOL : NPY_DOUBLE);
+    }
+    PyArrayObject *stopped = per_vehicle == NULL ? NULL : (PyArrayObject *)PyArray_SimpleNew(n < 0 ? 0 : 1, shape, NPY_INT64);
     const size_t vehicles = n < 0 ? 1 : (size_t)n;
     size_t *regular_states = PyMem_Malloc(sizeof(size_t) * (vehicles + 1));
     PyObject *returned = NULL;
@@ -167,19 +177,28 @@ PyObject *qg_run_closed_loop(const qg_function *function, const qg_argument *in,
         if (regular_states == NULL) PyErr_NoMemory();
         goto done;
     }
+    const int has_reference = reference != NULL && reference->array != NULL;
+    const int has_feedforward = feedforward->array != NULL;
     const qg_control control = {
         .K = qg_data(K), .x_ref = qg_data(x_ref), .u_ref = qg_data(u_ref), .bias = qg_data(bias),
-        .limits = qg_data(limits), .reference = reference->array != NULL ? qg_data(reference) : NULL,
+        .limits = qg_data(limits), .reference = has_reference ? qg_data(reference) : NULL,
+        .feedforward = has_feedforward ? qg_data(feedforward) : NULL, .mixer_p = qg_data(mixer_p),
+        .settle_band = paths ? NULL : qg_data(settle_band),
         .K_stride = qg_stride(K, (size_t)K->width), .x_ref_stride = qg_stride(x_ref, (size_t)x_ref->width),
         .u_ref_stride = qg_stride(u_ref, (size_t)u_ref->width), .bias_stride = qg_stride(bias, (size_t)bias->width),
         .limits_stride = qg_stride(limits, 2),
-        .reference_stride = reference->array != NULL ? qg_stride(reference, steps * (size_t)nx) : 0,
-        .u = (double *)PyArray_DATA(inputs), .saturated = (unsigned char *)PyArray_DATA(saturated),
+        .reference_stride = has_reference ? qg_stride(reference, steps * (size_t)nx) : 0,
+        .feedforward_stride = has_feedforward ? qg_stride(feedforward, steps * (size_t)nu) : 0,
+        .mixer_p_stride = qg_stride(mixer_p, (size_t)mixer_p->width),
+        .settle_band_stride = paths ? 0 : qg_stride(settle_band, 1),
+        .u = paths ? (double *)PyArray_DATA(inputs) : NULL,
+        .saturated = paths ? (unsigned char *)PyArray_DATA(per_vehicle) : NULL,
+        .metrics = paths ? NULL : (double *)PyArray_DATA(per_vehicle),
     };
     qg_batch batch = {
         .x = qg_data(x0), .u = NULL, .p = qg_data(p), .x_stride = qg_stride(x0, (size_t)nx), .u_stride = 0,
         .p_stride = qg_stride(p, (size_t)p->width), .steps = steps, .dt = dt, .min_regularity = min_regularity,
-        .out = {(double *)PyArray_DATA(states), NULL}, .regular_states = regular_states, .dense = 0,
+        .out = {paths ? (double *)PyArray_DATA(states) : NULL, NULL}, .regular_states = regular_states, .dense = 0,
         .singular = SIZE_MAX, .margin = 0.0, .look = NULL, .watch = NULL, .control = &control,
     };
     /* the grain counts states: a thread is given whole tiles of vehicles of at least that many */
@@ -190,12 +209,13 @@ PyObject *qg_run_closed_loop(const qg_function *function, const qg_argument *in,
     for (size_t i = 0; i < vehicles; ++i) {
         ((int64_t *)PyArray_DATA(stopped))[i] = regular_states[i] > steps ? -1 : (int64_t)regular_states[i];
     }
-    returned = PyTuple_Pack(4, (PyObject *)states, (PyObject *)inputs, (PyObject *)saturated, (PyObject *)stopped);
+    returned = paths ? PyTuple_Pack(4, (PyObject *)states, (PyObject *)inputs, (PyObject *)per_vehicle, (PyObject *)stopped)
+                     : PyTuple_Pack(2, (PyObject *)per_vehicle, (PyObject *)stopped);
 done:
     PyMem_Free(regular_states);
     Py_XDECREF(states);
     Py_XDECREF(inputs);
-    Py_XDECREF(saturated);
+    Py_XDECREF(per_vehicle);
     Py_XDECREF(stopped);
     return returned;
 }

@@ -46,19 +46,20 @@ typedef enum {
     QG_KERNEL,   /* by a tile kernel of (x, u[, dt], p), in threads */
     QG_ROLLOUT,  /* by the rollout kernel of (x0, U, dt, p), in threads */
     QG_CLOSED_LOOP,  /* by the closed-loop kernel (functions.c: qg_run_closed_loop), in threads */
+    QG_FLIGHT_METRICS,  /* the same, keeping each flight's metrics alone */
 } qg_method;
 
 /* A C library function's batched form: in[i] and stride[i] are its i-th argument's. */
 typedef void (*qg_library)(size_t n, const double *const in[], const size_t stride[], double *out);
 
-#define QG_MAX_INPUTS 10
+#define QG_MAX_INPUTS 12
 
 typedef struct {
     const char *name;
     const char *signature;  /* as a TypeError quotes it: "(x, u, p, min_regularity=0, out=None)" */
     qg_method method;
     int input_count;
-    int optional;           /* the last input may be left out or None (the closed loop's reference) */
+    int optional;           /* how many of the last inputs may be left out or None (the closed loop's reference) */
     qg_input inputs[QG_MAX_INPUTS];
     int guarded;            /* takes min_regularity after its inputs (0 when absent): nearer the
                                singularity, a SingularStateError */
