@@ -391,6 +391,50 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    """Fly a study file's flights (in chunks, here or on Dask) and write its results under --out."""
+    from quadgen.study import output
+    from quadgen.study.run import cluster_client, run
+    from quadgen.study.spec import StudyError
+    from quadgen.study.spec import load as load_study
+    from quadgen.study.summary import table
+    from quadgen.userfiles import printable
+
+    client = cluster = None
+    out = Path(args.out)
+    try:
+        study = load_study(args.study)
+        print(f"{study.name}: {study.flights:,} flights of {study.steps:,} steps (dt = {study.dt} s) in chunks of "
+              f"{study.chunk:,}, {len(study.varied)} quantities varied")
+        if args.workers is not None or args.scheduler is not None:
+            client, cluster = cluster_client(args.workers, args.scheduler)
+            print(f"  on Dask: {client.scheduler.address}, {len(client.scheduler_info()['workers'])} workers")
+        results = run(study, client, out, resume=args.resume, progress=True)
+        written = output.write(out, results)
+    except StudyError as error:
+        print(f"quadgen: {error}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as error:
+        print(f"quadgen: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        from quadgen.study import chunks
+
+        kept = len(chunks.finished(out, study)) if (out / chunks.FOLDER).is_dir() else 0
+        print(f"quadgen: interrupted; {kept} of {len(chunks.grid(study))} chunks are kept in {printable(out)}: "
+              f"run again with --resume to fly the rest", file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    print(table(results.summary, study.name))
+    for path in written:
+        print(f"  wrote {printable(path)}")
+    return 0
+
+
 def explorer_folder() -> Path:
     """The explorer page: installed beside the package (a wheel), else this checkout's generated/."""
     here = Path(__file__).resolve().parent
@@ -485,6 +529,15 @@ def parser() -> argparse.ArgumentParser:
     simulate.add_argument("--animate", action="store_true", help="also write a GIF of the vehicle (and an MP4 where ffmpeg exists)")
     simulate.add_argument("--backend", default="extension", choices=("extension", "numpy"), help="the model to fly (default: extension)")
     simulate.set_defaults(run=cmd_simulate)
+    study = commands.add_parser("study", help="fly a Monte-Carlo study file: a row per flight (Parquet), a summary, "
+                                              "figures, and the worst flights as scenarios")
+    study.add_argument("study", help="a study file (TOML), e.g. examples/hover_study.toml")
+    study.add_argument("--out", default="study", help="folder for the results (default: ./study)")
+    where = study.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_count, help="fly on a local Dask cluster of N worker processes")
+    where.add_argument("--scheduler", help="fly on the Dask cluster of this scheduler (e.g. tcp://10.0.0.1:8786)")
+    study.add_argument("--resume", action="store_true", help="keep the chunks already in --out and fly the rest")
+    study.set_defaults(run=cmd_study)
     explore = commands.add_parser("explore", help="serve the dynamics explorer on 127.0.0.1 and open the browser")
     explore.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (default 8765; 0 picks a free one)")
     explore.add_argument("--no-browser", action="store_true", help="only serve, do not open a browser")
@@ -492,6 +545,16 @@ def parser() -> argparse.ArgumentParser:
                                        "generated/explorer in a checkout)")
     explore.set_defaults(run=cmd_explore)
     return top
+
+
+def _positive_count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -136,8 +136,12 @@ def load(path: str | Path) -> Scenario:
     params = _params(data.get("params", DEFAULT_PRESET), path, file)
     airframe = _airframe(data.get("airframe"), params, file)
     schedule = _schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
-    controller = (controller_table.parse(data["controller"], file, STATE_NAMES, duration, ScenarioError)
+    controller = (controller_table.parse(data["controller"], file, STATE_NAMES, duration, ScenarioError,
+                                         lambda value: _params(value, path, file, "controller.params"))
                   if "controller" in data else None)
+    if controller is not None and controller.params is not None and controller.params.airframe not in (None, airframe):
+        raise ScenarioError(f"{file}: key 'controller.params': {shown(controller.params.name)} belong to the airframe "
+                            f"{shown(controller.params.airframe)}, and the scenario flies {shown(airframe)}")
     return Scenario(texts["name"] or path.stem, texts["description"], dt, steps, params, airframe,
                     _start(data.get("start", {}), file), schedule, controller)
 
@@ -180,7 +184,7 @@ def _positive(value, where: str) -> float:
     return number
 
 
-def _params(value, path: Path, file: str) -> Params:
+def _params(value, path: Path, file: str, key: str = "params") -> Params:
     try:
         if isinstance(value, str):
             if value.endswith(".toml"):
@@ -189,13 +193,13 @@ def _params(value, path: Path, file: str) -> Params:
         if isinstance(value, dict):
             unknown, missing = sorted(set(value) - set(PARAM_NAMES)), [n for n in PARAM_NAMES if n not in value]
             if unknown or missing:
-                key = f"params.{(unknown or missing)[0]}"
-                raise ScenarioError(f"{file}: key {shown(key)}: {'unknown' if unknown else 'missing'} (expected {', '.join(PARAM_NAMES)})")
-            return Params(**{n: _number(value[n], f"{file}: key 'params.{n}'") for n in PARAM_NAMES}, name=path.stem)
+                named = f"{key}.{(unknown or missing)[0]}"
+                raise ScenarioError(f"{file}: key {shown(named)}: {'unknown' if unknown else 'missing'} (expected {', '.join(PARAM_NAMES)})")
+            return Params(**{n: _number(value[n], f"{file}: key '{key}.{n}'") for n in PARAM_NAMES}, name=path.stem)
     except ParamsError as error:
         message = str(error)
-        raise ScenarioError(message if message.startswith(file) else f"{file}: key 'params': {message}") from None
-    raise ScenarioError(f"{file}: key 'params': expected a preset name, a .toml file or a table, got {shown(value)}")
+        raise ScenarioError(message if message.startswith(file) else f"{file}: key '{key}': {message}") from None
+    raise ScenarioError(f"{file}: key '{key}': expected a preset name, a .toml file or a table, got {shown(value)}")
 
 
 def _airframe(value, params: Params, file: str) -> str:
@@ -312,7 +316,8 @@ def _fly_closed_loop(scenario: Scenario, model: Dynamics, design):
     error = None
     try:
         flight = model.closed_loop(scenario.x0, design, scenario.dt, scenario.params, scenario.steps,
-                                   reference=table.reference(scenario.steps, scenario.dt), bias=table.bias)
+                                   reference=table.reference(scenario.steps, scenario.dt), bias=table.bias,
+                                   mixer_params=table.params)
     except SingularStateError as stopped:
         error, flight = stopped, stopped.flight
     last = flight.x.shape[0] if error is None else error.step + 1

@@ -12,6 +12,8 @@ is flown to, instead of a schedule of inputs.
     [[controller.setpoint]]
     at = 2.0
     theta1 = 0.785
+    # params = "nominal.toml"     # optional: the parameters the controller is designed for and mixes
+                                  #   with, when not the vehicle's own (a preset, a file or a table)
 
 `Q` and `R` (lists of the diagonal's 12 and 4 numbers) may replace the tolerances. The rotors
 saturate at the parameters' [rotor_speed] limits.
@@ -29,7 +31,7 @@ from quadgen.errors import ParamsError
 from quadgen.params import _number
 from quadgen.userfiles import shown
 
-KEYS = ("dt", "bias", "tolerances", "Q", "R", "setpoint")
+KEYS = ("dt", "bias", "tolerances", "Q", "R", "setpoint", "params")
 # Steps of a setpoint's start within this fraction of dt of a step count start on that step.
 SNAP = 1e-9
 
@@ -46,9 +48,12 @@ class ControllerTable:
     bias: tuple[float, ...]
     setpoints: tuple[tuple[float, tuple[float, ...]], ...]
     file: str = ""  # the scenario's, as its errors name it
+    params: object = None  # the Params the controller believes (None: the vehicle's own)
 
     def design(self, model, params):
-        """The LQR of the first setpoint; the later ones move its reference."""
+        """The LQR of the first setpoint (for the table's own params, else `params`); the later
+        ones move its reference."""
+        params = self.params or params
         from quadgen.control.lqr import lqr
         from quadgen.control.weights import bryson
 
@@ -63,8 +68,9 @@ class ControllerTable:
         return np.array([state for _, state in self.setpoints])[entry]
 
 
-def parse(table, file: str, states: tuple[str, ...], duration: float, error) -> ControllerTable:
-    """The [controller] table of the scenario `file`, checked; `error` the exception to raise."""
+def parse(table, file: str, states: tuple[str, ...], duration: float, error, params_of=None) -> ControllerTable:
+    """The [controller] table of the scenario `file`, checked; `error` the exception to raise;
+    params_of(value) the Params of its `params` (a preset's name, a file, a table)."""
     where = lambda key: f"{file}: key {shown('controller.' + key)}"  # noqa: E731
 
     def number(value, key):
@@ -98,7 +104,12 @@ def parse(table, file: str, states: tuple[str, ...], duration: float, error) -> 
     R = numbers("R", 4, "the diagonal of R, one per input u1 … u4") if "R" in table else None
     tolerances = _tolerances(table.get("tolerances", {}), where, number, error)
     setpoints = _setpoints(table.get("setpoint", {}), where, number, states, duration, error)
-    return ControllerTable(dt, tolerances, Q, R, bias, setpoints, file)
+    params = None
+    if "params" in table:
+        if params_of is None:
+            raise error(f"{where('params')}: takes no parameters here")
+        params = params_of(table["params"])
+    return ControllerTable(dt, tolerances, Q, R, bias, setpoints, file, params)
 
 
 def _tolerances(table, where, number, error) -> Tolerances:

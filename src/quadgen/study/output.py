@@ -1,0 +1,123 @@
+"""A finished study's files under DIR: flights.parquet (a row per flight), paths.npz (the first
+save_paths flights' paths), the report (summary.md, histograms.png, failures.png) and, for each of
+the worst flights, a scenario that `quadgen simulate` re-flies it alone with (worst/).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from quadgen.params import NAMES as PARAM_NAMES
+from quadgen.study.draws import draw, vehicles
+from quadgen.study.run import Results
+from quadgen.study.spec import STATE_NAMES
+
+WORST = "worst"
+
+
+def _atomic(path: Path, write) -> Path:
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-")
+    try:
+        with os.fdopen(handle, "wb") as file:
+            write(file)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write(out: Path, results: Results) -> list[Path]:
+    """Every file of a finished study; returns them. Needs pyarrow, matplotlib and tomli-w (the
+    study extra)."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+        import tomli_w  # noqa: F401
+    except ModuleNotFoundError as missing:
+        raise ModuleNotFoundError(f"the study's files need {missing.name}: pip install 'quadgen[study]'") from None
+    from quadgen.study.report import write_report
+
+    out.mkdir(parents=True, exist_ok=True)
+    table = pa.table({name: pa.array(values) for name, values in results.columns.items()})
+    written = [_atomic(out / "flights.parquet", lambda file: pq.write_table(table, file))]
+    if results.paths is not None:
+        written.append(_atomic(out / "paths.npz", lambda file: np.savez(file, **results.paths)))
+    written += write_report(out, results.columns, results.summary, results.study.name)
+    written += worst_scenarios(out / WORST, results)
+    return written
+
+
+def worst_scenarios(folder: Path, results: Results) -> list[Path]:
+    """For each worst flight, flight-<i>.toml (a scenario) and flight-<i>.params.toml (its drawn
+    vehicle); the controller's nominal parameters once, in nominal.params.toml."""
+    import tomli_w
+
+    study = results.study
+    folder.mkdir(parents=True, exist_ok=True)
+    written = [_atomic(folder / "nominal.params.toml", lambda file: tomli_w.dump(_params_file(study.params.array,
+                                                                                               study, "nominal"), file))]
+    for row in results.summary.worst:
+        flight = int(row["flight"])
+        p, x0, bias = vehicles(study, draw(study, flight, flight + 1), 1)
+        name = f"flight-{flight}"
+        written.append(_atomic(folder / f"{name}.params.toml",
+                               lambda file: tomli_w.dump(_params_file(p[0], study, name), file)))
+        scenario = scenario_of(study, flight, x0[0], bias[0], p[0], f"{name}.params.toml")
+        written.append(_atomic(folder / f"{name}.toml", lambda file: tomli_w.dump(scenario, file)))
+    return written
+
+
+def _params_file(values: np.ndarray, study, name: str) -> dict:
+    return {"name": name, "airframe": study.airframe, "source": f"drawn by the study {study.file}",
+            "params": {n: float(v) for n, v in zip(PARAM_NAMES, values)},
+            "rotor_speed": {"min": study.params.sigma_min, "max": study.params.sigma_max}}
+
+
+def scenario_of(study, flight: int, x0: np.ndarray, bias: np.ndarray, p: np.ndarray, params_file: str) -> dict:
+    """The scenario of one flight: its vehicle, its start, and the study's controller designed for
+    (and mixing with) the nominal parameters, with its bias; open loop, the schedule's inputs as
+    the rotors of this vehicle make them, plus the bias."""
+    scenario = {"name": f"{study.name}: flight {flight}",
+                "description": f"flight {flight} of {study.file} (SeedSequence({study.seed}, spawn_key=({flight},)))",
+                "params": params_file, "airframe": study.airframe, "dt": study.dt, "duration": study.dt * study.steps,
+                "start": {n: float(v) for n, v in zip(STATE_NAMES, x0)}}
+    table = study.controller
+    if table is None:
+        scenario["schedule"] = _open_loop_schedule(study, p, bias)
+        return scenario
+    controller = {"params": "nominal.params.toml", "bias": [float(b) for b in bias]}
+    if table.dt is not None:
+        controller["dt"] = table.dt
+    if table.Q is not None:
+        controller["Q"], controller["R"] = list(table.Q), list(table.R)
+    else:
+        controller["tolerances"] = {f: getattr(table.tolerances, f) for f in table.tolerances.__dataclass_fields__}
+    setpoint = dict(zip(STATE_NAMES, table.setpoints[0][1]))
+    controller["setpoint"] = {n: setpoint[n] for n in ("q1", "q2", "q3", "theta1")}
+    scenario["controller"] = controller
+    return scenario
+
+
+def _open_loop_schedule(study, p: np.ndarray, bias: np.ndarray) -> list[dict]:
+    from quadgen.study.flights import _model
+
+    model = _model(study.airframe, "extension")
+    nominal = study.scenario()
+    entries = []
+    for (at, _, _), u in zip(study.schedule, _entry_inputs(nominal, model)):
+        sigma = model.rotor_speeds_from_inputs(u, study.params)
+        applied = model.inputs_from_rotor_speeds(np.clip(sigma, study.params.sigma_min, study.params.sigma_max), p)
+        entries.append({"at": at, "u": [float(v) for v in applied + bias]})
+    return entries
+
+
+def _entry_inputs(scenario, model) -> list[np.ndarray]:
+    """Each schedule entry's input, by the nominal parameters."""
+    steps = scenario.inputs(model)
+    starts = [at for at, _, _ in scenario.schedule]
+    return [steps[min(int(round(at / scenario.dt)), len(steps) - 1)] for at in starts]

@@ -1,0 +1,283 @@
+"""A study file (TOML): what `quadgen study` flies, checked, with one-line errors naming the key.
+
+    name = "crazyflie hover"      # optional, as in a scenario; so are description and airframe
+    params = "crazyflie"          # the nominal vehicle: a preset, a parameter file or a [params] table
+    dt = 0.002                    # s, the RK4 step
+    duration = 2.0                # s
+    flights = 1000
+    seed = 2026                   # flight i is drawn from SeedSequence(seed, spawn_key=(i,))
+    chunk = 250                   # optional: flights per chunk (default 1000)
+    save_paths = 2                # optional: keep the paths of the first N flights (default 0)
+    [start]                       # the nominal start state, as in a scenario
+    q1 = 0.5
+    [controller]                  # a scenario's [controller] with one setpoint (LQR about hover) …
+    dt = 0.002
+    # … or [[schedule]] entries (a scenario's), flown open loop
+    [vary.params]                 # each: one of normal (σ), uniform ([low, high]), relative (± fraction),
+    m = { relative = 0.1 }        #   optionally truncated by min and max; parameters also to what
+    k_f = { normal = 1e-9 }       #   they admit (m > 0, g ≥ 0, …), by drawing again
+    [vary.start]                  # the start state's entries, about [start]
+    theta3 = { normal = 0.1 }
+    [vary.bias]                   # a constant offset of the applied u1 … u4, about [controller] bias
+    u4 = { normal = 0.002 }
+    [metrics]
+    position_bound = 0.6          # m: a flight succeeds if its position error stays within this,
+    attitude_bound = 0.8          # rad: and its attitude error within this, and it never meets gimbal lock
+    settle_band = 0.02            # m: the settling time is from when the position error stays within this
+
+The controller is designed once for the nominal parameters and mixes with them: each flight's
+vehicle is the perturbed one, its controller the nominal (`mixer_params`). An open-loop schedule
+holds its inputs (rotor speeds through the nominal mixer) and is judged against the start's
+position and yaw.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import operator
+from pathlib import Path
+
+import numpy as np
+
+from quadgen import simulate
+from quadgen.control import scenario as controller_table
+from quadgen.control.scenario import ControllerTable
+from quadgen.errors import ParamsError
+from quadgen.params import NAMES as PARAM_NAMES
+from quadgen.params import RULES, Params, _number
+from quadgen.simulate import STATE_NAMES, ScenarioError
+from quadgen.userfiles import printable, read_toml, shown
+
+TOP_LEVEL = ("name", "description", "params", "airframe", "dt", "duration", "flights", "seed", "chunk", "save_paths",
+             "start", "controller", "schedule", "vary", "metrics")
+INPUT_NAMES = ("u1", "u2", "u3", "u4")
+# What can be varied: the group's key in [vary], its names, and the column prefix of the results.
+VARIED = {"params": PARAM_NAMES, "start": STATE_NAMES, "bias": INPUT_NAMES}
+KINDS = ("normal", "uniform", "relative")
+# What each parameter admits (the model's rules): a draw outside is drawn again.
+ADMITS = {name: admits for name, _, admits in RULES}
+METRIC_KEYS = {"position_bound": "m", "attitude_bound": "rad", "settle_band": "m"}
+DEFAULT_METRICS = {"position_bound": 1.0, "attitude_bound": 1.0, "settle_band": 0.02}
+DEFAULT_CHUNK = 1000
+# A truncation that keeps less of a distribution than this is refused: drawing again would
+# take too long, and the distribution is not what was meant.
+LEAST_KEPT = 0.01
+# At most this many flights (their indices are 63-bit spawn keys, their count a float64 exactly).
+MAX_FLIGHTS = 2**53
+
+
+class StudyError(ScenarioError):
+    """A study file that cannot be flown; the message names the file and the key."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Distribution:
+    """One varied quantity: `kind` normal (centre + scale·z, z standard normal) or uniform
+    (low + (high − low)·w, w uniform in [0, 1)), drawn again until within [low_cut, high_cut]
+    (and above 0 where `positive`)."""
+
+    column: str          # "p.m", "start.q1", "bias.u4"
+    kind: str            # "normal" or "uniform"
+    centre: float        # normal: the mean; uniform: the low end
+    scale: float         # normal: σ; uniform: high − low
+    low_cut: float = -math.inf
+    high_cut: float = math.inf
+    positive: bool = False
+
+    def admits(self, values: np.ndarray) -> np.ndarray:
+        inside = (values >= self.low_cut) & (values <= self.high_cut)
+        return inside & (values > 0) if self.positive else inside
+
+    def kept(self) -> float:
+        """The fraction of the untruncated distribution that the cuts keep."""
+        low = max(self.low_cut, 0.0) if self.positive else self.low_cut
+        high = self.high_cut
+        if self.kind == "uniform":
+            span = min(high, self.centre + self.scale) - max(low, self.centre)
+            return max(span, 0.0) / self.scale if self.scale > 0 else float(low <= self.centre <= high)
+        if self.scale == 0:
+            return float(low <= self.centre <= high and (not self.positive or self.centre > 0))
+        cdf = lambda v: 0.5 * math.erfc(-(v - self.centre) / (self.scale * math.sqrt(2)))  # noqa: E731
+        return cdf(high) - cdf(low)
+
+
+@dataclasses.dataclass(frozen=True)
+class Study:
+    name: str
+    description: str
+    file: str                      # as errors name it
+    params: Params                 # nominal
+    airframe: str
+    dt: float
+    steps: int
+    flights: int
+    seed: int
+    chunk: int
+    save_paths: int
+    x0: np.ndarray                 # nominal start (12,)
+    bias: np.ndarray               # nominal bias (4,)
+    controller: ControllerTable | None
+    schedule: tuple                # a scenario's schedule, for open loop
+    distributions: tuple[Distribution, ...]
+    position_bound: float
+    attitude_bound: float
+    settle_band: float
+    fingerprint: str               # the file's content hash: chunks on disk belong to it
+
+    @property
+    def varied(self) -> tuple[str, ...]:
+        return tuple(d.column for d in self.distributions)
+
+    def scenario(self) -> simulate.Scenario:
+        """The nominal flight as a scenario (for its inputs and controller)."""
+        return simulate.Scenario(self.name, self.description, self.dt, self.steps, self.params, self.airframe,
+                                 self.x0, self.schedule, self.controller)
+
+
+def load(path: str | Path) -> Study:
+    path = Path(path)
+    file = printable(path)
+    data = read_toml(path, StudyError)
+    fingerprint = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    return parse(data, path, file, fingerprint)
+
+
+def parse(data: dict, path: Path, file: str, fingerprint: str = "") -> Study:
+    where = lambda key: f"{file}: key {shown(key)}"  # noqa: E731
+    unknown = sorted(set(data) - set(TOP_LEVEL))
+    if unknown:
+        raise StudyError(f"{where(unknown[0])}: unknown (expected {', '.join(TOP_LEVEL)})")
+    for key in ("dt", "duration", "flights", "seed"):
+        if key not in data:
+            raise StudyError(f"{file}: missing key {key!r}")
+    if ("schedule" in data) == ("controller" in data):
+        raise StudyError(f"{file}: needs a [controller] or a [[schedule]] flown open loop, "
+                         f"{'not both' if 'schedule' in data else 'got neither'}")
+    try:
+        dt, duration = (simulate._positive(data[key], where(key)) for key in ("dt", "duration"))
+        steps = simulate._steps(dt, duration, where("duration"))
+        params = simulate._params(data.get("params", simulate.DEFAULT_PRESET), path, file)
+        airframe = simulate._airframe(data.get("airframe"), params, file)
+        x0 = simulate._start(data.get("start", {}), file)
+        schedule = simulate._schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
+        controller = (controller_table.parse(data["controller"], file, STATE_NAMES, duration, StudyError)
+                      if "controller" in data else None)
+    except ScenarioError as error:
+        raise StudyError(str(error)) from None
+    if controller is not None and len(controller.setpoints) != 1:
+        raise StudyError(f"{where('controller.setpoint')}: a study holds one setpoint (its metrics are measured "
+                         f"against it), got {len(controller.setpoints)}")
+    flights = _count(data["flights"], where("flights"), least=1, most=MAX_FLIGHTS)
+    seed = _count(data["seed"], where("seed"), least=0, most=2**128)
+    chunk = _count(data.get("chunk", DEFAULT_CHUNK), where("chunk"), least=1, most=MAX_FLIGHTS)
+    save_paths = _count(data.get("save_paths", 0), where("save_paths"), least=0, most=flights)
+    bias = np.array(controller.bias if controller is not None else (0.0,) * len(INPUT_NAMES))
+    texts = {}
+    for key in ("name", "description"):
+        if not isinstance(data.get(key, ""), str):
+            raise StudyError(f"{where(key)}: expected a string, got {shown(data[key])}")
+        texts[key] = data.get(key, "")
+    nominal = {"params": params.array, "start": x0, "bias": bias}
+    distributions = _distributions(data.get("vary", {}), nominal, file)
+    metrics = _metrics(data.get("metrics", {}), file)
+    return Study(texts["name"] or path.stem, texts["description"], file, params, airframe, dt, steps, flights, seed,
+                 chunk, save_paths, x0, bias, controller, schedule, distributions, **metrics, fingerprint=fingerprint)
+
+
+def _count(value, where: str, least: int, most: int) -> int:
+    if isinstance(value, bool):
+        raise StudyError(f"{where}: expected a whole number, got {shown(value)}")
+    try:
+        number = operator.index(value)
+    except TypeError:
+        raise StudyError(f"{where}: expected a whole number, got {shown(value)}") from None
+    if not least <= number <= most:
+        raise StudyError(f"{where}: must be between {least} and {most:,}, got {number}")
+    return number
+
+
+def _number_at(value, where: str) -> float:
+    try:
+        return _number(value, where)
+    except ParamsError as error:
+        raise StudyError(str(error)) from None
+
+
+def _distributions(vary, nominal: dict, file: str) -> tuple[Distribution, ...]:
+    """Every [vary] entry as a Distribution, in the order of VARIED and of each group's names (the
+    order a flight draws them in, whatever the file's order)."""
+    if not isinstance(vary, dict):
+        raise StudyError(f"{file}: key 'vary': expected tables {', '.join(VARIED)}")
+    unknown = sorted(set(vary) - set(VARIED))
+    if unknown:
+        raise StudyError(f"{file}: key {shown('vary.' + unknown[0])}: unknown (expected {', '.join(VARIED)})")
+    made = []
+    for group, names in VARIED.items():
+        table = vary.get(group, {})
+        if not isinstance(table, dict):
+            raise StudyError(f"{file}: key {shown('vary.' + group)}: expected a table of any of {', '.join(names)}")
+        unknown = sorted(set(table) - set(names))
+        if unknown:
+            raise StudyError(f"{file}: key {shown(f'vary.{group}.{unknown[0]}')}: unknown (expected {', '.join(names)})")
+        for i, name in enumerate(names):
+            if name in table:
+                made.append(_distribution(table[name], f"vary.{group}.{name}", group, name, float(nominal[group][i]),
+                                          file))
+    return tuple(made)
+
+
+def _distribution(entry, key: str, group: str, name: str, nominal: float, file: str) -> Distribution:
+    where = lambda sub="": f"{file}: key {shown(key + sub)}"  # noqa: E731
+    if not isinstance(entry, dict):
+        raise StudyError(f"{where()}: expected a table with one of {', '.join(KINDS)} (and optionally min, max)")
+    unknown = sorted(set(entry) - {*KINDS, "min", "max"})
+    if unknown:
+        raise StudyError(f"{where('.' + unknown[0])}: unknown (expected one of {', '.join(KINDS)}, and min, max)")
+    kinds = [kind for kind in KINDS if kind in entry]
+    if len(kinds) != 1:
+        raise StudyError(f"{where()}: needs exactly one of {', '.join(KINDS)}, got {kinds or 'none'}")
+    kind = kinds[0]
+    value = entry[kind]
+    if kind == "uniform":
+        if not isinstance(value, list) or len(value) != 2:
+            raise StudyError(f"{where('.uniform')}: expected [low, high], got {shown(value)}")
+        low, high = (_number_at(v, where(".uniform")) for v in value)
+        if not low < high:
+            raise StudyError(f"{where('.uniform')}: needs low < high, got [{low}, {high}]")
+        made = dict(kind="uniform", centre=low, scale=high - low)
+    else:
+        size = _number_at(value, where("." + kind))
+        if not size >= 0:
+            raise StudyError(f"{where('.' + kind)}: must be >= 0, got {size}")
+        # relative r: uniform in nominal·[1 − r, 1 + r]
+        made = (dict(kind="normal", centre=nominal, scale=size) if kind == "normal"
+                else dict(kind="uniform", centre=nominal - abs(nominal) * size, scale=2 * abs(nominal) * size))
+    cuts = {bound: _number_at(entry[bound], where("." + bound)) for bound in ("min", "max") if bound in entry}
+    admits = ADMITS[name] if group == "params" else "finite"
+    low_cut = max(cuts.get("min", -math.inf), 0.0 if admits == "nonnegative" else -math.inf)
+    distribution = Distribution(f"{_PREFIX[group]}.{name}", **made, low_cut=low_cut,
+                                high_cut=cuts.get("max", math.inf), positive=admits == "positive")
+    kept = distribution.kept()
+    if not kept >= LEAST_KEPT:
+        what = f"what {name} admits ({'> 0' if admits == 'positive' else '>= 0'})" if admits != "finite" else "min and max"
+        raise StudyError(f"{where()}: {kept:.3g} of the distribution lies within {what}; widen it or move it")
+    return distribution
+
+
+_PREFIX = {"params": "p", "start": "start", "bias": "bias"}
+
+
+def _metrics(table, file: str) -> dict[str, float]:
+    if not isinstance(table, dict):
+        raise StudyError(f"{file}: key 'metrics': expected a table of any of {', '.join(METRIC_KEYS)}")
+    unknown = sorted(set(table) - set(METRIC_KEYS))
+    if unknown:
+        raise StudyError(f"{file}: key {shown('metrics.' + unknown[0])}: unknown (expected {', '.join(METRIC_KEYS)})")
+    values = dict(DEFAULT_METRICS)
+    for key, value in table.items():
+        values[key] = _number_at(value, f"{file}: key 'metrics.{key}'")
+        if not values[key] > 0:
+            raise StudyError(f"{file}: key 'metrics.{key}': must be > 0 ({METRIC_KEYS[key]}), got {values[key]}")
+    return values
