@@ -33,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 
 import quadgen  # noqa: E402
 from quadgen.backends import generated  # noqa: E402
+import study_rows  # noqa: E402  (bench/study_rows.py)
 
 # The plus airframe's own preset (the timings do not depend on the values).
 P = quadgen.Params.preset("hummingbird")
@@ -584,6 +585,7 @@ def main() -> None:
                                                    budget, 3 if args.tiny else 5)
     airframe_table, airframe_ratios = airframe_rows(sizes[-2] if args.tiny else 100_000, budget,
                                                     3 if args.tiny else 15, args.previous)
+    study_section = study_rows.section(args.tiny)  # before JAX: its threads stay behind in this process
     jax_table, compile_seconds = jax_rows([10] if args.tiny else [100_000, 1_000_000],
                                           (3, 4) if args.tiny else (10_000, 1000), budget, repeats)
 
@@ -623,6 +625,8 @@ def main() -> None:
     print(f"\nJAX {jax.__version__} on {jax.devices()[0].platform}, XLA's own threads; arrays on the device, results "
           f"waited for; load('jax'): NumPy float64 in and out, checked; each row timed in turn with the extension. "
           f"Compilation, the last of each (not in the times): {compiled}.")
+    print("\n## Studies (quadgen.study)\n")
+    print(study_section)
 
 
 if __name__ == "__main__":

@@ -28,3 +28,8 @@ def test_tiny_benchmark_runs_every_path():
     assert any(line.startswith("| rollout (lax.scan), 3 vehicles × 4 steps") for line in table)
     assert "Compilation, the last of each" in done.stdout
     assert "2 threads:" in done.stdout
+    # The studies: the kernel's rate per core, a whole study here and on Dask, a chunk's cost to the scheduler.
+    for row in ("flight_metrics, 1 thread", "study, in this process, 1 thread", "study, Dask, 2 workers"):
+        line = next(line for line in table if line.startswith(f"| {row}"))
+        assert float(line.split("|")[2]) > 0, line
+    assert re.search(r"Two workers against one: \d+\.\d+×\. A chunk costs the scheduler \d+\.\d+ ms", done.stdout)

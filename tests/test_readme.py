@@ -85,8 +85,24 @@ def test_the_control_example_designs_and_flies(capsys):
     assert printed.startswith("after 4 s:") and "saturated steps:" in printed
 
 
+def test_the_study_example_counts_the_flights_within_bounds(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    names = run_python(blocks("python")[4])
+    results = names["results"]
+    study = results.study
+    columns = results.columns
+    # within bounds, counted here from the metrics and the file's bounds
+    within = ((columns["max_position_error"] <= study.position_bound)
+              & (columns["max_attitude_error"] <= study.attitude_bound) & (columns["stopped"] < 0))
+    printed = capsys.readouterr().out
+    count, total = (int(word) for word in printed.split()[:3:2])
+    assert (count, total) == (int(within.sum()), study.flights) and 0 < count < total
+    low, high = (float(word.strip().rstrip(")")) for word in printed.split("CI ")[1].split(" to "))
+    assert low < count / total < high
+
+
 def test_every_python_block_is_tested():
-    assert len(blocks("python")) == 4
+    assert len(blocks("python")) == 5
 
 
 def test_the_c_program_compiles_warning_free_and_runs(tmp_path):

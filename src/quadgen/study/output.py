@@ -47,7 +47,11 @@ def write(out: Path, results: Results) -> list[Path]:
     written = [_atomic(out / "flights.parquet", lambda file: pq.write_table(table, file))]
     if results.paths is not None:
         written.append(_atomic(out / "paths.npz", lambda file: np.savez(file, **results.paths)))
-    written += write_report(out, results.columns, results.summary, results.study.name)
+    study = results.study
+    note = (f"Flight i is drawn from `SeedSequence({study.seed}, spawn_key=(i,))`. Each worst flight is a scenario "
+            f"in `{WORST}/`: `quadgen simulate {WORST}/flight-i.toml` flies it alone (its drawn vehicle in "
+            f"`flight-i.params.toml`, the controller's in `nominal.params.toml`).")
+    written += write_report(out, results.columns, results.summary, study.name, note)
     written += worst_scenarios(out / WORST, results)
     return written
 

@@ -129,7 +129,8 @@ def _scatter(figure, results: Mapping[str, np.ndarray], axes_names: tuple[str, s
     figure.suptitle(f"{title + ': ' if title else ''}failure region", parse_math=False)
 
 
-def write_report(out: Path, results: Mapping[str, np.ndarray], summary: Summary, title: str = "") -> list[Path]:
+def write_report(out: Path, results: Mapping[str, np.ndarray], summary: Summary, title: str = "",
+                 worst_note: str = "") -> list[Path]:
     """Write histograms.png, failures.png (when the study varied something) and summary.md into the
     folder `out`, each replaced whole. Returns the paths written."""
     out = Path(out)
@@ -141,6 +142,6 @@ def write_report(out: Path, results: Mapping[str, np.ndarray], summary: Summary,
         scatter = _figure()
         _scatter(scatter, results, axes_names, title)
         written.append(_png(out / "failures.png", scatter))
-    text = markdown(summary, title, images=[path.name for path in written])
+    text = markdown(summary, title, images=[path.name for path in written], worst_note=worst_note)
     written.append(_atomic(out / "summary.md", lambda file: file.write(text.encode("utf-8"))))
     return written

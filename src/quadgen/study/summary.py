@@ -187,9 +187,9 @@ def _markdown_table(header: tuple[str, ...], rows: list[tuple[str, ...]], words:
     return [f"| {' | '.join(header)} |", f"| {' | '.join(rule)} |", *(f"| {' | '.join(row)} |" for row in rows)]
 
 
-def markdown(summary: Summary, title: str = "", images: Iterable[str | Path] = ()) -> str:
-    """The summary as Markdown: the same content as `table`, then each of `images` (names relative
-    to the Markdown file) as an image."""
+def markdown(summary: Summary, title: str = "", images: Iterable[str | Path] = (), worst_note: str = "") -> str:
+    """The summary as Markdown: the same content as `table` (`worst_note` a paragraph after the
+    worst flights), then each of `images` (names relative to the Markdown file) as an image."""
     lines = [f"# {title}", ""] if title else []
     lines.append(success_line(summary))
     if summary.varied:
@@ -197,6 +197,8 @@ def markdown(summary: Summary, title: str = "", images: Iterable[str | Path] = (
     lines += ["", "## Metrics", "", *_markdown_table(*_metric_rows(summary))]
     if summary.worst:
         lines += ["", "## Worst flights", "", *_markdown_table(*_worst_rows(summary))]
+        if worst_note:
+            lines += ["", worst_note]
     for image in map(Path, images):
         lines += ["", f"![{image.stem}]({image.as_posix()})"]
     return "\n".join(lines) + "\n"
