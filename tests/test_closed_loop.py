@@ -254,3 +254,66 @@ def test_the_extensions_closed_loop_checks_its_own_arguments():
         raw(*args[:7], np.r_[p.array[:3], 0.0, p.array[4:]], *args[8:])
     metrics, stopped = model.functions["flight_metrics"](*args, [0.02])
     assert metrics.shape == (5,) and stopped == -1
+
+
+def test_a_feedforward_per_step_and_a_mixer_of_other_parameters(backend):
+    """feedforward replaces u_ref step by step (K = 0: an open-loop schedule), and the controller's
+    mixer inverts W of mixer_params while the rotors make W of the vehicle's own p."""
+    model, p = quadgen.vehicle("crazyflie", backend)
+    believed = p.replace(k_f=p.k_f * 1.1, name="believed")
+    design = control.lqr(quadgen.load(airframe="x"), believed)
+    steps = 60
+    feedforward = np.tile(model.hover_input(believed), (steps, 1))
+    feedforward[20:, 0] += 1e-5  # a roll torque from step 20 on
+    x0 = np.zeros(12)
+    x0[0] = 0.3
+    flight = model.closed_loop(x0, design, DT, p, steps, feedforward=feedforward, mixer_params=believed)
+    checker = quadgen.load("numpy", airframe="x")
+    low, high = p.sigma_min, p.sigma_max
+    x = x0
+    for t in range(steps):
+        error = flight.x[t] - design.x_ref
+        command = feedforward[t] - design.K @ error
+        squares = np.clip(checker.rotor_speed_squares_from_inputs(command, believed), low**2, high**2)
+        applied = checker.inputs_from_rotor_speeds(np.sqrt(squares), p)  # the vehicle's own rotors
+        assert np.allclose(flight.u[t], applied, rtol=1e-12, atol=1e-12 * p.m * p.g), t
+        x = checker.step(flight.x[t], flight.u[t], DT, p)
+        assert np.allclose(flight.x[t + 1], x, rtol=1e-12, atol=1e-13), t
+    # the vehicle makes 1/1.1 of the thrust its controller asks for: u4 applied = u4 asked / 1.1
+    asked = feedforward[0] - design.K @ (x0 - design.x_ref)
+    assert flight.u[0, 3] == pytest.approx(asked[3] / 1.1, rel=1e-12)
+
+
+def test_flight_metrics_are_those_of_the_flights_paths(backend):
+    """model.flight_metrics (in C for the extension, reduced as it flies) against
+    control.metrics.reduced of the same flights' paths, for vehicles that settle, saturate, never
+    settle, and stop at gimbal lock."""
+    from quadgen.control.metrics import NAMES, reduced
+
+    model, p = quadgen.vehicle("hummingbird", backend)
+    design = control.lqr(quadgen.load(airframe="plus"), p)
+    rng = np.random.default_rng(5)
+    x0 = rng.normal(0, 0.3, (13, 12))  # a partial tile after a whole one
+    x0[:, 7] = np.clip(x0[:, 7], -1, 1)
+    x0[4, 7] = 1.5707  # next to gimbal lock: stops
+    x0[6, 0] = 6.0  # far off: saturates and does not settle in 1.2 s
+    band = np.full((13, 1), 0.05)
+    band[2] = 0.0  # never within a band of 0
+    steps = 300
+    metrics = model.flight_metrics(x0, design, DT, p, steps, band)
+    flight = model.closed_loop(x0, design, DT, p, steps, on_singular="stop")
+    expected = reduced(model, flight, design.x_ref, band[:, 0])
+    assert metrics.stopped[4] >= 0 and np.array_equal(metrics.stopped, flight.stopped)
+    for name in NAMES:
+        ours, theirs = getattr(metrics, name), getattr(expected, name)
+        assert np.array_equal(np.isinf(ours), np.isinf(theirs)), name
+        finite = np.isfinite(theirs)
+        assert np.allclose(ours[finite], theirs[finite], rtol=1e-13, atol=1e-15), name
+    assert metrics.settling_time[2] == np.inf and metrics.settling_time[4] == np.inf
+    assert metrics.saturation_time[6] > 0 and metrics.settling_time[6] == np.inf
+    distance = np.linalg.norm(flight.x[8, :, :3] - design.x_ref[:3], axis=-1)
+    assert metrics.max_position_error[8] == pytest.approx(distance.max(), rel=1e-14)
+    assert metrics.final_position_error[8] == pytest.approx(distance[-1], rel=1e-14)
+    outside = np.flatnonzero(distance > 0.05)
+    assert 0 < outside[-1] < steps  # it settles
+    assert metrics.settling_time[8] == pytest.approx((outside[-1] + 1) * DT, rel=1e-14)

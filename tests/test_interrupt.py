@@ -52,6 +52,13 @@ elif sys.argv[1] == "closed_loop":  # one vehicle's closed loop: the controller 
     per = seconds_per(lambda t: model.closed_loop(X[0], design, 1e-4, P, t), 100_000)
     steps = int(min(5 / per, 1e7))
     long_call = lambda: model.closed_loop(X[0], design, 1e-4, P, steps)
+elif sys.argv[1] == "flight_metrics":  # a study's chunk: vehicles flown and reduced by the pool's workers
+    from quadgen import control
+    design = control.lqr(model, P)
+    vehicles = np.zeros((64, 12))
+    per = seconds_per(lambda t: model.flight_metrics(vehicles, design, 1e-4, P, t, 0.01), 20_000)
+    steps = int(min(5 / per, 1e7))
+    long_call = lambda: model.flight_metrics(vehicles, design, 1e-4, P, steps, 0.01)
 else:  # step on a huge batch: the pool's workers too
     per = seconds_per(lambda n: model.step(np.zeros((n, 12)), hover, 0.01, P), 1_000_000)
     states = np.zeros((int(min(5 / per, 6e7)), 12))  # pages of zeros: read, they take no memory
@@ -102,7 +109,7 @@ class Lines:
         return line.decode()
 
 
-@pytest.mark.parametrize("call", ["rollout", "closed_loop", "step"])
+@pytest.mark.parametrize("call", ["rollout", "closed_loop", "flight_metrics", "step"])
 def test_ctrl_c_stops_a_long_call_at_once(call):
     process = subprocess.Popen([sys.executable, "-c", textwrap.dedent(CHILD), call], stdout=subprocess.PIPE)
     lines = Lines(process.stdout)

@@ -1,6 +1,6 @@
 """Monte-Carlo studies (quadgen.study, `quadgen study`): per-flight results that do not depend on
 how the flights are split (chunk sizes, Dask workers, a killed worker, an interrupted run resumed),
-the metrics reduced in C against the same metrics of the flights' paths, the success rates of a
+the success rates of a
 known-stable and a known-unstable study, the worst flight re-flown by `quadgen simulate`, and
 one-line errors for malformed study files."""
 
@@ -75,34 +75,6 @@ def test_each_flight_is_drawn_from_its_own_seed(tmp_path):
     # the drawn values follow their distributions: m within ±15 %, J1 truncated at its min
     m = results.columns["p.m"]
     assert np.all(np.abs(m / study.params.m - 1) <= 0.15) and np.all(results.columns["p.J1"] >= 5e-6)
-
-
-def test_metrics_reduced_in_c_equal_those_of_the_paths(tmp_path):
-    """The kernel's metrics against the metrics of the same flights' paths (closed_loop), and
-    against the NumPy backend, which flies and reduces in Python."""
-    study = load(small(tmp_path, flights=40))
-    plan = flights.plan(study)
-    p, x0, bias = vehicles(study, draw(study, 0, 40), 40)
-    x0[3, 7] = 1.5707  # one vehicle starts next to gimbal lock and stops there
-    model = quadgen.load(airframe=study.airframe)
-    arguments = dict(bias=bias, rotor_limits=plan.rotor_limits, mixer_params=study.params)
-    in_c = model.flight_metrics(x0, plan.controller, study.dt, p, study.steps, study.settle_band, **arguments)
-    paths = model.closed_loop(x0, plan.controller, study.dt, p, study.steps, on_singular="stop", **arguments)
-    assert in_c.stopped[3] >= 0 and np.array_equal(in_c.stopped, paths.stopped)
-    from_paths = reduced(model, paths, plan.controller.x_ref, study.settle_band)
-    numpy_model = quadgen.load("numpy", airframe=study.airframe)
-    in_python = numpy_model.flight_metrics(x0, plan.controller, study.dt, p, study.steps, study.settle_band, **arguments)
-    for name in METRICS:
-        ours, theirs = getattr(in_c, name), getattr(from_paths, name)
-        assert np.array_equal(np.isinf(ours), np.isinf(theirs)), name
-        finite = np.isfinite(ours)
-        assert np.allclose(ours[finite], theirs[finite], rtol=1e-13, atol=1e-15), name
-        assert np.allclose(ours[finite], getattr(in_python, name)[finite], rtol=1e-9, atol=1e-12), name
-    assert in_c.settling_time[3] == np.inf
-    # metrics by hand for one flight: the largest distance from the setpoint over its states
-    distance = np.linalg.norm(paths.x[5, :, :3] - plan.controller.x_ref[:3], axis=-1)
-    assert in_c.max_position_error[5] == pytest.approx(distance.max(), rel=1e-14)
-    assert in_c.saturation_time[5] == pytest.approx(paths.saturated[5].sum() * study.dt, abs=1e-15)
 
 
 def test_success_rates_of_a_stable_and_an_unstable_study(tmp_path):

@@ -57,10 +57,13 @@ class FlightMetrics:
 
 
 def band(settle_band) -> np.ndarray:
-    """The settling band as the kernel takes it, (1,) or (N, 1), each a finite number ≥ 0 (m)."""
+    """The settling band as the kernel takes it, (1,) or (N, 1), from a number or one per vehicle
+    ((N,) or (N, 1)), each finite and ≥ 0 (m)."""
     array = np.asarray(settle_band, dtype=np.float64)
+    if array.ndim == 2 and array.shape[1] == 1:
+        array = array[:, 0]
     if array.ndim > 1 or not np.isfinite(array).all() or (array < 0).any():
-        raise ValueError(f"settle_band: expected a number >= 0 (m) or one per vehicle, got {settle_band!r}")
+        raise ValueError(f"settle_band: expected a number >= 0 (m) or one per vehicle, got shape {array.shape}")
     return array.reshape(-1, 1) if array.ndim == 1 else array.reshape(1)
 
 
