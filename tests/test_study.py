@@ -237,3 +237,26 @@ def test_the_cli_writes_the_results_and_refuses_another_study_in_the_same_folder
     again = subprocess.run([*QUADGEN, "study", str(path), "--out", str(out), "--resume"], capture_output=True, text=True)
     assert again.returncode == 2 and "holds chunks of another study" in again.stderr
     assert again.stderr.count("\n") == 1
+
+
+def test_the_cli_on_its_own_local_cluster_and_on_an_existing_scheduler(tmp_path):
+    """--workers 2 starts a LocalCluster; --scheduler flies on one already running: both give the
+    rows of this process's run."""
+    distributed = pytest.importorskip("distributed")
+    import pyarrow.parquet as pq
+
+    path = small(tmp_path, flights=90, chunk=10)
+    expected = run(load(path)).columns
+    done = subprocess.run([*QUADGEN, "study", str(path), "--out", str(tmp_path / "local"), "--workers", "2"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "on Dask:" in done.stdout and ", 2 workers" in done.stdout
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        there = subprocess.run([*QUADGEN, "study", str(path), "--out", str(tmp_path / "there"), "--scheduler",
+                                cluster.scheduler_address], capture_output=True, text=True)
+    assert there.returncode == 0, there.stderr
+    for folder in ("local", "there"):
+        table = pq.read_table(tmp_path / folder / "flights.parquet").to_pydict()
+        same({name: np.array(values) for name, values in table.items()}, expected)
+    refused = subprocess.run([*QUADGEN, "study", str(path), "--workers", "0"], capture_output=True, text=True)
+    assert refused.returncode == 2 and "--workers: must be >= 1, got 0" in refused.stderr
