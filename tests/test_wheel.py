@@ -31,6 +31,25 @@ print("sympy" in sys.modules, quadgen.__file__)
 """
 
 
+# Hovering open loop from a 0.4 rad roll: every flight drifts out of its 0.5 m bound within 2 s.
+OPEN_LOOP_STUDY = """
+params = "crazyflie"
+dt = 0.005
+duration = 2.0
+flights = 20
+seed = 1
+[start]
+theta3 = 0.4
+[[schedule]]
+at = 0.0
+hover = true
+[vary.params]
+m = { relative = 0.05 }
+[metrics]
+position_bound = 0.5
+"""
+
+
 @pytest.mark.slow
 def test_wheel_installs_and_runs_with_numpy_alone(tmp_path):
     built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w",
@@ -62,6 +81,15 @@ def test_wheel_installs_and_runs_with_numpy_alone(tmp_path):
         refused = command(generation)
         assert refused.returncode == 2 and refused.stderr.count("\n") == 1, refused.stderr
         assert "needs the generate extra" in refused.stderr and "pip install 'quadgen[generate]'" in refused.stderr
+    # a study in this process needs NumPy alone (open loop: no LQR to design); its files, the study extra
+    study_file = tmp_path / "open_loop_study.toml"
+    study_file.write_text(OPEN_LOOP_STUDY)
+    studied = subprocess.run([str(python), "-c", "import quadgen.study as s; r = s.run('open_loop_study.toml'); "
+                              "print(r.summary.flights, r.summary.successes)"], cwd=tmp_path, capture_output=True, text=True)
+    assert studied.returncode == 0 and studied.stdout.split() == ["20", "0"], studied.stderr
+    refused = command("study", str(study_file))
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1, refused.stderr
+    assert "pip install 'quadgen[study]'" in refused.stderr and not (tmp_path / "study").exists()
     server = subprocess.Popen([str(quadgen), "explore", "--port", "0", "--no-browser"], cwd=tmp_path,
                               stdout=subprocess.PIPE, text=True)
     try:

@@ -403,6 +403,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     client = cluster = None
     out = Path(args.out)
     try:
+        output.require()
         study = load_study(args.study)
         print(f"{study.name}: {study.flights:,} flights of {study.steps:,} steps (dt = {study.dt} s) in chunks of "
               f"{study.chunk:,}, {len(study.varied)} quantities varied")

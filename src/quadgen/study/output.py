@@ -31,15 +31,23 @@ def _atomic(path: Path, write) -> Path:
     return path
 
 
+def require() -> None:
+    """Before a study flies: what writing its files needs (the study extra), or one line naming it."""
+    for module in ("pyarrow", "matplotlib", "tomli_w"):
+        try:
+            __import__(module)
+        except ModuleNotFoundError:
+            raise ModuleNotFoundError(f"quadgen study writes its results with {module}, which is not installed: "
+                                      f"pip install 'quadgen[study]' (quadgen.study.run needs NumPy alone)") from None
+
+
 def write(out: Path, results: Results) -> list[Path]:
     """Every file of a finished study; returns them. Needs pyarrow, matplotlib and tomli-w (the
-    study extra)."""
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-        import tomli_w  # noqa: F401
-    except ModuleNotFoundError as missing:
-        raise ModuleNotFoundError(f"the study's files need {missing.name}: pip install 'quadgen[study]'") from None
+    study extra: `require`)."""
+    require()
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     from quadgen.study.report import write_report
 
     out.mkdir(parents=True, exist_ok=True)
