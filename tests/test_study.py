@@ -144,7 +144,7 @@ def test_ctrl_c_keeps_finished_chunks_and_resume_flies_the_rest(tmp_path):
     assert child.returncode == 130, err
     kept = len(list(folder.glob("*.npz")))
     assert 2 <= kept < 30 and "--resume" in err and f"{kept} of 30 chunks" in err
-    assert not list(folder.glob(".chunk-*"))  # no half-written chunk
+    assert not list(folder.glob(".*"))  # no half-written chunk
     refused = subprocess.run([*QUADGEN, "study", str(path), "--out", str(out)], capture_output=True, text=True)
     assert refused.returncode == 2 and "--resume" in refused.stderr
     resumed = subprocess.run([*QUADGEN, "study", str(path), "--out", str(out), "--resume"], capture_output=True,

@@ -5,13 +5,12 @@ so that a run that stops keeps every chunk it finished and `--resume` flies only
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from quadgen.study.replaced import replaced
 from quadgen.study.spec import Study, StudyError
 
 FOLDER = "chunks"
@@ -33,16 +32,8 @@ def write(out: Path, study: Study, first: int, stop: int, columns: dict) -> None
     arrays = {f"column.{name}": value for name, value in columns.items() if name != "paths"}
     for name, value in columns.get("paths", {}).items():
         arrays[f"paths.{name}"] = value
-    handle, temporary = tempfile.mkstemp(dir=folder, prefix=".chunk-", suffix=".npz")
-    try:
-        with os.fdopen(handle, "wb") as file:
-            np.savez(file, fingerprint=np.array(study.fingerprint), **arrays)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(temporary, path_of(out, first, stop))
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    replaced(path_of(out, first, stop), lambda file: np.savez(file, fingerprint=np.array(study.fingerprint), **arrays),
+             durable=True)
 
 
 def read(path: Path) -> tuple[str, dict]:

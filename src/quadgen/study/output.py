@@ -5,30 +5,17 @@ the worst flights, a scenario that `quadgen simulate` re-flies it alone with (wo
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from quadgen.params import NAMES as PARAM_NAMES
 from quadgen.study.draws import draw, vehicles
+from quadgen.study.replaced import replaced
 from quadgen.study.run import Results
 from quadgen.study.spec import STATE_NAMES
 
 WORST = "worst"
-
-
-def _atomic(path: Path, write) -> Path:
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-")
-    try:
-        with os.fdopen(handle, "wb") as file:
-            write(file)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def require() -> None:
@@ -52,9 +39,9 @@ def write(out: Path, results: Results) -> list[Path]:
 
     out.mkdir(parents=True, exist_ok=True)
     table = pa.table({name: pa.array(values) for name, values in results.columns.items()})
-    written = [_atomic(out / "flights.parquet", lambda file: pq.write_table(table, file))]
+    written = [replaced(out / "flights.parquet", lambda file: pq.write_table(table, file))]
     if results.paths is not None:
-        written.append(_atomic(out / "paths.npz", lambda file: np.savez(file, **results.paths)))
+        written.append(replaced(out / "paths.npz", lambda file: np.savez(file, **results.paths)))
     study = results.study
     note = (f"Flight i is drawn from `SeedSequence({study.seed}, spawn_key=(i,))`. Each worst flight is a scenario "
             f"in `{WORST}/`: `quadgen simulate {WORST}/flight-i.toml` flies it alone (its drawn vehicle in "
@@ -71,16 +58,16 @@ def worst_scenarios(folder: Path, results: Results) -> list[Path]:
 
     study = results.study
     folder.mkdir(parents=True, exist_ok=True)
-    written = [_atomic(folder / "nominal.params.toml", lambda file: tomli_w.dump(_params_file(study.params.array,
+    written = [replaced(folder / "nominal.params.toml", lambda file: tomli_w.dump(_params_file(study.params.array,
                                                                                                study, "nominal"), file))]
     for row in results.summary.worst:
         flight = int(row["flight"])
         p, x0, bias = vehicles(study, draw(study, flight, flight + 1), 1)
         name = f"flight-{flight}"
-        written.append(_atomic(folder / f"{name}.params.toml",
+        written.append(replaced(folder / f"{name}.params.toml",
                                lambda file: tomli_w.dump(_params_file(p[0], study, name), file)))
         scenario = scenario_of(study, flight, x0[0], bias[0], p[0], f"{name}.params.toml")
-        written.append(_atomic(folder / f"{name}.toml", lambda file: tomli_w.dump(scenario, file)))
+        written.append(replaced(folder / f"{name}.toml", lambda file: tomli_w.dump(scenario, file)))
     return written
 
 

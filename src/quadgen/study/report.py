@@ -9,14 +9,13 @@ written from several threads at once; each file is written beside its place and 
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
-from typing import BinaryIO, Callable, Mapping
+from typing import Mapping
 
 import numpy as np
 
 from quadgen.control.metrics import NAMES, UNITS
+from quadgen.study.replaced import replaced
 from quadgen.study.summary import Summary, markdown
 
 SIZE, DPI = (12.0, 7.0), 100  # fixed, so that reports of different studies compare side by side
@@ -42,20 +41,8 @@ def _figure():
     return figure
 
 
-def _atomic(path: Path, write: Callable[[BinaryIO], None]) -> Path:
-    """`write` into a file beside `path`, then rename it over `path`: a failure leaves `path` as it was."""
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb") as file:
-            write(file)
-        os.replace(temporary, path)
-    finally:
-        Path(temporary).unlink(missing_ok=True)
-    return path
-
-
 def _png(path: Path, figure) -> Path:
-    return _atomic(path, lambda file: figure.savefig(file, format="png"))
+    return replaced(path, lambda file: figure.savefig(file, format="png"))
 
 
 def _failed(results: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -143,5 +130,5 @@ def write_report(out: Path, results: Mapping[str, np.ndarray], summary: Summary,
         _scatter(scatter, results, axes_names, title)
         written.append(_png(out / "failures.png", scatter))
     text = markdown(summary, title, images=[path.name for path in written], worst_note=worst_note)
-    written.append(_atomic(out / "summary.md", lambda file: file.write(text.encode("utf-8"))))
+    written.append(replaced(out / "summary.md", lambda file: file.write(text.encode("utf-8"))))
     return written

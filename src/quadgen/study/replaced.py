@@ -1,0 +1,25 @@
+"""A study's files, each replaced whole: written beside its place, then renamed over it, so that
+a run stopped at any moment leaves each file as it was or as it is meant to be."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import BinaryIO, Callable
+
+
+def replaced(path: Path, write: Callable[[BinaryIO], None], durable: bool = False) -> Path:
+    """`write` into a file beside `path`, then rename it over `path` (`durable`: on disk first, as
+    a chunk that a resumed run counts on must be). Returns `path`."""
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(handle, "wb") as file:
+            write(file)
+            if durable:
+                file.flush()
+                os.fsync(file.fileno())
+        os.replace(temporary, path)
+    finally:
+        Path(temporary).unlink(missing_ok=True)
+    return path
