@@ -7,7 +7,10 @@
  * functions, rules and airframe): the models beside the page, in name order, and the shipped
  * parameter presets (src/quadgen/presets/), each with p in the models' order
  * (m, g, l, k_f, k_m, J1, J2, J3), the rotor-speed range [min, max] in rad/s (max null: the
- * preset sets none), the airframe it belongs to and its source.
+ * preset sets none), the airframe it belongs to and its source; and the default weights of the page's
+ * LQR (Bryson's rule from quadgen.control.Tolerances()): per kind of state [the first letters of
+ * its name, the kind, the deviation weighed as bad as any other], tried in this order, and
+ * rotorThrust, the fraction of each rotor's hover thrust an input's tolerance is.
  */
 globalThis.explorerConfig = {
     models: ["hexa", "plus", "x"],
@@ -30,5 +33,9 @@ globalThis.explorerConfig = {
             airframe: "plus",
             source: "RotorS rotors_simulator, rotors_description/urdf/hummingbird.xacro (AscTec Hummingbird)",
         },
+    },
+    bryson: {
+        tolerances: [["theta1", "yaw", 0.2], ["theta", "attitude", 0.3], ["q", "position", 0.2], ["v", "velocity", 0.5], ["w", "angular rate", 2.0]],
+        rotorThrust: 0.2,
     },
 };

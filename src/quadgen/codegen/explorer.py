@@ -18,6 +18,7 @@ import math
 
 from quadgen import presets
 from quadgen.codegen import javascript
+from quadgen.control.weights import KINDS, Tolerances
 from quadgen.codegen.printing import source_header
 from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
@@ -25,7 +26,7 @@ from quadgen.render import TEMPLATES, render
 
 RENDERED = ("index.html", "explorer-config.js")
 # (folder under templates/explorer, file): the application, then the vendored three.js.
-COPIED = (("static", "explorer.js"), ("vendor", "three.js"), ("vendor", "three.LICENSE"))
+COPIED = (("static", "lqr.js"), ("static", "explorer.js"), ("vendor", "three.js"), ("vendor", "three.LICENSE"))
 
 
 def preset_table(parameter_names: tuple[str, ...]) -> dict:
@@ -43,6 +44,15 @@ def preset_table(parameter_names: tuple[str, ...]) -> dict:
                        "sigma": [float(speeds.get("min", 0.0)), top if math.isfinite(top) else None],
                        "airframe": data.get("airframe", ""), "source": data.get("source", "")}
     return table
+
+
+def bryson_table() -> dict:
+    """What the page's LQR weighs by Bryson's rule, from quadgen.control's defaults (Tolerances()
+    and the kinds of state, by the first letters of their names): per kind [prefix, kind,
+    tolerance] in the order the prefixes are tried, and the fraction of each rotor's hover thrust."""
+    tolerances = Tolerances()
+    return {"tolerances": [[prefix, words, tolerances.state(prefix)] for prefix, words in KINDS],
+            "rotorThrust": tolerances.rotor_thrust}
 
 
 def files(model: Model, code: dict[str, StraightLine] | None = None) -> dict[str, str]:
@@ -63,7 +73,8 @@ def shared_files(models: list[str], parameter_names: tuple[str, ...], source: st
     for name in RENDERED:
         template = f"explorer/{name}.jinja"
         out[f"explorer/{name}"] = render(template, header=source_header(source, f"templates/{template}"),
-                                         models=models, parameter_names=parameter_names, presets=table)
+                                         models=models, parameter_names=parameter_names, presets=table,
+                                         bryson={key: json.dumps(value, ensure_ascii=False) for key, value in bryson_table().items()})
     for folder, name in COPIED:
         out[f"explorer/{name}"] = (TEMPLATES / "explorer" / folder / name).read_text(encoding="utf-8")
     return out
