@@ -52,6 +52,9 @@
     // The airframe: rotors in order, positions in units of l (body frame: x forward, y right,
     // z down), spins +1 clockwise / -1 anticlockwise seen from above.
     const AIRFRAME = {"name": "hexa", "description": "the AscTec Firefly hexacopter: rotor 1 front-left, then round to the left and back", "source": "RotorS (ETH Zurich ASL), rotors_description/urdf/firefly.xacro", "labels": ["rotor 0, front left", "rotor 1, left", "rotor 2, back left", "rotor 3, back right", "rotor 4, right", "rotor 5, front right"], "positions": [[0.8660254037844387, -0.49999999999999994, 0.0], [0.0, -1.0, 0.0], [-0.8660254037844387, -0.49999999999999994, 0.0], [-0.8660254037844387, 0.49999999999999994, 0.0], [0.0, 1.0, 0.0], [0.8660254037844387, 0.49999999999999994, 0.0]], "spins": [-1, 1, -1, 1, -1, 1]};
+    // The states that are angles about an axis the vehicle turns all the way round: a controller
+    // wraps their errors into (−π, π], as quadgen's closed loop does.
+    const WRAPPED = ["theta1"];
     // Nearer than this to the singularity a state is singular: the model's min_regularity, the
     // default of quadgen.load().rollout too.
     const MIN_REGULARITY = 1e-06;
@@ -443,7 +446,7 @@
     }
 
     return {
-        NAME: "hexa", AIRFRAME, NAMES, UNITS, PARAMETER_RULES, ROUNDING, MIN_REGULARITY, REGULARITY, SingularStateError,
+        NAME: "hexa", AIRFRAME, NAMES, UNITS, PARAMETER_RULES, ROUNDING, WRAPPED, MIN_REGULARITY, REGULARITY, SingularStateError,
         f,
         A,
         B,

@@ -52,6 +52,9 @@
     // The airframe: rotors in order, positions in units of l (body frame: x forward, y right,
     // z down), spins +1 clockwise / -1 anticlockwise seen from above.
     const AIRFRAME = {"name": "plus", "description": "the notes' plus layout: rotor 1 forward, 2 right, 3 back, 4 left", "source": "the course notes, 1.2 (the torques tau_x, tau_y, tau_z)", "labels": ["", "", "", ""], "positions": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]], "spins": [1, -1, 1, -1]};
+    // The states that are angles about an axis the vehicle turns all the way round: a controller
+    // wraps their errors into (−π, π], as quadgen's closed loop does.
+    const WRAPPED = ["theta1"];
     // Nearer than this to the singularity a state is singular: the model's min_regularity, the
     // default of quadgen.load().rollout too.
     const MIN_REGULARITY = 1e-06;
@@ -412,7 +415,7 @@
     }
 
     return {
-        NAME: "plus", AIRFRAME, NAMES, UNITS, PARAMETER_RULES, ROUNDING, MIN_REGULARITY, REGULARITY, SingularStateError,
+        NAME: "plus", AIRFRAME, NAMES, UNITS, PARAMETER_RULES, ROUNDING, WRAPPED, MIN_REGULARITY, REGULARITY, SingularStateError,
         f,
         A,
         B,

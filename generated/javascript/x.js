@@ -52,6 +52,9 @@
     // The airframe: rotors in order, positions in units of l (body frame: x forward, y right,
     // z down), spins +1 clockwise / -1 anticlockwise seen from above.
     const AIRFRAME = {"name": "x", "description": "the Crazyflie 2.x X frame: M1 front-right, M2 rear-right, M3 rear-left, M4 front-left", "source": "Bitcraze crazyflie-firmware, motor numbering and spins of the Crazyflie 2.x", "labels": ["M1", "M2", "M3", "M4"], "positions": [[0.7071067811865476, 0.7071067811865475, 0.0], [-0.7071067811865475, 0.7071067811865476, 0.0], [-0.7071067811865477, -0.7071067811865475, 0.0], [0.7071067811865474, -0.7071067811865477, 0.0]], "spins": [-1, 1, -1, 1]};
+    // The states that are angles about an axis the vehicle turns all the way round: a controller
+    // wraps their errors into (−π, π], as quadgen's closed loop does.
+    const WRAPPED = ["theta1"];
     // Nearer than this to the singularity a state is singular: the model's min_regularity, the
     // default of quadgen.load().rollout too.
     const MIN_REGULARITY = 1e-06;
@@ -421,7 +424,7 @@
     }
 
     return {
-        NAME: "x", AIRFRAME, NAMES, UNITS, PARAMETER_RULES, ROUNDING, MIN_REGULARITY, REGULARITY, SingularStateError,
+        NAME: "x", AIRFRAME, NAMES, UNITS, PARAMETER_RULES, ROUNDING, WRAPPED, MIN_REGULARITY, REGULARITY, SingularStateError,
         f,
         A,
         B,

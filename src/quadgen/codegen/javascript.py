@@ -31,7 +31,7 @@ def script(model: Model, code: dict[str, StraightLine] | None = None) -> str:
     printer = JavaScriptPrinter()
     return render(TEMPLATE, header=header_lines(model, f"templates/{TEMPLATE}"), **template_context(model, printer, code),
                   min_regularity=printer.doprint(sp.Float(model.min_regularity)), rounding=printer.doprint(sp.Float(model.rounding)),
-                  airframe=airframe_literal(model.airframe))
+                  airframe=airframe_literal(model.airframe), wrapped=json.dumps(list(model.wrapped)))
 
 
 def airframe_literal(airframe) -> str:
