@@ -94,7 +94,7 @@
         airframe: null, preset: FIRST_PRESET, p: PRESETS[FIRST_PRESET].p.slice(), sigmaRange: PRESETS[FIRST_PRESET].sigma.slice(),
         dt: 0.01, mode: "sigma", loop: "open", sigma: [], u: [0, 0, 0, 0], squares: [], infeasible: [], saturated: [],
         x0: new Array(12).fill(0), x: new Array(12).fill(0), t: 0, steps: 0, singular: null, settledSince: null,
-        xStar: null, uStar: null, A: null, B: null, dx: new Array(12).fill(0), history: [],
+        xStar: null, uStar: null, A: null, B: null, dx: new Array(12).fill(0), history: null,
         setpoint: { q: [0, 0, 0], yaw: 0 }, controller: null, pushes: 0,
     };
 
@@ -163,11 +163,59 @@
         sim.dx = model.rk4((dx) => matvec(sim.A, dx).map((value, i) => value + push[i]), sim.dx, sim.dt);
     }
 
-    /** The state as the history keeps it; `u` (the input held from this state to the next, as
-     * `quadgen simulate`'s CSV has it) and `saturated` are filled in when the next step is taken. */
+    // Where a history row holds each quantity: t, x (12), the ghost (12), σ (up to MOST_ROTORS), u (4)
+    // and whether a rotor was saturated.
+    const MOST_ROTORS = 8;
+    const ROW = { t: 0, x: 1, ghost: 13, sigma: 25, u: 25 + MOST_ROTORS, saturated: 29 + MOST_ROTORS, width: 30 + MOST_ROTORS };
+
+    /** The states kept, as rows of one Float64Array (ROW's layout), so that the plots read them fast:
+     * the u of a row (the input held from its state to the next, as `quadgen simulate`'s CSV has it)
+     * and its saturation are NaN until the next step fills them in. When full, the oldest
+     * HISTORY_DROP rows go at once. */
+    class History {
+        constructor() {
+            this.data = new Float64Array(HISTORY * ROW.width);
+            this.length = 0;
+        }
+
+        push(t, x, g, sigma) {
+            if (this.length === HISTORY) {
+                this.data.copyWithin(0, HISTORY_DROP * ROW.width);
+                this.length -= HISTORY_DROP;
+            }
+            const base = this.length * ROW.width;
+            this.data.fill(NaN, base, base + ROW.width);
+            this.data[base] = t;
+            this.data.set(x, base + ROW.x); this.data.set(g, base + ROW.ghost); this.data.set(sigma, base + ROW.sigma);
+            this.length += 1;
+        }
+
+        /** Replace the last row's state and ghost (a push: the state at this instant is the one after it). */
+        replaceLast(x, g) {
+            const base = (this.length - 1) * ROW.width;
+            this.data.set(x, base + ROW.x); this.data.set(g, base + ROW.ghost);
+        }
+
+        /** The input held from the last row's state, and whether a rotor was saturated making it. */
+        held(u, saturated) {
+            const base = (this.length - 1) * ROW.width;
+            this.data.set(u, base + ROW.u);
+            this.data[base + ROW.saturated] = saturated ? 1 : 0;
+        }
+
+        t(n) {
+            return this.data[n * ROW.width];
+        }
+
+        /** Row n's `count` numbers from `key` on (ROW's names). */
+        get(n, key, count) {
+            const base = n * ROW.width + ROW[key];
+            return Array.from(this.data.subarray(base, base + count));
+        }
+    }
+
     function record() {
-        sim.history.push({ t: sim.t, x: sim.x.slice(), ghost: ghost(), sigma: sim.sigma.slice(), u: null, saturated: null });
-        if (sim.history.length > HISTORY) sim.history.splice(0, HISTORY_DROP);
+        sim.history.push(sim.t, sim.x, ghost(), sim.sigma);
     }
 
     function reset(x0) {
@@ -181,7 +229,7 @@
         sim.x = sim.x0.slice();
         linearize();
         sim.dx = sim.x0.map((value, i) => value - sim.xStar[i]);
-        sim.t = 0; sim.steps = 0; sim.singular = null; sim.settledSince = null; sim.history = []; sim.pushes = 0;
+        sim.t = 0; sim.steps = 0; sim.singular = null; sim.settledSince = null; sim.history = new History(); sim.pushes = 0;
         if (sim.loop === "closed") useControlled();
         record();
         resetClock();
@@ -206,8 +254,7 @@
                 pause();
                 break;
             }
-            const last = sim.history[sim.history.length - 1];
-            last.u = sim.u.slice(); last.saturated = sim.saturated.length > 0;
+            sim.history.held(sim.u, sim.saturated.length > 0);
             ghostStep();
             sim.x = next;
             sim.t += sim.dt; sim.steps += 1;
@@ -376,8 +423,7 @@
         [9, 10, 11].forEach((i, k) => { sim.x[i] += dw[k]; sim.dx[i] += dw[k]; });
         sim.pushes += 1;
         // The push happens at this instant: the history's state now is the one after it.
-        const last = sim.history[sim.history.length - 1];
-        last.x = sim.x.slice(); last.ghost = ghost();
+        sim.history.replaceLast(sim.x, ghost());
         if (sim.loop === "closed") useControlled();
         sim.settledSince = null;
         return changed();
@@ -464,6 +510,7 @@
             throw new RangeError(`setAirframe: preset ${JSON.stringify(preset)} is not one of the ${name} airframe's (${presetsOf(name).join(", ") || "none"})`);
         }
         if (clock.frame !== null) pause();
+        if (MODELS[name].NAMES.sigma.length > MOST_ROTORS) throw new RangeError(`setAirframe: the page draws up to ${MOST_ROTORS} rotors`);
         model = MODELS[name]; NAMES = model.NAMES; UNITS = model.UNITS;
         sim.airframe = name; sim.controller = null;
         const chosen = preset !== undefined ? preset : presetsOf(name)[0];
@@ -573,22 +620,21 @@
      * the input held from that row's time to the next (NaN on the last row). */
     function exportCSV() {
         const rows = [["t", ...NAMES.x, ...INPUT_NAMES].join(",")];
-        for (const entry of sim.history) {
-            const u = entry.u || INPUT_NAMES.map(() => NaN);
-            rows.push([entry.t, ...entry.x, ...u].map(csvNumber).join(","));
-        }
+        const run = sim.history;
+        for (let n = 0; n < run.length; ++n) rows.push([run.t(n), ...run.get(n, "x", 12), ...run.get(n, "u", 4)].map(csvNumber).join(","));
         return rows.join("\n") + "\n";
     }
 
     /** The run and the settings that made it, as JSON (NaN as null). */
     function exportJSON() {
-        const run = sim.history;
+        const run = sim.history, rows = (read, name) => ({ [name]: Array.from({ length: run.length }, (_, n) => read(n)) });
         return JSON.stringify({
             settings: linkSettings(), airframe: sim.airframe, params: Object.fromEntries(NAMES.p.map((name, i) => [name, sim.p[i]])),
             rotorLimits: sim.sigmaRange, dt: sim.dt, loop: sim.loop, states: NAMES.x, inputs: INPUT_NAMES,
             gains: sim.loop === "closed" ? controller().K : null,
-            t: run.map((entry) => entry.t), x: run.map((entry) => entry.x), ghost: run.map((entry) => entry.ghost),
-            u: run.map((entry) => entry.u), sigma: run.map((entry) => entry.sigma), saturated: run.map((entry) => entry.saturated),
+            ...rows((n) => run.t(n), "t"), ...rows((n) => run.get(n, "x", 12), "x"), ...rows((n) => run.get(n, "ghost", 12), "ghost"),
+            ...rows((n) => run.get(n, "u", 4), "u"), ...rows((n) => run.get(n, "sigma", rotorCount()), "sigma"),
+            ...rows((n) => { const flag = run.get(n, "saturated", 1)[0]; return Number.isNaN(flag) ? null : flag === 1; }, "saturated"),
         });
     }
 
@@ -1012,22 +1058,23 @@
 
     /** Each plot: its title, unit, the smallest span it draws (so that rounding, 1e-16 of drift, stays
      * flat: a millimetre, a milliradian …, a thousandth of the hover's σ and m g, of the torques' range)
-     * and its traces, each with the name the tables use, a colour and its value at a history entry. */
+     * and its traces, each with the name the tables use, a colour, and where a history row holds its
+ * value (at ROW[key] + index; with the ghost's, at ROW.ghost + index, where `ghost`). */
     function plotSpecs() {
         const plots = [];
         GROUPS.forEach(([title, indices, unit]) => {
             const traces = indices.filter((i) => chosen.has(NAMES.x[i])).map((i) => ({
-                name: LABELS[NAMES.x[i]] || NAMES.x[i], color: COLORS[indices.indexOf(i)], value: (entry) => entry.x[i], ghost: (entry) => entry.ghost[i],
+                name: LABELS[NAMES.x[i]] || NAMES.x[i], color: COLORS[indices.indexOf(i)], key: "x", index: i, ghost: true,
             }));
             if (traces.length > 0) plots.push({ title, unit, span: 1e-3, traces });
         });
         if (chosen.has("sigma")) {
             plots.push({ title: "rotor speeds σ", unit: "rad/s", span: 1e-3 * hoverSigma()[0], traces: NAMES.sigma.map((_, i) => ({
-                name: rotorTag(i), color: ROTOR_COLORS[i % ROTOR_COLORS.length], value: (entry) => entry.sigma[i], ghost: null,
+                name: rotorTag(i), color: ROTOR_COLORS[i % ROTOR_COLORS.length], key: "sigma", index: i, ghost: false,
             })) });
         }
         if (chosen.has("u")) {
-            const input = (i) => ({ name: NAMES.u[i], color: COLORS[i % COLORS.length], value: (entry) => (entry.u ? entry.u[i] : NaN), ghost: null });
+            const input = (i) => ({ name: NAMES.u[i], color: COLORS[i % COLORS.length], key: "u", index: i, ghost: false });
             const torque = Math.max(...inputRanges().slice(0, 3).map(([low, high]) => high - low));
             plots.push({ title: "torques u1..u3", unit: UNITS.u[0], span: 1e-3 * torque, traces: [0, 1, 2].map(input) });
             plots.push({ title: "thrust u4", unit: UNITS.u[3], span: 1e-3 * model.hover_input(sim.p)[3], traces: [input(3)] });
@@ -1078,29 +1125,47 @@
         plots.forEach((plot, k) => drawPlot(canvases[k], plot));
     }
 
-    /** A trace decimated to the plot's pixel columns: in each column its lowest and highest values in
-     * the order they come, so that a redraw costs the plot's width and not the history's length, and
-     * no peak is lost. Returns [t, value] points and their range. */
-    function decimated(history, value, t0, t1, columns) {
-        const points = [];
-        let low = Infinity, high = -Infinity, column = -1, first = null, least = null, most = null;
-        const flush = () => {
-            if (first === null) return;
-            const pair = least[2] <= most[2] ? [least, most] : [most, least];
-            points.push(pair[0]);
-            if (pair[1] !== pair[0]) points.push(pair[1]);
-        };
-        for (let n = 0; n < history.length; ++n) {
-            const entry = history[n], v = value(entry);
-            if (!Number.isFinite(v)) continue;
-            low = Math.min(low, v); high = Math.max(high, v);
-            const at = Math.min(columns - 1, Math.floor((entry.t - t0) / (t1 - t0) * columns));
-            if (at !== column) { flush(); column = at; first = least = most = [entry.t, v, n]; continue; }
-            if (v < least[1]) least = [entry.t, v, n];
-            if (v > most[1]) most = [entry.t, v, n];
+    // Pixels per column of a decimated trace: each column draws one or two points.
+    const COLUMN = 2;
+
+    /** A plot's lines decimated to its columns, in one pass over the history: per line and column
+     * the lowest and highest value and where in the history each was, so that a redraw costs the
+     * plot's width, not the history's length, and no peak is lost. `offsets`: where in a row each
+     * line's value is (NaN, such as the last row's u, is none). With each line's range. */
+    function decimated(history, offsets, t0, t1, columns) {
+        const made = offsets.map(() => ({
+            low: new Float64Array(columns).fill(Infinity), high: new Float64Array(columns).fill(-Infinity),
+            lowAt: new Int32Array(columns), highAt: new Int32Array(columns), least: Infinity, most: -Infinity,
+        }));
+        const data = history.data, perSecond = columns / (t1 - t0);
+        for (let n = 0, base = 0; n < history.length; ++n, base += ROW.width) {
+            const at = Math.min(columns - 1, Math.floor((data[base] - t0) * perSecond));
+            for (let k = 0; k < offsets.length; ++k) {
+                const v = data[base + offsets[k]], line = made[k];
+                if (v < line.low[at]) { line.low[at] = v; line.lowAt[at] = n; if (v < line.least) line.least = v; }
+                if (v > line.high[at]) { line.high[at] = v; line.highAt[at] = n; if (v > line.most) line.most = v; }
+            }
         }
-        flush();
-        return { points, low, high };
+        return made;
+    }
+
+    /** The decimated trace as a path: a column's two values in the order they came, or one where
+     * they are less than a pixel apart (most columns of a smooth curve); a gap where it has none. */
+    function tracePath(c, line, X, Y, t0, t1) {
+        const columns = line.low.length, width = (t1 - t0) / columns;
+        let drawing = false;
+        c.beginPath();
+        for (let k = 0; k < columns; ++k) {
+            if (line.low[k] > line.high[k]) { drawing = false; continue; }
+            const x = X(t0 + (k + 0.5) * width), yLow = Y(line.low[k]), yHigh = Y(line.high[k]);
+            const ys = Math.abs(yLow - yHigh) < 1 ? [(yLow + yHigh) / 2]
+                : line.lowAt[k] <= line.highAt[k] ? [yLow, yHigh] : [yHigh, yLow];
+            for (const y of ys) {
+                if (drawing) c.lineTo(x, y); else c.moveTo(x, y);
+                drawing = true;
+            }
+        }
+        c.stroke();
     }
 
     /** About `count` round numbers between low and high (1, 2 or 5 times a power of ten apart). */
@@ -1119,24 +1184,21 @@
     }
 
     function drawPlot(canvas, { span, traces }) {
-        const ratio = window.devicePixelRatio || 1;
-        canvas.width = canvas.clientWidth * ratio; canvas.height = canvas.clientHeight * ratio;
-        const c = canvas.getContext("2d"), w = canvas.clientWidth, h = canvas.clientHeight;
+        const ratio = window.devicePixelRatio || 1, w = canvas.clientWidth, h = canvas.clientHeight;
+        // Resized only when the page changed size: setting a canvas's size clears and reallocates it.
+        if (canvas.width !== Math.round(w * ratio) || canvas.height !== Math.round(h * ratio)) {
+            canvas.width = Math.round(w * ratio); canvas.height = Math.round(h * ratio);
+        }
+        const c = canvas.getContext("2d");
         c.setTransform(ratio, 0, 0, ratio, 0, 0);
         c.clearRect(0, 0, w, h);
-        const history = sim.history, t0 = history[0].t, t1 = Math.max(history[history.length - 1].t, t0 + sim.dt);
-        const left = 64, right = w - 8, top = 8, bottom = h - 26, columns = Math.max(1, Math.round(right - left));
-        const lines = [];
-        let low = Infinity, high = -Infinity;
-        for (const trace of traces) {
-            for (const [value, dash] of [[trace.value, []], [trace.ghost, [4, 3]]]) {
-                if (!value) continue;
-                const line = decimated(history, value, t0, t1, columns);
-                low = Math.min(low, line.low); high = Math.max(high, line.high);
-                lines.push({ ...line, dash, color: trace.color });
-            }
-        }
-        if (!(high >= low)) { low = 0; high = 0; }
+        const history = sim.history, t0 = history.t(0), t1 = Math.max(history.t(history.length - 1), t0 + sim.dt);
+        const left = 64, right = w - 8, top = 8, bottom = h - 26, columns = Math.max(1, Math.round((right - left) / COLUMN));
+        const wanted = traces.flatMap((trace) => [{ trace, key: trace.key, dash: [] }, ...(trace.ghost ? [{ trace, key: "ghost", dash: [4, 3] }] : [])]);
+        const lines = decimated(history, wanted.map(({ trace, key }) => ROW[key] + trace.index), t0, t1, columns)
+            .map((line, k) => ({ ...line, dash: wanted[k].dash, color: wanted[k].trace.color }));
+        let low = Math.min(...lines.map((line) => line.least)), high = Math.max(...lines.map((line) => line.most));
+        if (!(high >= low)) { low = 0; high = 0; }  // nothing to draw yet
         // The smallest span: the plot's own, or a billionth of the values' size, whichever is larger.
         const least = Math.max(span || 0, 1e-9 * Math.max(Math.abs(low), Math.abs(high)), Number.MIN_VALUE);
         if (high - low < least) { const middle = (low + high) / 2; low = middle - least / 2; high = middle + least / 2; }
@@ -1159,9 +1221,8 @@
         c.textAlign = "right"; c.fillText("t (s)", right, bottom + 14);
         c.strokeStyle = "#d6dae0"; c.strokeRect(left, top, right - left, bottom - top);
         for (const line of lines) {
-            c.beginPath(); c.setLineDash(line.dash); c.strokeStyle = line.color; c.globalAlpha = line.dash.length === 0 ? 1 : 0.7;
-            line.points.forEach(([t, v], n) => (n === 0 ? c.moveTo : c.lineTo).call(c, X(t), Y(v)));
-            c.stroke();
+            c.setLineDash(line.dash); c.strokeStyle = line.color; c.globalAlpha = line.dash.length === 0 ? 1 : 0.7;
+            tracePath(c, line, X, Y, t0, t1);
         }
         c.setLineDash([]); c.globalAlpha = 1;
     }
@@ -1458,7 +1519,8 @@
             });
             [["x", trails[0]], ["ghost", trails[1]]].forEach(([key, line]) => {
                 const positions = line.geometry.attributes.position;
-                sim.history.forEach((entry, n) => positions.setXYZ(n, entry[key][0], entry[key][1], entry[key][2]));
+                const data = sim.history.data;
+                for (let n = 0, at = ROW[key]; n < sim.history.length; ++n, at += ROW.width) positions.setXYZ(n, data[at], data[at + 1], data[at + 2]);
                 positions.needsUpdate = true;
                 line.geometry.setDrawRange(0, sim.history.length);
                 if (key === "ghost") line.computeLineDistances();
@@ -1521,8 +1583,9 @@
                 line([[gx - reach, gy + k * step, 0], [gx + reach, gy + k * step, 0]], "#d6dae0");
             }
             [[1, 0, 0], [0, 1, 0], [0, 0, 1]].forEach((axis, i) => line([[0, 0, 0], axis], COLORS[i], 2));  // the world's, 1 m
-            line(sim.history.map((entry) => entry.ghost.slice(0, 3)), "#9aa3ad", 1, [4, 3]);
-            line(sim.history.map((entry) => entry.x.slice(0, 3)), "#39424e", 1);
+            const path = (key) => Array.from({ length: sim.history.length }, (_, n) => sim.history.get(n, key, 3));
+            line(path("ghost"), "#9aa3ad", 1, [4, 3]);
+            line(path("x"), "#39424e", 1);
             const rotors = airframeDrawing(), thrusts = thrustLengths();
             for (const [state, ghostly] of [[g, true], [x, false]]) {
                 // Body points (units of l) to the world: R01 from the model's own `rotation`.
