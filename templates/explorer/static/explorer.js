@@ -777,6 +777,7 @@
                 markField(field, null);
             } catch (error) {
                 markField(field, `${error.message}; still ${number(current())}`);
+                input.value = text;  // what was typed stays, red (a refused apply may have redrawn the fields)
             }
             changed();
         });
@@ -1088,7 +1089,7 @@
             const label = element("label");
             const input = element("input", null, { type: "checkbox", value: key });
             input.checked = chosen.has(key);
-            input.addEventListener("change", () => { if (input.checked) chosen.add(key); else chosen.delete(key); plotsBuiltFor = null; changed(); });
+            input.addEventListener("change", () => { if (input.checked) chosen.add(key); else chosen.delete(key); drawPlots(); });
             label.append(input, ` ${text}`);
             chooser.appendChild(label);
         };
@@ -1542,7 +1543,13 @@
         }
 
         controls.addEventListener("change", () => renderer.render(scene, camera));
-        return { kind: "webgl", draw, drawn, canvas: renderer.domElement, resetView, setCamera, camera: () => mode };
+        /** The camera as drawn, in the world frame (x north, y east, z down): where it is, the point it
+         * looks at, its vertical field of view (degrees) and aspect. */
+        function eye() {
+            const world = (v) => [v.x, v.z, -v.y];
+            return { position: world(camera.position), target: world(controls.target), fov: camera.fov, aspect: camera.aspect };
+        }
+        return { kind: "webgl", draw, drawn, canvas: renderer.domElement, resetView, setCamera, camera: () => mode, eye };
     }
 
     // ---- the 2D view, where there is no WebGL: an oblique projection on a canvas ----
@@ -1617,7 +1624,7 @@
             if (!CAMERAS.includes(chosen)) throw new RangeError(`camera: one of ${CAMERAS.join(", ")}, got ${JSON.stringify(chosen)}`);
             mode = chosen;
         };
-        return { kind: "2d", draw, drawn: () => last, canvas, resetView: () => {}, setCamera, camera: () => mode };
+        return { kind: "2d", draw, drawn: () => last, canvas, resetView: () => {}, setCamera, camera: () => mode, eye: () => null };
     }
 
     function makeView() {
@@ -1682,6 +1689,7 @@
         speed: (value) => (value === undefined ? clock.speed : setSpeed(value).speed),
         camera: (chosen) => (chosen === undefined ? view.camera() : (view.setCamera(chosen), changed(), view.camera())),
         resetView: () => { view.resetView(); return changed(); },
+        eye: () => { redraw(); return view.eye(); },
         time: () => sim.t,
         airframe: () => ({ name: sim.airframe, rotors: rotorCount() }),
         airframes: () => config.models.slice(),
