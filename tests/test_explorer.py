@@ -18,11 +18,13 @@ import numpy as np
 import pytest
 
 import quadgen
+import quadgen.control
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDER = ROOT / "generated" / "explorer"
 PAGE = FOLDER / "index.html"
-APPLICATION = ROOT / "templates" / "explorer" / "static" / "explorer.js"
+STATIC = ROOT / "templates" / "explorer" / "static"
+APPLICATION = STATIC / "explorer.js"
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
         "--disable-sync", "--no-first-run"]
@@ -105,11 +107,13 @@ def fill_commands(page, values):
 
 @needs_node
 def test_the_application_is_an_ordinary_script_copied_as_it_is():
-    text = APPLICATION.read_text(encoding="utf-8")
-    assert "{{" not in text and "{%" not in text and "{#" not in text  # no template syntax
-    assert (FOLDER / "explorer.js").read_bytes() == APPLICATION.read_bytes()
+    for name in ("explorer.js", "lqr.js"):
+        text = (STATIC / name).read_text(encoding="utf-8")
+        assert "{{" not in text and "{%" not in text and "{#" not in text  # no template syntax
+        assert (FOLDER / name).read_bytes() == (STATIC / name).read_bytes()
+        assert "innerHTML" not in text  # the page is built from text, never from HTML
     models = [FOLDER / f"{name}.js" for name in quadgen.airframes()]
-    for script in (APPLICATION, FOLDER / "explorer-config.js", *models):
+    for script in (APPLICATION, STATIC / "lqr.js", FOLDER / "explorer-config.js", *models):
         done = subprocess.run([NODE, "--check", str(script)], capture_output=True, text=True, timeout=60)
         assert done.returncode == 0, f"{script.name}: {done.stderr}"
 
@@ -126,6 +130,13 @@ def test_the_config_names_the_models_and_carries_the_presets_as_params_reads_the
         assert preset == {"p": params.array.tolist(), "sigma": [params.sigma_min, params.sigma_max],
                           "airframe": params.airframe, "source": params.source}
         assert params.airframe in ("", *config["models"])
+    # The LQR's default weights, as quadgen.control weighs each state and input.
+    tolerances = quadgen.control.Tolerances()
+    kinds = config["bryson"]["tolerances"]
+    for name in quadgen.load(airframe="plus").state_names:
+        prefix, kind, tolerance = next(entry for entry in kinds if name.startswith(entry[0]))
+        assert kind == quadgen.control.weights.kind(name) and tolerance == tolerances.state(name)
+    assert config["bryson"]["rotorThrust"] == tolerances.rotor_thrust
 
 
 def test_rotor_controls_and_step_button_fly_the_extensions_rk4_of_the_x(any_view):

@@ -108,9 +108,9 @@ def test_rollout_stops_at_gimbal_lock_like_the_runtime():
 
 
 def test_the_singularity_and_rounding_are_the_models(tmp_path, model):
-    """MIN_REGULARITY and ROUNDING come from the model; singular() and rollout stop where the
+    """MIN_REGULARITY, ROUNDING and WRAPPED come from the model; singular() and rollout stop where the
     runtime stops with the same min_regularity."""
-    assert node([["MIN_REGULARITY"], ["ROUNDING"]]) == [model.min_regularity, model.rounding]
+    assert node([["MIN_REGULARITY"], ["ROUNDING"], ["WRAPPED"]]) == [model.min_regularity, model.rounding, list(model.wrapped)]
     looser = dataclasses.replace(model, min_regularity=0.25, rounding=1e-3)
     script = tmp_path / "looser.js"
     script.write_text(javascript.script(looser, straight_lines(looser)))
