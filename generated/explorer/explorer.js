@@ -1151,13 +1151,14 @@
     }
 
     /** The decimated trace as a path: a column's two values in the order they came, or one where
-     * they are less than a pixel apart (most columns of a smooth curve); a gap where it has none. */
+     * they are less than a pixel apart (most columns of a smooth curve). A column without a state
+     * (fewer states than columns) is passed over, not a gap. */
     function tracePath(c, line, X, Y, t0, t1) {
         const columns = line.low.length, width = (t1 - t0) / columns;
         let drawing = false;
         c.beginPath();
         for (let k = 0; k < columns; ++k) {
-            if (line.low[k] > line.high[k]) { drawing = false; continue; }
+            if (line.low[k] > line.high[k]) continue;
             const x = X(t0 + (k + 0.5) * width), yLow = Y(line.low[k]), yHigh = Y(line.high[k]);
             const ys = Math.abs(yLow - yHigh) < 1 ? [(yLow + yHigh) / 2]
                 : line.lowAt[k] <= line.highAt[k] ? [yLow, yHigh] : [yHigh, yLow];
@@ -1203,9 +1204,11 @@
         // The smallest span: the plot's own, or a billionth of the values' size, whichever is larger.
         const least = Math.max(span || 0, 1e-9 * Math.max(Math.abs(low), Math.abs(high)), Number.MIN_VALUE);
         if (high - low < least) { const middle = (low + high) / 2; low = middle - least / 2; high = middle + least / 2; }
+        const margin = 0.05 * (high - low);  // so that no extreme lies on the frame
+        low -= margin; high += margin;
         const X = (t) => left + (t - t0) / (t1 - t0) * (right - left);
         const Y = (v) => bottom - (v - low) / (high - low) * (bottom - top);
-        c.font = "11px system-ui, sans-serif"; c.lineWidth = 1;
+        c.font = "11px system-ui, sans-serif"; c.lineWidth = 1; c.setLineDash([]); c.globalAlpha = 1;
         c.strokeStyle = "#eceef1"; c.fillStyle = "#4a5360";
         const vertical = ticks(low, high, Math.max(2, Math.floor((bottom - top) / 36)));
         c.textAlign = "right"; c.textBaseline = "middle";
