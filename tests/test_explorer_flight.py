@@ -379,9 +379,11 @@ def test_a_phone_screen_has_no_sideways_scroll_and_every_control_in_reach(browse
             box = control.bounding_box()
             assert box["x"] >= 0 and box["x"] + box["width"] <= 390, (control.get_attribute("id"), box)
             # Reachable: at its centre the page has the control (or its label), nothing over it.
-            hit = page.evaluate("([x, y]) => { const e = document.elementFromPoint(x, y); return e && (e.closest('label, button, select, input') || e).outerHTML.slice(0, 80); }",
-                                [box["x"] + box["width"] / 2, box["y"] + box["height"] / 2])
-            assert hit is not None
+            reachable = control.evaluate(
+                "(control) => { const r = control.getBoundingClientRect();"
+                " const hit = document.elementFromPoint(r.x + r.width / 2, r.y + r.height / 2);"
+                " return hit === control || control.contains(hit) || [...(control.labels || [])].some((l) => l.contains(hit)); }")
+            assert reachable, control.get_attribute("id")
         # Controls stack under the view.
         view, controls_box = page.locator("#view").bounding_box(), page.locator("#controls").bounding_box()
         assert controls_box["y"] >= view["y"] + view["height"]
