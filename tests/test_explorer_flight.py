@@ -152,6 +152,11 @@ def test_a_climb_saturates_the_rotors_and_the_page_says_so(page):
     assert flight.saturated[:5].all()
     header, table = parsed_csv(page.evaluate("explorer.exportCSV()"))
     near(table[:, 1:13], flight.x)
+    # Open loop, a speed beyond the range is flown as commanded, and said.
+    page.evaluate("explorer.mode('open')")
+    page.evaluate("explorer.setRotorSpeeds([3000, 1500, 1500, 1500])")
+    assert "Outside the rotor-speed range [0, 2618] rad/s: rotor 1 (M1) at 3000.00 rad/s" in page.text_content("#feasibility")
+    assert page.evaluate("explorer.state().sigma[0]") == 3000
 
 
 def test_disturb_pushes_the_rates_and_the_loop_recovers(page):

@@ -32,7 +32,7 @@
     const SPEEDS = [0.1, 10];       // the real-time speeds offered (simulated seconds per wall second)
     const CATCH_UP = 0.25;          // s: the most wall time one frame makes up for (a stalled tab resumes, it does not race)
     const SPEED_WINDOW = 1;         // s of wall time the achieved speed is measured over
-    const MOST_STEPS = 1e6;         // steps a link may ask for
+    const MOST_STEPS = 1e5;         // steps a link may ask for (flown on opening: a few seconds at most)
     // Within these of the setpoint (m, m/s, rad, rad/s) the closed loop counts as settled.
     const SETTLED = { position: 0.01, velocity: 0.01, angle: Math.PI / 180, rate: Math.PI / 180 };
     const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
@@ -966,12 +966,22 @@
             return `saturated: rotor${at.length > 1 ? "s" : ""} ${listed(at)}; the rotors make less than the controller asks.`;
         }
         const { pseudo, formula } = allocation();
-        if (sim.infeasible.length === 0) return sim.mode === "sigma" ? "" : `feasible: every σ² = (${formula}) ≥ 0`;
+        const [low, high] = sim.sigmaRange;
+        const outside = outsideRange().map((i) => `${rotorName(i)} at ${number(sim.sigma[i])} rad/s`);
+        const range = outside.length === 0 ? "" : ` Outside the rotor-speed range [${low}, ${high}] rad/s: rotor${outside.length > 1 ? "s" : ""} ` +
+            `${listed(outside)} (flown as commanded: the open loop does not saturate).`;
+        if (sim.infeasible.length === 0) return (sim.mode === "sigma" ? "" : `feasible: every σ² = (${formula}) ≥ 0.`) + range;
         const needs = sim.infeasible.map((r) => `rotor ${rotorName(r - 1)} would need σ² = ${number(sim.squares[r - 1])} (rad/s)² < 0`);
         const meaning = pseudo
             ? `σ² = ${formula} is the pseudo-inverse's allocation (the least-squares σ² that makes u; with ${rotorCount()} rotors others make it too, perhaps with every σ² ≥ 0)`
             : "No real rotor speeds make this u";
-        return `infeasible in ${formula}: ${needs.join("; ")}. ${meaning}; the model is driven by u as commanded.`;
+        return `infeasible in ${formula}: ${needs.join("; ")}. ${meaning}; the model is driven by u as commanded.` + range;
+    }
+
+    /** The rotors (from 0) whose speed is outside the rotor-speed range: the open loop flies them so. */
+    function outsideRange() {
+        const [low, high] = sim.sigmaRange;
+        return sim.sigma.flatMap((s, i) => (s > high || s < low ? [i] : []));
     }
 
     function loopText() {
@@ -1006,8 +1016,8 @@
         $("disturb").disabled = !!sim.singular;
         showFields();
         const feasibility = $("feasibility");
-        feasibility.classList.toggle("bad", sim.infeasible.length > 0 || sim.saturated.length > 0);
         feasibility.textContent = feasibilityText();
+        feasibility.classList.toggle("bad", sim.infeasible.length > 0 || sim.saturated.length > 0 || outsideRange().length > 0);
         $("loop-status").textContent = loopText();
         $("squares-heading").textContent = sigmaMode && allocation().pseudo ? "σ²" : `σ² = (${allocation().formula})`;
         $("airframe").value = sim.airframe;
