@@ -462,6 +462,17 @@ def test_a_link_reproduces_the_run(browser, page):
         assert replayed[key] == flown[key], key
     assert again.is_hidden("#link-message") and again.errors == []
     again.close()
+    # Open loop, with edited parameters and a command of rotor speeds.
+    page.check("input[name=loop][value=open]")
+    page.evaluate("explorer.setParams({k_f: 3e-8})")
+    page.evaluate("explorer.setRotorSpeeds([1500, 1490, 1510, 1505])")
+    page.evaluate("explorer.reset()")  # a run is its settings flown from the start
+    flown = page.evaluate("explorer.step(40)")
+    again = open_page(browser, page.evaluate("explorer.link()"))
+    replayed = again.evaluate("explorer.state()")
+    for key in ("x", "u", "sigma", "params", "loop", "steps", "mode"):
+        assert replayed[key] == flown[key], key
+    again.close()
 
 
 def test_a_hostile_link_is_refused_as_text(browser):

@@ -671,8 +671,9 @@
         ["preset", (text) => {
             if (!presetsOf(sim.airframe).includes(text)) throw new RangeError(`no preset ${quoted(text)} of the ${sim.airframe} airframe (${presetsOf(sim.airframe).join(", ")})`);
             useParams(text);
+            refreshCommand();
         }],
-        ["p", (text) => useParams(parseNumbers(text, NAMES.p.length, "p"))],
+        ["p", (text) => { useParams(parseNumbers(text, NAMES.p.length, "p")); refreshCommand(); }],
         ["limits", (text) => setRotorLimits(parseNumbers(text, 2, "limits"))],
         ["dt", (text) => setDt(text)],
         ["command", (text) => {
