@@ -536,3 +536,15 @@ def test_the_script_api(page):
     assert page.evaluate("explorer.exportCSV()").startswith("t,q1,q2,q3,v1,v2,v3,theta1,theta2,theta3,w1,w2,w3,u1,u2,u3,u4\n")
     error = page.evaluate("() => { try { explorer.mode('sideways'); } catch (e) { return e.message; } }")
     assert error == 'mode: "open" or "closed", got "sideways"'
+
+
+def test_a_slider_step_is_a_nudge_about_hover(page):
+    """One of a σ slider's steps on the Crazyflie is a fraction of a rad/s, not 1.3 (the whole range / 2000)."""
+    page.select_option("#airframe", "x")
+    _, p = quadgen.vehicle("crazyflie")
+    hover = math.sqrt(p.m * p.g / (4 * p.k_f))
+    low, high, step = (float(page.get_attribute("#slider-1", key)) for key in ("min", "max", "step"))
+    assert low == pytest.approx(0.8 * hover) and high == pytest.approx(1.2 * hover) and step < 0.31
+    page.fill("#command-1", "2600")  # typed, anything in range (or out of it) goes
+    page.press("#command-1", "Tab")
+    assert page.evaluate("explorer.state().sigma[0]") == 2600
