@@ -17,7 +17,7 @@ def test_explore_serves_the_page_and_its_assets_on_localhost():
                               cwd=ROOT, stdout=subprocess.PIPE, text=True)
     try:
         url = re.search(r"http://127\.0\.0\.1:\d+/index\.html", server.stdout.readline()).group(0)
-        for name in ("index.html", "explorer-config.js", "explorer.js", "plus.js", "three.js"):
+        for name in ("index.html", "explorer-config.js", "lqr.js", "explorer.js", "plus.js", "three.js"):
             with urllib.request.urlopen(url.replace("index.html", name), timeout=10) as response:
                 assert response.read() == (ROOT / "generated" / "explorer" / name).read_bytes(), name
     finally:
