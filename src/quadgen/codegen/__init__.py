@@ -65,7 +65,7 @@ TABLE = (
            _words("zeros rk4 derivative y yi infeasible invalidParameter rounding name unit admits bound value "
                   "states crossed state minRegularity root factory module exports globalThis Math Number Array "
                   "Error SingularStateError")),
-    Target("explorer", "the dynamics explorer page of notes 1.6", "explorer", _words("explorer explorerConfig")),
+    Target("explorer", "the dynamics explorer page of notes 1.6", "explorer", _words("explorer explorerConfig explorerLqr")),
     Target("report", "the derivation report beside the notes", None),
 )
 TARGETS = tuple(target.name for target in TABLE if target.module is not None)
