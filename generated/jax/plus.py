@@ -19,17 +19,23 @@ and rotor speeds where a σ² < 0 are NaN. `quadgen.load("jax")` checks all of t
 traced code, before it calls these functions.
 """
 
+import functools
 import math
 
 import jax
+import jax.custom_batching
 import jax.numpy
+
+# The reduction of _sincos_reduced is exact while |a| / (π/2) < 2^20; a batch with a larger angle
+# (or NaN, or ±inf) takes XLA's sin and cos.
+_SINCOS_LIMIT = 1.0e6
 
 
 def _assemble(arguments, shape, entries):
     """A result of shape (..., *shape) from its entries {index: value} (an index is a row, or a
     (row, column) pair), zero elsewhere; the leading axes are those of the arguments, broadcast.
     Python loops over the entries only, never over values: tracing unrolls them."""
-    batch = jax.numpy.broadcast_shapes(*(a.shape[:-1] for a in arguments))
+    batch = jax.numpy.broadcast_shapes(*(a.shape[:-1] for a in arguments if a.ndim))
     dtype = jax.numpy.result_type(float, *arguments)
     flat = [jax.numpy.zeros(batch, dtype)] * math.prod(shape)
     for index, value in entries.items():
@@ -38,43 +44,117 @@ def _assemble(arguments, shape, entries):
     return jax.numpy.stack(flat, axis=-1).reshape(batch + shape)
 
 
+def _columns(a):
+    """The entries of the last axis of `a`, one array each."""
+    return tuple(a[..., i] for i in range(a.shape[-1]))
+
+
+def _sincos_reduced(a):
+    """sin a and cos a in float64 from one reduction, as the extension's qg_sincos: a = q π/2 + r
+    with q the nearest integer to a / (π/2) and r in [-π/4, π/4] (fdlibm's π/2 in four parts, q
+    times each of the first three exact), fdlibm's kernel polynomials for sin r and cos r, swapped
+    and negated by q mod 4. Within 3 ulp of the correctly rounded values for |a| ≤ _SINCOS_LIMIT,
+    and only multiplications, additions, a rounding and selects, which XLA vectorizes."""
+    q = jax.lax.round(a * 6.36619772367581382433e-01, jax.lax.RoundingMethod.TO_NEAREST_EVEN)
+    r = (((a - q * 1.57079632673412561417e+00) - q * 6.07710050630396597660e-11)
+         - q * 2.02226624871116645580e-21) - q * 8.47842766036889956997e-32
+    z = r * r
+    sin_r = r + z * r * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
+        + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08
+        + z * 1.58969099521155010221e-10)))))
+    hz = 0.5 * z
+    w = 1.0 - hz
+    cos_r = w + (((1.0 - w) - hz) + z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
+        + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
+        + z * -1.13596475577881948265e-11))))))
+    m = q - 4.0 * jax.numpy.floor(0.25 * q)  # q mod 4
+    odd = (m == 1.0) | (m == 3.0)
+    sine, cosine = jax.numpy.where(odd, cos_r, sin_r), jax.numpy.where(odd, sin_r, cos_r)
+    return jax.numpy.where(m >= 2.0, -sine, sine), jax.numpy.where((m == 1.0) | (m == 2.0), -cosine, cosine)
+
+
+def _reduced(angles):
+    return tuple(zip(*(_sincos_reduced(a) for a in angles)))
+
+
+def _libm(angles):
+    return tuple(jax.numpy.sin(a) for a in angles), tuple(jax.numpy.cos(a) for a in angles)
+
+
+@jax.custom_jvp
+def _sincos(*angles):
+    """(sines, cosines) of the angles, each computed once. XLA on CPU recomputes an elementwise
+    value in the loop of every entry that needs it, unless it is the result of a conditional, and
+    its own sin and cos are not vectorized: in float64, the values are the conditional's, of
+    _sincos_reduced where every angle of the batch is within _SINCOS_LIMIT and else of XLA's sin
+    and cos; in float32, XLA's. The derivative is the exact one (d sin a = cos a da), not that of
+    the polynomials."""
+    if jax.numpy.result_type(*angles) != jax.numpy.float64:
+        return _libm(angles)
+    return _sincos_of_batch(angles)
+
+
+@_sincos.defjvp
+def _sincos_derivative(angles, tangents):
+    sines, cosines = _sincos(*angles)
+    return (sines, cosines), (tuple(c * t for c, t in zip(cosines, tangents)),
+                              tuple(-s * t for s, t in zip(sines, tangents)))
+
+
+@jax.custom_batching.custom_vmap
+def _sincos_of_batch(angles):
+    largest = functools.reduce(jax.numpy.maximum, [jax.numpy.max(jax.numpy.abs(a)) for a in angles])
+    return jax.lax.cond(largest <= _SINCOS_LIMIT, _reduced, _libm, angles)  # NaN is not ≤
+
+
+@_sincos_of_batch.def_vmap
+def _sincos_mapped(size, in_batched, angles):
+    """Under jax.vmap, the same conditional over the whole mapped batch (a conditional on each
+    point's angles would become a select that computes both branches everywhere)."""
+    (batched,) = in_batched
+    angles = tuple(a if mapped else jax.numpy.broadcast_to(a, (size, *a.shape)) for a, mapped in zip(angles, batched))
+    return _sincos_of_batch(angles), ((True,) * len(angles), (True,) * len(angles))
+
+
+
 def f(x, u, p):
     """state derivative ẋ = f(x, u, p), notes 1.4. Returns xdot, shape (..., 12). 53 operations after CSE."""
-    v1 = x[..., 3]
-    v2 = x[..., 4]
-    v3 = x[..., 5]
-    theta1 = x[..., 6]
-    theta2 = x[..., 7]
-    theta3 = x[..., 8]
-    w1 = x[..., 9]
-    w2 = x[..., 10]
-    w3 = x[..., 11]
-    u1 = u[..., 0]
-    u2 = u[..., 1]
-    u3 = u[..., 2]
-    u4 = u[..., 3]
-    m = p[..., 0]
-    g = p[..., 1]
-    J1 = p[..., 5]
-    J2 = p[..., 6]
-    J3 = p[..., 7]
-    sin_theta1 = jax.numpy.sin(theta1)
-    sin_theta3 = jax.numpy.sin(theta3)
+    return _assemble((x, u, p), (12,), _f_entries(_columns(x), _columns(u), _columns(p)))
+
+
+def _f_entries(x, u, p):
+    """f's nonzero entries {row: value} from the columns of x, u, p (sequences of arrays, as
+    _columns gives them): what each stage of step evaluates."""
+    v1 = x[3]
+    v2 = x[4]
+    v3 = x[5]
+    theta1 = x[6]
+    theta2 = x[7]
+    theta3 = x[8]
+    w1 = x[9]
+    w2 = x[10]
+    w3 = x[11]
+    u1 = u[0]
+    u2 = u[1]
+    u3 = u[2]
+    u4 = u[3]
+    m = p[0]
+    g = p[1]
+    J1 = p[5]
+    J2 = p[6]
+    J3 = p[7]
+    (sin_theta1, sin_theta2, sin_theta3), (cos_theta1, cos_theta2, cos_theta3) = _sincos(theta1, theta2, theta3)
     t0 = 1/m
     t1 = t0*u4
-    cos_theta1 = jax.numpy.cos(theta1)
-    sin_theta2 = jax.numpy.sin(theta2)
-    cos_theta3 = jax.numpy.cos(theta3)
     t2 = cos_theta3*t1
     t3 = sin_theta2*t2
-    cos_theta2 = jax.numpy.cos(theta2)
     t4 = 1/cos_theta2
     t5 = sin_theta3*t4*w2
     t6 = cos_theta3*t4*w3
     t7 = w2*w3
     t8 = w1*w3
     t9 = w1*w2
-    return _assemble((x, u, p), (12,), {
+    return {
         0: v1,
         1: v2,
         2: v3,
@@ -87,7 +167,7 @@ def f(x, u, p):
         9: (J2*t7 - J3*t7 + u1)/J1,
         10: (-J1*t8 + J3*t8 + u2)/J2,
         11: (J1*t9 - J2*t9 + u3)/J3,
-    })
+    }
 
 
 def A(x, u, p):
@@ -103,17 +183,12 @@ def A(x, u, p):
     J1 = p[..., 5]
     J2 = p[..., 6]
     J3 = p[..., 7]
-    cos_theta1 = jax.numpy.cos(theta1)
-    sin_theta3 = jax.numpy.sin(theta3)
+    (sin_theta1, sin_theta2, sin_theta3), (cos_theta1, cos_theta2, cos_theta3) = _sincos(theta1, theta2, theta3)
     t0 = 1/m
     t1 = t0*u4
     t2 = sin_theta3*t1
-    sin_theta2 = jax.numpy.sin(theta2)
-    sin_theta1 = jax.numpy.sin(theta1)
-    cos_theta3 = jax.numpy.cos(theta3)
     t3 = cos_theta3*t1
     t4 = sin_theta1*t3
-    cos_theta2 = jax.numpy.cos(theta2)
     t5 = cos_theta1*t3
     t6 = sin_theta1*t2
     t7 = sin_theta3*w2
@@ -175,16 +250,14 @@ def B(x, u, p):
     J1 = p[..., 5]
     J2 = p[..., 6]
     J3 = p[..., 7]
-    sin_theta1 = jax.numpy.sin(theta1)
+    (sin_theta1, sin_theta2, sin_theta3), (cos_theta1, cos_theta2, cos_theta3) = _sincos(theta1, theta2, theta3)
     t0 = 1/m
-    sin_theta3 = jax.numpy.sin(theta3)
-    cos_theta1 = jax.numpy.cos(theta1)
-    t1 = t0*jax.numpy.cos(theta3)
-    t2 = t1*jax.numpy.sin(theta2)
+    t1 = t0*cos_theta3
+    t2 = t1*sin_theta2
     return _assemble((x, u, p), (12, 4), {
         (3, 3): -cos_theta1*t2 - sin_theta1*sin_theta3*t0,
         (4, 3): cos_theta1*sin_theta3*t0 - sin_theta1*t2,
-        (5, 3): -t1*jax.numpy.cos(theta2),
+        (5, 3): -t1*cos_theta2,
         (9, 0): 1/J1,
         (10, 1): 1/J2,
         (11, 2): 1/J3,
@@ -279,8 +352,9 @@ def hover_input(p):
 def regularity(x):
     """cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4. Returns cos_theta2, shape (..., 1). 1 operations after CSE."""
     theta2 = x[..., 7]
+    (sin_theta2,), (cos_theta2,) = _sincos(theta2)
     return _assemble((x,), (1,), {
-        0: jax.numpy.cos(theta2),
+        0: cos_theta2,
     })
 
 
@@ -289,13 +363,8 @@ def rotation(x):
     theta1 = x[..., 6]
     theta2 = x[..., 7]
     theta3 = x[..., 8]
-    cos_theta1 = jax.numpy.cos(theta1)
-    cos_theta2 = jax.numpy.cos(theta2)
-    sin_theta1 = jax.numpy.sin(theta1)
-    cos_theta3 = jax.numpy.cos(theta3)
+    (sin_theta1, sin_theta2, sin_theta3), (cos_theta1, cos_theta2, cos_theta3) = _sincos(theta1, theta2, theta3)
     t0 = cos_theta3*sin_theta1
-    sin_theta2 = jax.numpy.sin(theta2)
-    sin_theta3 = jax.numpy.sin(theta3)
     t1 = sin_theta1*sin_theta3
     t2 = cos_theta1*cos_theta3
     return _assemble((x,), (3, 3), {
@@ -312,12 +381,24 @@ def rotation(x):
 
 
 def step(x, u, dt, p):
-    """One classical Runge-Kutta (RK4) step of size dt with u held constant. Returns the next state."""
-    k1 = f(x, u, p)
-    k2 = f(x + 0.5 * dt * k1, u, p)
-    k3 = f(x + 0.5 * dt * k2, u, p)
-    k4 = f(x + dt * k3, u, p)
-    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    """One classical Runge-Kutta (RK4) step of size dt with u held constant. Returns the next state.
+    The stages pass the state's columns from one to the next, f's entries never assembled into an
+    array between them, so that XLA reads and writes each column once a stage."""
+    xs, us, ps = _columns(x), _columns(u), _columns(p)
+
+    def slope(stage):
+        entries = _f_entries(stage, us, ps)
+        return [entries.get(i, 0.0) for i in range(len(xs))]
+
+    def stage(fraction, slopes):
+        return [a + fraction * dt * k for a, k in zip(xs, slopes)]
+
+    k1 = slope(xs)
+    k2 = slope(stage(0.5, k1))
+    k3 = slope(stage(0.5, k2))
+    k4 = slope(stage(1.0, k3))
+    return _assemble((x, u, p, jax.numpy.asarray(dt)), (12,), {
+        i: a + dt / 6.0 * (b + 2.0 * c + 2.0 * d + e) for i, (a, b, c, d, e) in enumerate(zip(xs, k1, k2, k3, k4))})
 
 
 def step_jacobians(x, u, dt, p):

@@ -40,8 +40,15 @@ class NumpyPrinter(ExactFloats, Reciprocals, NumPyPrinter):
 
 
 class JaxPrinter(ExactFloats, Reciprocals, SymPyJaxPrinter):
-    """jax.numpy, `jax.numpy.sin(theta1)`, with reciprocals as divisions: the NumPy target's
-    arithmetic, operation for operation."""
+    """jax.numpy with reciprocals as divisions: the NumPy target's arithmetic, operation for
+    operation, except that the sine and cosine of a variable are the values the function's one
+    `_sincos` call computed (`sin_theta1`), as the extension's kernels have them."""
+
+    def _print_sin(self, expr):
+        return f"sin_{expr.args[0].name}" if expr.args[0].is_Symbol else super()._print_sin(expr)
+
+    def _print_cos(self, expr):
+        return f"cos_{expr.args[0].name}" if expr.args[0].is_Symbol else super()._print_cos(expr)
 
 
 def numpy_printer() -> NumPyPrinter:
