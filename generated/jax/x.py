@@ -26,9 +26,9 @@ import jax
 import jax.custom_batching
 import jax.numpy
 
-# The reduction of _sincos_reduced is exact while |a| / (π/2) < 2^20; a batch with a larger angle
-# (or NaN, or ±inf) takes XLA's sin and cos.
-_SINCOS_LIMIT = 1.0e6
+# The largest angle each reduction of _REDUCTIONS keeps exact (|a| / (π/2) below 2^20 in float64,
+# below 2^12 in float32): a batch with a larger angle (or NaN, or ±inf) takes XLA's sin and cos.
+_SINCOS_LIMIT = {"float64": 1.0e6, "float32": 8192.0}
 
 
 def _assemble(arguments, shape, entries):
@@ -49,12 +49,20 @@ def _columns(a):
     return tuple(a[..., i] for i in range(a.shape[-1]))
 
 
-def _sincos_reduced(a):
+def _quadrant(q, sin_r, cos_r):
+    """sin a and cos a from those of r = a − q π/2: swapped and negated by q mod 4."""
+    m = q - 4.0 * jax.numpy.floor(0.25 * q)
+    odd = (m == 1.0) | (m == 3.0)
+    sine, cosine = jax.numpy.where(odd, cos_r, sin_r), jax.numpy.where(odd, sin_r, cos_r)
+    return jax.numpy.where(m >= 2.0, -sine, sine), jax.numpy.where((m == 1.0) | (m == 2.0), -cosine, cosine)
+
+
+def _sincos_float64(a):
     """sin a and cos a in float64 from one reduction, as the extension's qg_sincos: a = q π/2 + r
     with q the nearest integer to a / (π/2) and r in [-π/4, π/4] (fdlibm's π/2 in four parts, q
-    times each of the first three exact), fdlibm's kernel polynomials for sin r and cos r, swapped
-    and negated by q mod 4. Within 3 ulp of the correctly rounded values for |a| ≤ _SINCOS_LIMIT,
-    and only multiplications, additions, a rounding and selects, which XLA vectorizes."""
+    times each of the first three exact), then fdlibm's kernel polynomials for sin r and cos r.
+    Within 3 ulp of the correctly rounded values for |a| ≤ 1e6, and only multiplications,
+    additions, a rounding and selects, which XLA vectorizes."""
     q = jax.lax.round(a * 6.36619772367581382433e-01, jax.lax.RoundingMethod.TO_NEAREST_EVEN)
     r = (((a - q * 1.57079632673412561417e+00) - q * 6.07710050630396597660e-11)
          - q * 2.02226624871116645580e-21) - q * 8.47842766036889956997e-32
@@ -67,14 +75,26 @@ def _sincos_reduced(a):
     cos_r = w + (((1.0 - w) - hz) + z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
         + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
         + z * -1.13596475577881948265e-11))))))
-    m = q - 4.0 * jax.numpy.floor(0.25 * q)  # q mod 4
-    odd = (m == 1.0) | (m == 3.0)
-    sine, cosine = jax.numpy.where(odd, cos_r, sin_r), jax.numpy.where(odd, sin_r, cos_r)
-    return jax.numpy.where(m >= 2.0, -sine, sine), jax.numpy.where((m == 1.0) | (m == 2.0), -cosine, cosine)
+    return _quadrant(q, sin_r, cos_r)
+
+
+def _sincos_float32(a):
+    """The same in float32: π/2 in three parts (Cephes' π/4 ones doubled, q times the first exact
+    for |q| < 2^16) and Cephes' sinf and cosf polynomials."""
+    q = jax.lax.round(a * 0.63661975, jax.lax.RoundingMethod.TO_NEAREST_EVEN)
+    r = ((a - q * 1.5703125) - q * 4.837512969970703125e-4) - q * 7.54978995489188216e-8
+    z = r * r
+    sin_r = r + r * z * ((-1.9515295891e-4 * z + 8.3321608736e-3) * z - 1.6666654611e-1)
+    cos_r = 1.0 - 0.5 * z + z * z * ((2.443315711809948e-5 * z - 1.388731625493765e-3) * z + 4.166664568298827e-2)
+    return _quadrant(q, sin_r, cos_r)
+
+
+_REDUCTIONS = {"float64": _sincos_float64, "float32": _sincos_float32}
 
 
 def _reduced(angles):
-    return tuple(zip(*(_sincos_reduced(a) for a in angles)))
+    reduction = _REDUCTIONS[jax.numpy.result_type(*angles).name]
+    return tuple(zip(*(reduction(a) for a in angles)))
 
 
 def _libm(angles):
@@ -85,11 +105,11 @@ def _libm(angles):
 def _sincos(*angles):
     """(sines, cosines) of the angles, each computed once. XLA on CPU recomputes an elementwise
     value in the loop of every entry that needs it, unless it is the result of a conditional, and
-    its own sin and cos are not vectorized: in float64, the values are the conditional's, of
-    _sincos_reduced where every angle of the batch is within _SINCOS_LIMIT and else of XLA's sin
-    and cos; in float32, XLA's. The derivative is the exact one (d sin a = cos a da), not that of
-    the polynomials."""
-    if jax.numpy.result_type(*angles) != jax.numpy.float64:
+    its own sin and cos are not vectorized: the values are the conditional's, of the reduction
+    of _REDUCTIONS for the angles' type where every angle of the batch is within its
+    _SINCOS_LIMIT, else of XLA's sin and cos (of XLA's for other types). The derivative is the
+    exact one (d sin a = cos a da), not that of the polynomials."""
+    if jax.numpy.result_type(*angles).name not in _REDUCTIONS:
         return _libm(angles)
     return _sincos_of_batch(angles)
 
@@ -103,8 +123,10 @@ def _sincos_derivative(angles, tangents):
 
 @jax.custom_batching.custom_vmap
 def _sincos_of_batch(angles):
-    largest = functools.reduce(jax.numpy.maximum, [jax.numpy.max(jax.numpy.abs(a)) for a in angles])
-    return jax.lax.cond(largest <= _SINCOS_LIMIT, _reduced, _libm, angles)  # NaN is not ≤
+    # One reduction over the batch: the largest angle, point by point, then of the batch.
+    largest = jax.numpy.max(functools.reduce(jax.numpy.maximum, [jax.numpy.abs(a) for a in angles]))
+    within = largest <= _SINCOS_LIMIT[largest.dtype.name]  # NaN is not
+    return jax.lax.cond(within, _reduced, _libm, angles)
 
 
 @_sincos_of_batch.def_vmap
