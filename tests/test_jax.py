@@ -204,3 +204,56 @@ def test_float32_without_x64_is_jaxs_default():
     value = jax.jit(f)(x, u, CRAZYFLIE.array)
     assert value.dtype == jnp.float32
     np.testing.assert_array_equal(np.asarray(value), np.asarray(jax.jit(f)(*float32(x, u, CRAZYFLIE.array))))
+
+
+def lqr_flight(params, vehicles):
+    """An LQR design about hover, and starts that yaw the long way round (past π) and saturate
+    rotors early on: x0 (vehicles, 12)."""
+    from quadgen import control
+
+    design = control.lqr(quadgen.load(), params)
+    x0 = np.zeros((vehicles, 12))
+    x0[:, 0], x0[:, 2], x0[:, 6] = np.linspace(0.5, 1.5, vehicles), -0.5, np.linspace(2.0, 4.0, vehicles)
+    return design, x0
+
+
+def test_the_closed_loop_is_the_extensions(x64):
+    """One lax.scan against the extension's closed loop in C: every state, applied input and
+    saturation flag of 300 steps, to 1e-12 of the size each entry takes over the flight."""
+    params, dt, steps = HUMMINGBIRD, 0.004, 300
+    design, x0 = lqr_flight(params, 4)
+    bias = np.array([0.0, 1e-3, 0.0, 0.05])
+    limits = (params.sigma_min, params.sigma_max)
+    flight = quadgen.load().closed_loop(x0, design, dt, params, steps, bias=bias)
+    reference = np.broadcast_to(design.x_ref, (steps, 12))
+    X, U, S = (np.asarray(a) for a in jax.jit(FUNCTIONS["closed_loop"])(x0, design.K, reference, design.u_ref, dt,
+                                                                        params.array, limits, bias))
+    assert S.any() and not S.all()  # rotors saturate, then fly free
+    np.testing.assert_array_equal(S, flight.saturated)
+    for name, ours, theirs in (("x", X, flight.x), ("u", U, flight.u)):
+        size = np.abs(theirs).max(axis=-2, keepdims=True)
+        assert (np.abs(ours - theirs) <= 1e-12 * size).all(), name
+    # The backend's closed loop is this scan, stopped at gimbal lock as every backend's.
+    through = quadgen.load("jax").closed_loop(x0, design, dt, params, steps, bias=bias)
+    np.testing.assert_array_equal(through.x, X)
+    np.testing.assert_array_equal(through.stopped, [-1] * 4)
+
+
+def test_the_gradient_of_a_closed_loop_flight_with_respect_to_K_is_central_differences(x64):
+    """A cost of the flight (position and yaw errors, effort) differentiated through 200 steps of
+    the closed loop, with respect to every gain: within 1e-6 of the gradient's largest entry."""
+    params, dt, steps = HUMMINGBIRD, 0.004, 200
+    design, x0 = lqr_flight(params, 1)
+    x0 = x0[0] * 0.3  # no rotor at a limit: the cost is smooth in K
+    reference = np.broadcast_to(design.x_ref, (steps, 12))
+
+    def cost(K):
+        X, U, saturated = FUNCTIONS["closed_loop"](x0, K, reference, design.u_ref, dt, params.array)
+        return jnp.sum(X[:, :3] ** 2) + jnp.sum(X[:, 6] ** 2) + 10.0 * jnp.sum((U - design.u_ref) ** 2)
+
+    assert not np.asarray(FUNCTIONS["closed_loop"](x0, design.K, reference, design.u_ref, dt, params.array)[2]).any()
+    automatic = np.asarray(jax.jit(jax.grad(cost))(design.K))
+    numeric = central_differences(cost, (design.K,), 0, np.abs(design.K) + 1e-3)
+    largest = np.abs(automatic).max()
+    assert largest > 0
+    np.testing.assert_allclose(automatic, numeric, rtol=0, atol=1e-6 * largest)

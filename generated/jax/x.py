@@ -473,3 +473,42 @@ def rollout(x0, U, dt, p):
 
     _, states = jax.lax.scan(advance, start, jax.numpy.moveaxis(U, -2, 0))
     return jax.numpy.concatenate([start[..., None, :], jax.numpy.moveaxis(states, 0, -2)], axis=-2)
+
+
+def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None):
+    """The closed loop of quadgen.control in one jax.lax.scan over the steps k = 0 … T − 1:
+        u_k = u_ref − K (x_k − reference_k)          (theta1's error wrapped into (−π, π])
+        σ² = W⁺ u_k, each clipped into [σ_min², σ_max²]    (limits = (σ_min, σ_max))
+        ū_k = W σ² + bias,   x_k+1 = step(x_k, ū_k, dt, p)
+    x0 (..., 12), K (..., 4, 12), reference (..., T, 12) (a constant x_ref broadcast to T
+    states), u_ref and bias (..., 4), p (..., 8), limits (..., 2); limits None: [0, ∞), bias None: 0.
+    Returns (X, U, saturated): the states from x0 on (..., T + 1, 12), the inputs applied
+    (..., T, 4) and whether a rotor was at a limit at each step (..., T). Nothing stops at gimbal
+    lock (`quadgen.load("jax").closed_loop` does, as every backend's). Differentiable in x0, K,
+    the reference, u_ref, p and bias: a rotor at a limit passes no derivative on."""
+    limits = jax.numpy.array([0.0, math.inf]) if limits is None else jax.numpy.asarray(limits)
+    bias = 0.0 if bias is None else jax.numpy.asarray(bias)
+    batch = jax.numpy.broadcast_shapes(x0.shape[:-1], K.shape[:-2], reference.shape[:-2], jax.numpy.shape(u_ref)[:-1],
+                                       p.shape[:-1], limits.shape[:-1], jax.numpy.shape(bias)[:-1])
+    dtype = jax.numpy.result_type(float, x0, K, reference, u_ref, dt, p, limits, bias)
+    low, high = limits[..., :1].astype(dtype), limits[..., 1:].astype(dtype)
+
+    def advance(x, target):
+        error = x - target
+        for j in (6,):  # the short way round, as quadgen.control.wrapped_angle
+            turned = error[..., j] - 2.0 * math.pi * jax.numpy.ceil((error[..., j] - math.pi) / (2.0 * math.pi))
+            error = error.at[..., j].set(turned)
+        command = u_ref - jax.numpy.einsum("...ij,...j->...i", K, error)
+        squares = rotor_speed_squares_from_inputs(command, p)
+        clipped = jax.numpy.minimum(jax.numpy.maximum(squares, low * low), high * high)
+        # √ of a clipped 0 with a zero derivative, not an infinite one times zero
+        positive = clipped > 0
+        speeds = jax.numpy.where(positive, jax.numpy.sqrt(jax.numpy.where(positive, clipped, 1.0)), 0.0)
+        applied = inputs_from_rotor_speeds(speeds, p) + bias
+        x = step(x, applied, dt, p)
+        return x, (x, applied, (clipped != squares).any(axis=-1))
+
+    start = jax.numpy.broadcast_to(x0, batch + x0.shape[-1:]).astype(dtype)
+    _, (states, applied, saturated) = jax.lax.scan(advance, start, jax.numpy.moveaxis(reference, -2, 0).astype(dtype))
+    states = jax.numpy.concatenate([start[None], states])
+    return jax.numpy.moveaxis(states, 0, -2), jax.numpy.moveaxis(applied, 0, -2), jax.numpy.moveaxis(saturated, 0, -1)

@@ -408,7 +408,7 @@ def jax(model: str = DEFAULT_MODEL) -> Backend:
     the compiled function is called: a traced function cannot raise on a value."""
     library, module, meta = import_module("jax"), generated("jax", model), metadata(model)
     compiled = {name: library.jit(getattr(module, name))
-                for name in (*meta.SIGNATURES, "step", "step_jacobians", "rollout")}
+                for name in (*meta.SIGNATURES, "step", "step_jacobians", "rollout", "closed_loop")}
 
     def run(name, *arrays):
         with library.enable_x64(True):
@@ -420,7 +420,7 @@ def jax(model: str = DEFAULT_MODEL) -> Backend:
                 if "RESOURCE_EXHAUSTED" not in str(error):
                     raise
                 raise MemoryError(str(error)) from None
-            if isinstance(result, tuple):  # step_jacobians
+            if isinstance(result, tuple):  # step_jacobians, closed_loop
                 return tuple(np.array(r) for r in result)
             return np.array(result)  # a writable copy
 
@@ -437,7 +437,33 @@ def jax(model: str = DEFAULT_MODEL) -> Backend:
 
     backend.update(_dynamics(rules, lambda n, x, u, p, dt: run("step", x, u, dt, p),
                              lambda n, x, u, p, dt: run("step_jacobians", x, u, dt, p), rollout))
+    backend["closed_loop"] = _jax_closed_loop(meta, rules, backend, run)
     return backend
+
+
+def _jax_closed_loop(meta, rules: ModelRules, backend: Backend, run) -> Callable:
+    """The JAX backend's closed loop, with the extension's arguments (quadgen.control.closed_loop
+    checked them; K flattened, `reference` None for x_ref throughout): the generated
+    `closed_loop`, one lax.scan, then each vehicle stopped at its first singular state as the
+    NumPy backend's flights are (quadgen.control.closed_loop.stopped)."""
+    from types import SimpleNamespace
+
+    width, inputs = len(meta.NAMES["x"]), len(meta.NAMES["u"])
+    checked = SimpleNamespace(metadata=meta, regularity=backend["regularity"])
+
+    def closed_loop(x0, K, x_ref, u_ref, bias, limits, p, dt, steps, reference, min_regularity):
+        from quadgen.control.closed_loop import ClosedLoop, stopped
+
+        rules.check_parameters(p)
+        K = K.reshape(*K.shape[:-1], inputs, width)
+        if reference is None:
+            reference = np.broadcast_to(x_ref[..., None, :], (*x_ref.shape[:-1], steps, width))
+        X, U, S = run("closed_loop", x0, K, reference, u_ref, dt, p, limits, bias)
+        shape = X.shape[:-2]
+        flight = stopped(checked, ClosedLoop(X, U, S, np.full(shape, -1, dtype=np.int64), dt), min_regularity)
+        return flight.x, flight.u, flight.saturated, flight.stopped
+
+    return closed_loop
 
 
 BACKENDS = {"extension": extension, "numpy": numpy, "casadi": casadi, "jax": jax}
@@ -455,12 +481,12 @@ def raw_functions(backend: str, model: str = DEFAULT_MODEL) -> Mapping[str, Call
     """The backend's own functions by name, as its target generates them: the extension's C
     functions; the NumPy module's (arrays broadcast over leading axes, no checks); CasADi's
     `casadi.Function`s with named inputs and outputs, for Opti, nlpsol and integrator; the JAX
-    module's pure functions, rollout (a lax.scan) included, not jit-compiled, for jit, vmap, grad
-    and scan (float64 under jax_enable_x64; no checks inside)."""
+    module's pure functions, rollout and closed_loop (each a lax.scan) included, not jit-compiled,
+    for jit, vmap, grad and scan (float64 under jax_enable_x64; no checks inside)."""
     if backend == "extension":
         return MappingProxyType(extension(model))
     module = generated(backend, model)
     if backend == "casadi":
         return MappingProxyType(module.functions())
-    extra = ("step", "step_jacobians", "rollout") if backend == "jax" else ("step", "step_jacobians")
+    extra = ("step", "step_jacobians", "rollout", "closed_loop") if backend == "jax" else ("step", "step_jacobians")
     return MappingProxyType({name: getattr(module, name) for name in (*metadata(model).SIGNATURES, *extra)})
