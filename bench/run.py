@@ -416,6 +416,24 @@ def jax_rows(sizes: list[int], rollout_size: tuple[int, int], budget: float, rep
         times, _ = in_turn(calls, budget, min(repeats, 3))
         rows.append((f"rollout (lax.scan), {vehicles} vehicles × {steps} steps (per step)", vehicles,
                      {name: t / (vehicles * steps) for name, t in times.items()}))
+        # The default LQR about hover from the same starts, the preset's rotor limits.
+        from quadgen import control
+
+        design = control.lqr(model, P)
+        limits = np.array([P.sigma_min, P.sigma_max])
+        ours = functools.partial(model.closed_loop, X0, design, DT, P, steps, on_singular="stop")
+        final = ours().x[:, -1]
+        calls = {"quadgen": ours}
+        for label, (dtype, tolerance) in kinds.items():
+            args = (*device(dtype, X0, design.K, np.broadcast_to(design.x_ref, (steps, 12)), design.u_ref), DT,
+                    *device(dtype, P.array, limits, np.zeros(4)))
+            function = compiled("closed_loop", label, args)
+            print(f"closed loop (lax.scan) {vehicles}x{steps} {label}", file=sys.stderr, flush=True)
+            agree(label, "closed loop", np.asarray(function(*args)[0])[:, -1], final, tolerance * 100)
+            calls[label] = lambda function=function, args=args: function(*args)[0].block_until_ready()
+        times, _ = in_turn(calls, budget, min(repeats, 3))
+        rows.append((f"closed loop (lax.scan), {vehicles} vehicles × {steps} steps (per step)", vehicles,
+                     {name: t / (vehicles * steps) for name, t in times.items()}))
     return rows, compile_seconds
 
 
@@ -493,11 +511,17 @@ def previous_extension(path: str):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tiny", action="store_true", help="every path once at tiny sizes (for the tests)")
+    parser.add_argument("--jax", action="store_true", help="the JAX table alone (beside the extension, as in the full run)")
     parser.add_argument("--previous", metavar="SO", help="an earlier build's extension module file (quadgen/_ext*.so): "
                                                          "the plus model's f and step timed in turn against it")
     args = parser.parse_args()
     sizes = [1, 10] if args.tiny else [1, 1_000, 100_000, 1_000_000]
     budget, repeats = (0.001, 1) if args.tiny else (0.2, 5)
+    jax_sizes, jax_rollout = ([10], (3, 4)) if args.tiny else ([100_000, 1_000_000], (10_000, 1000))
+    if args.jax:
+        print("# quadgen benchmark: the JAX target beside the extension (ns per state; × the extension's time)")
+        print_jax(*jax_rows(jax_sizes, jax_rollout, budget, repeats))
+        return
     workdir = Path(tempfile.mkdtemp(prefix="quadgen-bench-"))
     paths = {
         "quadgen": quadgen_paths("extension"),
@@ -584,8 +608,7 @@ def main() -> None:
                                                    budget, 3 if args.tiny else 5)
     airframe_table, airframe_ratios = airframe_rows(sizes[-2] if args.tiny else 100_000, budget,
                                                     3 if args.tiny else 15, args.previous)
-    jax_table, compile_seconds = jax_rows([10] if args.tiny else [100_000, 1_000_000],
-                                          (3, 4) if args.tiny else (10_000, 1000), budget, repeats)
+    jax_table, compile_seconds = jax_rows(jax_sizes, jax_rollout, budget, repeats)
 
     columns = ["quadgen", "quadgen numpy", "CasADi SX", "CasADi map→C", "lambdify", "numba", "sin+cos", "memory"]
     cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
@@ -615,6 +638,10 @@ def main() -> None:
     print(f"\nEach row timed in turn (medians of the ratios of calls made in turn): {compared}{previous}. Rotor "
           f"speeds: √(W⁻¹u) for four rotors, W⁺u for the hexa near hover, and its least-norm allocation for "
           f"commands rolled beyond what W⁺u allocates (quadgen.allocation).")
+    print_jax(jax_table, compile_seconds)
+
+
+def print_jax(jax_table, compile_seconds) -> None:
     print("\n## JAX, jit-compiled on this CPU, beside the extension\n")
     print(table(jax_table, ["quadgen", "JAX float64", "JAX float32", "load('jax')"]))
     import jax
