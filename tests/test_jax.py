@@ -164,9 +164,9 @@ def float32(*arrays):
 @pytest.mark.parametrize("params", [CRAZYFLIE, HUMMINGBIRD], ids=["crazyflie", "hummingbird"])
 def test_float32_error_bound(x64, params):
     """The bound documented in docs/targets.md. At the same inputs (float32 values), f, A and B
-    in float32 are within 4 float32 roundoffs of the size of the terms (2.2 measured), and a step
+    in float32 are within 4 float32 roundoffs of the size of the terms (2.4 measured), and a step
     within one of its own rounding bound (0.5 measured); from float64 inputs, their rounding to
-    float32 adds up to 1.1e-6 of a result's largest entry (measured on these flights); a 100-step
+    float32 adds up to 1.6e-6 of a result's largest entry (measured on these flights); a 100-step
     rollout of 2 ms steps stays within 1e-7 m of float64's (3e-8 measured)."""
     rng = np.random.default_rng(24)
     X, U = flights(rng, 40, params)
