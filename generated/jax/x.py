@@ -138,7 +138,6 @@ def _sincos_mapped(size, in_batched, angles):
     return _sincos_of_batch(angles), ((True,) * len(angles), (True,) * len(angles))
 
 
-
 def f(x, u, p):
     """state derivative ẋ = f(x, u, p), notes 1.4. Returns xdot, shape (..., 12). 53 operations after CSE."""
     return _assemble((x, u, p), (12,), _f_entries(_columns(x), _columns(u), _columns(p)))
