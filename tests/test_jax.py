@@ -134,6 +134,26 @@ def test_the_scan_rollout_is_repeated_steps_and_vmaps_over_vehicles(x64):
     np.testing.assert_array_equal(quadgen.load("jax", airframe="x").rollout(x0, U, dt, CRAZYFLIE), X)
 
 
+def test_angles_beyond_the_reduction_take_xlas_sine_and_cosine(x64):
+    """A batch with an angle the reduction does not keep exact (|θ| > 1e6 rad, or 8192 in float32)
+    takes XLA's sin and cos for every point, to the same tolerances; NaN propagates."""
+    rng = np.random.default_rng(25)
+    X, U = flights(rng, 8, CRAZYFLIE)
+    X[3, 6] = 3.0e7 + 0.25  # one vehicle's yaw, many turns round
+    p = CRAZYFLIE.array
+    values = np.asarray(jax.jit(f)(X, U, p))
+    for i in range(len(X)):
+        exact, size = evaluate("f", X[i], U[i], p)
+        assert_close(values[i], exact, size, f"f at point {i}", flushing("f", X[i], U[i], p))
+    low = float32(X, U, p)
+    low[0][3, 6] = 1.0e4
+    high = np.asarray(jax.jit(f)(*(a.astype(float) for a in low)))  # float64 at the same inputs
+    np.testing.assert_allclose(np.asarray(jax.jit(f)(*low)), high, rtol=0, atol=1e-6 * np.abs(high).max())
+    X[5, 8] = np.nan
+    values = np.asarray(jax.jit(f)(X, U, p))
+    assert np.isnan(values[5]).any() and np.isfinite(np.delete(values, 5, axis=0)).all()
+
+
 def test_the_raw_functions_check_nothing_and_the_backend_checks_outside(x64):
     x = np.zeros(12)
     x[7], x[11] = math.pi / 2, 1.0  # at gimbal lock (cos θ2 = 6e-17), yawing
