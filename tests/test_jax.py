@@ -134,6 +134,26 @@ def test_the_scan_rollout_is_repeated_steps_and_vmaps_over_vehicles(x64):
     np.testing.assert_array_equal(quadgen.load("jax", airframe="x").rollout(x0, U, dt, CRAZYFLIE), X)
 
 
+def test_angles_beyond_the_reduction_take_xlas_sine_and_cosine(x64):
+    """A batch with an angle the reduction does not keep exact (|θ| > 1e6 rad, or 8192 in float32)
+    takes XLA's sin and cos for every point, to the same tolerances; NaN propagates."""
+    rng = np.random.default_rng(25)
+    X, U = flights(rng, 8, CRAZYFLIE)
+    X[3, 6] = 3.0e7 + 0.25  # one vehicle's yaw, many turns round
+    p = CRAZYFLIE.array
+    values = np.asarray(jax.jit(f)(X, U, p))
+    for i in range(len(X)):
+        exact, size = evaluate("f", X[i], U[i], p)
+        assert_close(values[i], exact, size, f"f at point {i}", flushing("f", X[i], U[i], p))
+    low = float32(X, U, p)
+    low[0][3, 6] = 1.0e4
+    high = np.asarray(jax.jit(f)(*(a.astype(float) for a in low)))  # float64 at the same inputs
+    np.testing.assert_allclose(np.asarray(jax.jit(f)(*low)), high, rtol=0, atol=1e-6 * np.abs(high).max())
+    X[5, 8] = np.nan
+    values = np.asarray(jax.jit(f)(X, U, p))
+    assert np.isnan(values[5]).any() and np.isfinite(np.delete(values, 5, axis=0)).all()
+
+
 def test_the_raw_functions_check_nothing_and_the_backend_checks_outside(x64):
     x = np.zeros(12)
     x[7], x[11] = math.pi / 2, 1.0  # at gimbal lock (cos θ2 = 6e-17), yawing
@@ -164,9 +184,9 @@ def float32(*arrays):
 @pytest.mark.parametrize("params", [CRAZYFLIE, HUMMINGBIRD], ids=["crazyflie", "hummingbird"])
 def test_float32_error_bound(x64, params):
     """The bound documented in docs/targets.md. At the same inputs (float32 values), f, A and B
-    in float32 are within 4 float32 roundoffs of the size of the terms (2.2 measured), and a step
+    in float32 are within 4 float32 roundoffs of the size of the terms (2.4 measured), and a step
     within one of its own rounding bound (0.5 measured); from float64 inputs, their rounding to
-    float32 adds up to 1.1e-6 of a result's largest entry (measured on these flights); a 100-step
+    float32 adds up to 1.6e-6 of a result's largest entry (measured on these flights); a 100-step
     rollout of 2 ms steps stays within 1e-7 m of float64's (3e-8 measured)."""
     rng = np.random.default_rng(24)
     X, U = flights(rng, 40, params)
@@ -204,3 +224,56 @@ def test_float32_without_x64_is_jaxs_default():
     value = jax.jit(f)(x, u, CRAZYFLIE.array)
     assert value.dtype == jnp.float32
     np.testing.assert_array_equal(np.asarray(value), np.asarray(jax.jit(f)(*float32(x, u, CRAZYFLIE.array))))
+
+
+def lqr_flight(params, vehicles):
+    """An LQR design about hover, and starts that yaw the long way round (past π) and saturate
+    rotors early on: x0 (vehicles, 12)."""
+    from quadgen import control
+
+    design = control.lqr(quadgen.load(), params)
+    x0 = np.zeros((vehicles, 12))
+    x0[:, 0], x0[:, 2], x0[:, 6] = np.linspace(0.5, 1.5, vehicles), -0.5, np.linspace(2.0, 4.0, vehicles)
+    return design, x0
+
+
+def test_the_closed_loop_is_the_extensions(x64):
+    """One lax.scan against the extension's closed loop in C: every state, applied input and
+    saturation flag of 300 steps, to 1e-12 of the size each entry takes over the flight."""
+    params, dt, steps = HUMMINGBIRD, 0.004, 300
+    design, x0 = lqr_flight(params, 4)
+    bias = np.array([0.0, 1e-3, 0.0, 0.05])
+    limits = (params.sigma_min, params.sigma_max)
+    flight = quadgen.load().closed_loop(x0, design, dt, params, steps, bias=bias)
+    reference = np.broadcast_to(design.x_ref, (steps, 12))
+    X, U, S = (np.asarray(a) for a in jax.jit(FUNCTIONS["closed_loop"])(x0, design.K, reference, design.u_ref, dt,
+                                                                        params.array, limits, bias))
+    assert S.any() and not S.all()  # rotors saturate, then fly free
+    np.testing.assert_array_equal(S, flight.saturated)
+    for name, ours, theirs in (("x", X, flight.x), ("u", U, flight.u)):
+        size = np.abs(theirs).max(axis=-2, keepdims=True)
+        assert (np.abs(ours - theirs) <= 1e-12 * size).all(), name
+    # The backend's closed loop is this scan, stopped at gimbal lock as every backend's.
+    through = quadgen.load("jax").closed_loop(x0, design, dt, params, steps, bias=bias)
+    np.testing.assert_array_equal(through.x, X)
+    np.testing.assert_array_equal(through.stopped, [-1] * 4)
+
+
+def test_the_gradient_of_a_closed_loop_flight_with_respect_to_K_is_central_differences(x64):
+    """A cost of the flight (position and yaw errors, effort) differentiated through 200 steps of
+    the closed loop, with respect to every gain: within 1e-6 of the gradient's largest entry."""
+    params, dt, steps = HUMMINGBIRD, 0.004, 200
+    design, x0 = lqr_flight(params, 1)
+    x0 = x0[0] * 0.3  # no rotor at a limit: the cost is smooth in K
+    reference = np.broadcast_to(design.x_ref, (steps, 12))
+
+    def cost(K):
+        X, U, saturated = FUNCTIONS["closed_loop"](x0, K, reference, design.u_ref, dt, params.array)
+        return jnp.sum(X[:, :3] ** 2) + jnp.sum(X[:, 6] ** 2) + 10.0 * jnp.sum((U - design.u_ref) ** 2)
+
+    assert not np.asarray(FUNCTIONS["closed_loop"](x0, design.K, reference, design.u_ref, dt, params.array)[2]).any()
+    automatic = np.asarray(jax.jit(jax.grad(cost))(design.K))
+    numeric = central_differences(cost, (design.K,), 0, np.abs(design.K) + 1e-3)
+    largest = np.abs(automatic).max()
+    assert largest > 0
+    np.testing.assert_allclose(automatic, numeric, rtol=0, atol=1e-6 * largest)

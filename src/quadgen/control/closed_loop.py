@@ -244,13 +244,17 @@ def closed_loop(model, x0, controller, dt, p, steps, reference=None, bias=None, 
     if on_singular not in ON_SINGULAR:
         raise ValueError(f"closed_loop: on_singular must be 'raise' or 'stop', got {on_singular!r}")
     plan = flight(model, x0, controller, dt, p, steps, reference, bias, rotor_limits, feedforward, mixer_params)
+    return raised(model, _flown(model, plan), model.min_regularity, on_singular)
+
+
+def _flown(model, plan: Flight) -> ClosedLoop:
+    """`plan` flown, each vehicle stopped at its first singular state: by the backend's own closed
+    loop (the extension's kernel, JAX's lax.scan) where it has one, else here."""
     compiled = model._functions.get("closed_loop")
     if compiled is not None:
-        flown = ClosedLoop(*compiled(*_kernel_arguments(plan), plan.reference, plan.feedforward, model.min_regularity),
-                           plan.dt)
-    else:
-        flown = stopped(model, _flown_here(model, plan), model.min_regularity)
-    return raised(model, flown, model.min_regularity, on_singular)
+        return ClosedLoop(*compiled(*_kernel_arguments(plan), plan.reference, plan.feedforward, model.min_regularity),
+                          plan.dt)
+    return stopped(model, _flown_here(model, plan), model.min_regularity)
 
 
 def _kernel_arguments(plan: Flight) -> tuple:
@@ -269,7 +273,7 @@ def _flown_here(model, plan: Flight) -> ClosedLoop:
 def flight_metrics(model, x0, controller, dt, p, steps, settle_band, bias=None, rotor_limits=None, feedforward=None,
                    mixer_params=None):
     """`model.flight_metrics`: the closed loop's metrics alone, reduced in C as the extension flies
-    (no path kept), here from the paths for the other backends."""
+    (no path kept), from the paths for the other backends."""
     from quadgen.control.metrics import FlightMetrics, band, reduced
 
     plan = flight(model, x0, controller, dt, p, steps, None, bias, rotor_limits, feedforward, mixer_params)
@@ -278,5 +282,4 @@ def flight_metrics(model, x0, controller, dt, p, steps, settle_band, bias=None, 
     if compiled is not None:
         values, stops = compiled(*_kernel_arguments(plan), settle, plan.feedforward, model.min_regularity)
         return FlightMetrics.of(values, stops)
-    flown = stopped(model, _flown_here(model, plan), model.min_regularity)
-    return reduced(model, flown, plan.x_ref, settle)
+    return reduced(model, _flown(model, plan), plan.x_ref, settle)
