@@ -641,6 +641,8 @@ def main() -> None:
           f"speeds: √(W⁻¹u) for four rotors, W⁺u for the hexa near hover, and its least-norm allocation for "
           f"commands rolled beyond what W⁺u allocates (quadgen.allocation).")
     print_jax(jax_table, compile_seconds)
+    print("\n## Studies (quadgen.study)\n")
+    print(study_section)
 
 
 def print_jax(jax_table, compile_seconds) -> None:
@@ -652,8 +654,6 @@ def print_jax(jax_table, compile_seconds) -> None:
     print(f"\nJAX {jax.__version__} on {jax.devices()[0].platform}, XLA's own threads; arrays on the device, results "
           f"waited for; load('jax'): NumPy float64 in and out, checked; each row timed in turn with the extension. "
           f"Compilation, the last of each (not in the times): {compiled}.")
-    print("\n## Studies (quadgen.study)\n")
-    print(study_section)
 
 
 if __name__ == "__main__":

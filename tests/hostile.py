@@ -27,9 +27,14 @@ HOSTILE_TEXT = {
 
 
 def _with_first_state(model, **changes):
+    """The model with its first state changed, and renamed where the model names it (the states
+    its metrics measure, its wrapped ones)."""
     first, *rest = model.groups["x"]
-    groups = {**model.groups, "x": (dataclasses.replace(first, **changes), *rest)}
-    return dataclasses.replace(model, groups=groups)
+    changed = dataclasses.replace(first, **changes)
+    groups = {**model.groups, "x": (changed, *rest)}
+    renamed = {kind: tuple(changed.name if name == first.name else name for name in getattr(model, kind))
+               for kind in ("wrapped", "position", "attitude")}
+    return dataclasses.replace(model, groups=groups, **renamed)
 
 
 def derive_with_name(kind):

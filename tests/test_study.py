@@ -97,30 +97,38 @@ def test_two_dask_workers_and_a_killed_one_give_the_same_flights(tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         same(run(study, client).columns, reference.columns)
-        # a worker killed mid-study: the scheduler flies its chunks again elsewhere
-        pids = list(client.run(os.getpid).values())
-        longer = dataclasses.replace(load(small(tmp_path, flights=400, chunk=10)), steps=1500)
-        expected = run(longer)
-        killer = _kill_later(pids[0], after=0.5)
-        disturbed = run(longer, client)
+        # a worker killed mid-study, once a tenth of the chunks are done: the scheduler flies its
+        # chunk again elsewhere (the nanny starts a new worker)
+        many = load(small(tmp_path, flights=3000, chunk=5))
+        expected = run(many)
+        pid = next(iter(client.run(os.getpid).values()))
+        killer = _kill_when_done(client, pid, chunks=60)
+        disturbed = run(many, client)
         killer.join()
-        assert killer.killed
+        assert killer.done_when_killed is not None and 60 <= killer.done_when_killed < 600, killer.done_when_killed
         same(disturbed.columns, expected.columns)
 
 
-def _kill_later(pid: int, after: float):
+def _kill_when_done(client, pid: int, chunks: int):
+    """A thread that kills worker `pid` once the scheduler holds `chunks` finished chunks."""
     import threading
 
+    def finished(dask_scheduler):
+        return sum(key.startswith("quadgen-study-") and task.state == "memory"
+                   for key, task in dask_scheduler.tasks.items() if isinstance(key, str))
+
     class Killer(threading.Thread):
-        killed = False
+        done_when_killed = None
 
         def run(self):
-            time.sleep(after)
-            try:
-                os.kill(pid, signal.SIGKILL)
-                self.killed = True
-            except ProcessLookupError:
-                pass
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline:
+                done = client.run_on_scheduler(finished)
+                if done >= chunks:
+                    os.kill(pid, signal.SIGKILL)
+                    self.done_when_killed = done
+                    return
+                time.sleep(0.005)
 
     killer = Killer()
     killer.start()

@@ -649,7 +649,7 @@ QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const i
     double x[12][TILE], p[8][TILE], mixer_p[8][TILE], next[12][TILE], k1[13][TILE];
     double K[48][TILE], reference[12][TILE], u_ref[4][TILE], bias[4][TILE], limits[2][TILE];
     double error[12][TILE], command[4][TILE], squares[4][TILE], sigma[4][TILE], applied[4][TILE];
-    double saturated[TILE], settle_band[1][TILE];
+    double saturated[TILE], settle_band[1][TILE] = { {0.0} };  /* read only with metrics; zeroed for the compiler */
     /* the metrics' running values: the largest errors, the last state outside the settling band
      * (+ 1; 0 for none) and the saturated steps, per lane */
     double largest_position[TILE], largest_attitude[TILE], final_position[TILE], outside_until[TILE], saturated_steps[TILE];

@@ -123,8 +123,8 @@ def _sincos_derivative(angles, tangents):
 
 @jax.custom_batching.custom_vmap
 def _sincos_of_batch(angles):
-    # One reduction over the batch: the largest angle, point by point, then of the batch.
-    largest = jax.numpy.max(functools.reduce(jax.numpy.maximum, [jax.numpy.abs(a) for a in angles]))
+    # One reduction over the batch: the largest angle, point by point, then of the batch (0 for none).
+    largest = jax.numpy.max(functools.reduce(jax.numpy.maximum, [jax.numpy.abs(a) for a in angles]), initial=0.0)
     within = largest <= _SINCOS_LIMIT[largest.dtype.name]  # NaN is not
     return jax.lax.cond(within, _reduced, _libm, angles)
 

@@ -74,12 +74,13 @@ def _here(plan, pending, backend):
 
 def _on_cluster(client, plan, pending, backend):
     """Each chunk a task of one extension thread; as they finish, in any order. A worker lost
-    mid-chunk is the scheduler's to retry: its chunk is kept once, here, when it is done."""
+    mid-chunk is the scheduler's to retry: its chunk is kept once, here, when it is done. The plan
+    (kilobytes) travels in each task rather than scattered once, so that a lost worker loses no
+    data that other tasks need."""
     from dask.distributed import as_completed
 
-    shared = client.scatter(plan, broadcast=True)
     run_id = uuid.uuid4().hex[:8]
-    futures = {client.submit(flights.fly, shared, first, stop, 1, backend, key=f"quadgen-study-{run_id}-{first}"):
+    futures = {client.submit(flights.fly, plan, first, stop, 1, backend, key=f"quadgen-study-{run_id}-{first}"):
                (first, stop) for first, stop in pending}
     try:
         for future in as_completed(futures):
