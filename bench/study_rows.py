@@ -12,7 +12,6 @@ import importlib
 import time
 from pathlib import Path
 
-import numpy as np
 
 import quadgen
 from quadgen.study import flights

@@ -20,10 +20,10 @@ import pytest
 
 import quadgen
 from quadgen import simulate
-from quadgen.control.metrics import NAMES as METRICS
+from quadgen.control import ClosedLoop
 from quadgen.control.metrics import reduced
 from quadgen.study import chunks, flights, output
-from quadgen.study.draws import draw, vehicles
+from quadgen.study.draws import draw
 from quadgen.study.run import run
 from quadgen.study.spec import StudyError, load
 
@@ -185,7 +185,7 @@ def test_the_worst_flight_re_flown_by_simulate_gives_its_metrics(tmp_path):
     X = np.array([[float(row[name]) for name in simulate.STATE_NAMES] for row in rows])
     plan = flights.plan(study)
     model = quadgen.load(airframe=study.airframe)
-    flown = quadgen.control.ClosedLoop(X, np.zeros((len(X) - 1, 4)), np.zeros(len(X) - 1, bool), np.array(-1), study.dt)
+    flown = ClosedLoop(X, np.zeros((len(X) - 1, 4)), np.zeros(len(X) - 1, bool), np.array(-1), study.dt)
     metrics = reduced(model, flown, plan.controller.x_ref, study.settle_band)
     for name in ("max_position_error", "max_attitude_error", "final_position_error", "settling_time"):
         # the CSV holds each number to 17 digits; the flight is the same arithmetic
