@@ -105,6 +105,10 @@ class Distribution:
 
 @dataclasses.dataclass(frozen=True)
 class Study:
+    """A study file, checked: the nominal vehicle and flight (as a scenario has them), how many
+    flights from which seed in chunks of how many, what each flight varies, and what it must stay
+    within."""
+
     name: str
     description: str
     file: str                      # as errors name it
