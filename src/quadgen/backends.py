@@ -94,8 +94,7 @@ class ModelRules:
                                        if "A" in meta.GUARDED else set())
         self.guarded = frozenset(guarded) if meta.REGULARITY else frozenset()
 
-    def check_parameters(self, p: np.ndarray, name: str = "p") -> None:
-        argument = name
+    def check_parameters(self, p: np.ndarray, argument: str = "p") -> None:
         points = p.reshape(-1, len(self.parameters))
         hit = inadmissible(points, self.parameters)
         if hit is not None:

@@ -10,8 +10,9 @@ rotor saturated to its speed range, plus a constant input bias, held over an RK4
 Ŵ is the mixer the controller inverts, W(p̂) of the parameters it was told (`mixer_params`; the
 vehicle's own p by default), and W = W(p) the rotors' own: a vehicle whose k_f is not what its
 controller believes makes another thrust than it was asked for. ū_k is the "applied" input the
-flight records, with a flag for each step where a rotor was saturated. A vehicle that reaches gimbal lock stops there, as `rollout` does: the state that
-reached it is kept and everything after it is NaN.
+flight records, with a flag for each step where a rotor was saturated. A vehicle that reaches
+gimbal lock stops there, as `rollout` does: the state that reached it is kept and everything
+after it is NaN.
 
 The extension flies this in C (`quadgen._ext_<model>.closed_loop`); the other backends run the
 same arithmetic here, one batched step of all vehicles at a time.

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from quadgen.control.linear import wrapped_angle
+from quadgen.control.linear import wrapped_error
 
 NAMES = ("max_position_error", "max_attitude_error", "final_position_error", "settling_time", "saturation_time")
 UNITS = {"max_position_error": "m", "max_attitude_error": "rad", "final_position_error": "m", "settling_time": "s",
@@ -71,9 +71,7 @@ def reduced(model, flight, x_ref: np.ndarray, settle_band) -> FlightMetrics:
     """The metrics of a `ClosedLoop` (every state kept, NaN after a stop), as the kernel reduces them."""
     meta = model.metadata
     names = meta.NAMES["x"]
-    error = np.asarray(flight.x, dtype=np.float64) - np.asarray(x_ref)[..., None, :]
-    for name in meta.WRAPPED:
-        error[..., names.index(name)] = wrapped_angle(error[..., names.index(name)])
+    error = wrapped_error(flight.x, np.asarray(x_ref)[..., None, :], names.index(meta.WRAPPED[0]))
     position = sum(error[..., names.index(name)] * error[..., names.index(name)] for name in meta.POSITION) ** 0.5
     attitude = np.max(np.abs(np.stack([error[..., names.index(name)] for name in meta.ATTITUDE], axis=-1)), axis=-1)
     steps = flight.x.shape[-2] - 1
