@@ -6,6 +6,7 @@ float32 ones pass float32 arrays. References are independent: the derivation in 
 arithmetic (tests/reference.py), central differences, the compiled extension.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -19,6 +20,9 @@ jnp = jax.numpy
 
 FUNCTIONS = quadgen.load("jax").functions
 f, A, B = FUNCTIONS["f"], FUNCTIONS["A"], FUNCTIONS["B"]
+# XLA's own code for every function (the generated module as it is, no kernel; what runs on a GPU).
+XLA = quadgen.backends.generated("jax", "plus")
+XLA_FUNCTIONS = {name: getattr(XLA, name) for name in FUNCTIONS}
 CRAZYFLIE, HUMMINGBIRD = quadgen.Params.preset("crazyflie"), quadgen.Params.preset("hummingbird")
 EPS32 = 2.0**-24  # float32's unit roundoff
 
@@ -40,8 +44,15 @@ def flights(rng, n, params):
     return X, U
 
 
-def test_jacfwd_of_f_is_the_generated_A_and_B(x64):
+@pytest.fixture(params=["kernels", "xla"])
+def functions(request):
+    """load("jax").functions (the extension's kernels on CPU in float64), and XLA's code alone."""
+    return FUNCTIONS if request.param == "kernels" else XLA_FUNCTIONS
+
+
+def test_jacfwd_of_f_is_the_generated_A_and_B(x64, functions):
     rng = np.random.default_rng(21)
+    f, A, B = functions["f"], functions["A"], functions["B"]
     for params in (CRAZYFLIE, HUMMINGBIRD):
         X, U = flights(rng, 25, params)
         p = params.array
@@ -56,9 +67,9 @@ def test_jacfwd_of_f_is_the_generated_A_and_B(x64):
                 assert_close(generated[i], exact, size, f"generated {name} at point {i}", flushing(name, X[i], U[i], p))
 
 
-def tracking_loss(x0, U, p, dt=0.01):
+def tracking_loss(x0, U, p, dt=0.01, rollout=FUNCTIONS["rollout"]):
     """Squared distance from 1 m above the start over a 100-step rollout, plus the rates."""
-    X = FUNCTIONS["rollout"](x0, U, dt, p)
+    X = rollout(x0, U, dt, p)
     target = jnp.array([0.0, 0.0, -1.0])
     return jnp.sum((X[..., :3] - target) ** 2) + 0.1 * jnp.sum(X[..., 9:] ** 2)
 
@@ -78,7 +89,7 @@ def central_differences(loss, args, index, scale):
     return (differences / (2 * steps)).reshape(base.shape)
 
 
-def test_the_gradient_through_a_100_step_rollout_is_central_differences(x64):
+def test_the_gradient_through_a_100_step_rollout_is_central_differences(x64, functions):
     params = HUMMINGBIRD
     t = np.arange(100) * 0.01
     hover = params.m * params.g
@@ -86,24 +97,25 @@ def test_the_gradient_through_a_100_step_rollout_is_central_differences(x64):
     U = np.stack([2e-3 * np.sin(3 * t), 1.5e-3 * np.cos(2 * t), 2e-4 * np.sin(t), hover * (1.05 + 0.05 * np.sin(4 * t))], -1)
     x0 = np.array([0.1, -0.2, 0.0, 0.3, 0.0, -0.1, 0.2, -0.1, 0.15, 0.5, -0.3, 0.2])
     args = (x0, U, params.array)
-    gradients = jax.jit(jax.grad(tracking_loss, argnums=(0, 1, 2)))(*args)
+    loss = functools.partial(tracking_loss, rollout=functions["rollout"])
+    gradients = jax.jit(jax.grad(loss, argnums=(0, 1, 2)))(*args)
     scales = (np.ones(12), np.array([1e-3, 1e-3, 1e-3, hover]), np.abs(params.array))
     for index, (name, scale) in enumerate(zip(("x0", "U", "p"), scales)):
         automatic = np.asarray(gradients[index])
-        numeric = central_differences(tracking_loss, args, index, scale)
+        numeric = central_differences(loss, args, index, scale)
         largest = np.abs(automatic).max()
         assert largest > 0, name
         # Relative to the gradient's largest entry (entries near 0 have no relative accuracy).
         np.testing.assert_allclose(automatic, numeric, rtol=0, atol=1e-6 * largest, err_msg=f"d loss / d {name}")
 
 
-def test_jit_and_vmap_agree_with_the_broadcast_functions_and_the_extension(x64):
+def test_jit_and_vmap_agree_with_the_broadcast_functions_and_the_extension(x64, functions):
     rng = np.random.default_rng(22)
     X, U = flights(rng, 64, CRAZYFLIE)
     P = CRAZYFLIE.array * rng.uniform(0.9, 1.1, (64, 8))
     extension = quadgen.load()
     for name in ("f", "A", "B"):
-        raw, compiled = FUNCTIONS[name], jax.jit(FUNCTIONS[name])
+        raw, compiled = functions[name], jax.jit(functions[name])
         broadcast = np.asarray(compiled(X, U, P))
         # Compiled, the same bits mapped or broadcast (XLA fuses a*b + c into one FMA, which
         # running op by op does not: eager results may differ in the last bit).
@@ -118,25 +130,29 @@ def test_jit_and_vmap_agree_with_the_broadcast_functions_and_the_extension(x64):
                                       np.asarray(compiled(X[0], U[0], P)))
 
 
-def test_the_scan_rollout_is_repeated_steps_and_vmaps_over_vehicles(x64):
+def test_the_scan_rollout_is_repeated_steps_and_vmaps_over_vehicles(x64, functions):
     rng = np.random.default_rng(23)
     x0 = rng.normal(scale=0.2, size=(5, 12))
     U = CRAZYFLIE.m * CRAZYFLIE.g * np.array([0, 0, 0, 1.0]) + rng.normal(scale=1e-4, size=(5, 30, 4))
     p, dt = CRAZYFLIE.array, 0.002
-    X = np.asarray(jax.jit(FUNCTIONS["rollout"])(x0, U, dt, p))
+    X = np.asarray(jax.jit(functions["rollout"])(x0, U, dt, p))
     assert X.shape == (5, 31, 12)
     x = x0
     for k in range(30):
-        x = FUNCTIONS["step"](x, U[:, k], dt, p)
+        x = functions["step"](x, U[:, k], dt, p)
         np.testing.assert_allclose(X[:, k + 1], np.asarray(x), rtol=1e-14, atol=1e-14)
-    mapped = jax.jit(jax.vmap(FUNCTIONS["rollout"], in_axes=(0, 0, None, None)))(x0, U, dt, p)
+    mapped = jax.jit(jax.vmap(functions["rollout"], in_axes=(0, 0, None, None)))(x0, U, dt, p)
     np.testing.assert_array_equal(np.asarray(mapped), X)
-    np.testing.assert_array_equal(quadgen.load("jax", airframe="x").rollout(x0, U, dt, CRAZYFLIE), X)
+    # The checked backend runs the kernels: the same bits as theirs, XLA's to rounding.
+    np.testing.assert_allclose(quadgen.load("jax", airframe="x").rollout(x0, U, dt, CRAZYFLIE), X,
+                               rtol=0 if functions is FUNCTIONS else 1e-14, atol=0 if functions is FUNCTIONS else 1e-14)
 
 
-def test_angles_beyond_the_reduction_take_xlas_sine_and_cosine(x64):
+def test_angles_beyond_the_reduction_take_xlas_sine_and_cosine(x64, functions):
     """A batch with an angle the reduction does not keep exact (|θ| > 1e6 rad, or 8192 in float32)
-    takes XLA's sin and cos for every point, to the same tolerances; NaN propagates."""
+    takes XLA's sin and cos for every point, to the same tolerances (the kernels: libm's for that
+    lane); NaN propagates."""
+    f = functions["f"]
     rng = np.random.default_rng(25)
     X, U = flights(rng, 8, CRAZYFLIE)
     X[3, 6] = 3.0e7 + 0.25  # one vehicle's yaw, many turns round

@@ -98,7 +98,7 @@ def extension_sources():
     setup = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(setup)  # not run as __main__: the lists alone, no build
     every = [source for model in setup.MODELS for source in setup.extension_sources(model)]
-    return list(dict.fromkeys(every)), setup.EXTENSION_INCLUDE_DIRS
+    return list(dict.fromkeys(every)), setup.EXTENSION_INCLUDE_DIRS, setup.XLA_INCLUDE
 
 
 # The extension's code that is the same for every model is linted beyond -Wall -Wextra.
@@ -110,19 +110,26 @@ def test_the_extension_compiles_warning_free_with_strict_flags(tmp_path, level):
     """Every C file of the extension as setup.py compiles it, with every warning an error (not
     -pedantic: NumPy's own API headers fail it), at both levels GCC's flow analysis differs; the
     static files (src/quadgen/ext) with the LINT warnings too, Python's and NumPy's headers
-    exempt."""
+    exempt. With the XLA handlers (jaxlib's FFI header exempt too); and the files they are in
+    without them too, as a build without jaxlib compiles them (their syntax: what differs is a
+    table, not the code GCC's flow analysis looks at)."""
     import sysconfig
 
-    sources, include_dirs = extension_sources()
+    sources, include_dirs, xla_include = extension_sources()
     includes = [f"-isystem{sysconfig.get_paths()['include']}", f"-isystem{np.get_include()}",
-                *(f"-I{ROOT / d}" for d in include_dirs)]
+                *(f"-I{ROOT / d}" for d in include_dirs if d != xla_include)]
     assert {"generated/extension/plus.c", "generated/extension/x.c", "generated/extension/hexa.c"} <= set(sources) and any(s.startswith("src/quadgen/ext/") for s in sources)
+    assert xla_include is not None, "the tests' jaxlib has no XLA FFI header: the handlers would not be built"
     for source in sources:
         strict = LINT if source.startswith("src/") else []
-        done = subprocess.run(["gcc", "-std=c99", level, "-ffp-contract=off", "-pthread", "-Wall", "-Wextra", "-Werror",
-                               *strict, *includes, "-c", str(ROOT / source), "-o", str(tmp_path / "m.o")],
-                              capture_output=True, text=True)
-        assert done.returncode == 0 and done.stderr == "", (source, done.stderr[-3000:])
+        variants = [[f"-isystem{xla_include}", "-DQG_XLA_FFI=1", "-c"]]
+        if "QG_XLA" in (ROOT / source).read_text():
+            variants.append(["-fsyntax-only"])
+        for variant in variants:
+            done = subprocess.run(["gcc", "-std=c99", level, "-ffp-contract=off", "-pthread", "-Wall", "-Wextra", "-Werror",
+                                   *strict, *includes, *variant, str(ROOT / source), "-o", str(tmp_path / "m.o")],
+                                  capture_output=True, text=True)
+            assert done.returncode == 0 and done.stderr == "", (source, variant, done.stderr[-3000:])
 
 
 def test_one_point_alone_gives_the_bits_it_gets_in_a_tile():

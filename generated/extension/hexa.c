@@ -10,6 +10,7 @@
  * descriptor; that code takes the arguments, runs the library or a kernel, and raises the errors.
  */
 #include "entry_point.h"
+#include "xla.h"
 
 #include "hexa.h"
 #include "hexa.kernels.h"
@@ -86,6 +87,7 @@ static const qg_function function_f = {
 };
 PyDoc_STRVAR(doc_f, "f(x, u, p, min_regularity=0, out=None)\n--\n\nstate derivative ẋ = f(x, u, p), notes 1.4. Returns xdot, shape (12,) per point.");
 ENTRY_POINT(f)
+QG_XLA_HANDLER(f)
 
 static const qg_function function_A = {
     .name = "A", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
@@ -95,6 +97,7 @@ static const qg_function function_A = {
 };
 PyDoc_STRVAR(doc_A, "A(x, u, p, min_regularity=0, out=None)\n--\n\nA = ∂f/∂x at (x, u, p), notes 1.5. Returns A, shape (12, 12) per point.");
 ENTRY_POINT(A)
+QG_XLA_HANDLER(A)
 
 static const qg_function function_B = {
     .name = "B", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
@@ -104,6 +107,7 @@ static const qg_function function_B = {
 };
 PyDoc_STRVAR(doc_B, "B(x, u, p, min_regularity=0, out=None)\n--\n\nB = ∂f/∂u at (x, u, p), notes 1.5. Returns B, shape (12, 4) per point.");
 ENTRY_POINT(B)
+QG_XLA_HANDLER(B)
 
 static const qg_function function_inputs_from_rotor_speeds = {
     .name = "inputs_from_rotor_speeds", .signature = "(sigma, p)", .method = QG_LIBRARY,
@@ -167,6 +171,7 @@ static const qg_function function_A_nonzeros = {
 };
 PyDoc_STRVAR(doc_A_nonzeros, "A_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe 29 entries of A that are not identically zero, in the order of A_sparsity. Shape (29,) per point.");
 ENTRY_POINT(A_nonzeros)
+QG_XLA_HANDLER(A_nonzeros)
 
 static const qg_function function_B_nonzeros = {
     .name = "B_nonzeros", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
@@ -176,6 +181,7 @@ static const qg_function function_B_nonzeros = {
 };
 PyDoc_STRVAR(doc_B_nonzeros, "B_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe 6 entries of B that are not identically zero, in the order of B_sparsity. Shape (6,) per point.");
 ENTRY_POINT(B_nonzeros)
+QG_XLA_HANDLER(B_nonzeros)
 
 static const qg_function function_linearize = {
     .name = "linearize", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
@@ -185,6 +191,7 @@ static const qg_function function_linearize = {
 };
 PyDoc_STRVAR(doc_linearize, "linearize(x, u, p, min_regularity=0, out=None)\n--\n\nA and B in one pass. Returns a tuple of them, shapes (12, 12) and (12, 4) per point.");
 ENTRY_POINT(linearize)
+QG_XLA_HANDLER(linearize)
 
 static const qg_function function_linearize_nonzeros = {
     .name = "linearize_nonzeros", .signature = "(x, u, p, min_regularity=0, out=None)", .method = QG_KERNEL,
@@ -194,6 +201,7 @@ static const qg_function function_linearize_nonzeros = {
 };
 PyDoc_STRVAR(doc_linearize_nonzeros, "linearize_nonzeros(x, u, p, min_regularity=0, out=None)\n--\n\nThe nonzero entries of A and B in one pass, in the order of their sparsity. Returns a tuple of them, shapes (29,) and (6,) per point.");
 ENTRY_POINT(linearize_nonzeros)
+QG_XLA_HANDLER(linearize_nonzeros)
 
 static const qg_function function_step = {
     .name = "step", .signature = "(x, u, dt, p, min_regularity=0, out=None)", .method = QG_KERNEL,
@@ -203,6 +211,7 @@ static const qg_function function_step = {
 };
 PyDoc_STRVAR(doc_step, "step(x, u, dt, p, min_regularity=0, out=None)\n--\n\nOne RK4 step of size dt with u held constant. Returns the next state, shape (12,) per point.");
 ENTRY_POINT(step)
+QG_XLA_HANDLER(step)
 
 static const qg_function function_step_jacobians = {
     .name = "step_jacobians", .signature = "(x, u, dt, p, min_regularity=0, out=None)", .method = QG_KERNEL,
@@ -212,6 +221,7 @@ static const qg_function function_step_jacobians = {
 };
 PyDoc_STRVAR(doc_step_jacobians, "step_jacobians(x, u, dt, p, min_regularity=0, out=None)\n--\n\nThe derivatives of step's next state with respect to x and to u, by the chain rule through its four stages with A and B at each stage's state. Returns a tuple of them, shapes (12, 12) and (12, 4) per point.");
 ENTRY_POINT(step_jacobians)
+QG_XLA_HANDLER(step_jacobians)
 
 static const qg_function function_rollout = {
     .name = "rollout", .signature = "(x0, U, dt, p, min_regularity=0)", .method = QG_ROLLOUT,
@@ -239,6 +249,21 @@ static const qg_function function_flight_metrics = {
 };
 PyDoc_STRVAR(doc_flight_metrics, "flight_metrics(x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, dt, steps, settle_band, feedforward=None, min_regularity=0)\n--\n\n`steps` steps of the closed loop u = u_ref - K (x - x_ref) (K (4, 12) flattened, the wrapped states' error in (-pi, pi]; u_ref the feedforward of every step unless `feedforward` (steps, 4) gives one per step), each rotor's sigma^2 = W+ u (W of mixer_p) clipped into rotor_limits^2, the rotors' input (W of p) plus bias held over an RK4 step, reduced as they are flown to each flight's metrics against x_ref: the largest position error (m) and attitude error (rad), the final position error, the settling time (from when the position error stays within settle_band; inf if it never does) and the time a rotor was saturated (s). Returns (metrics, stopped), with a leading N for a batch: (5,), (); over the states up to a stop; a vehicle stops at its first state within min_regularity of the singularity, as in rollout, stopped its index or -1; the runtime's closed_loop raises the error.");
 ENTRY_POINT(flight_metrics)
+
+/* The tile kernels' XLA FFI handlers (src/quadgen/ext/xla.h), for the jax backend on CPU: empty
+ * when the extension was built without jaxlib's FFI header. */
+static const qg_xla_handler xla_handlers[] = {
+    QG_XLA_ENTRY(f)
+    QG_XLA_ENTRY(A)
+    QG_XLA_ENTRY(B)
+    QG_XLA_ENTRY(A_nonzeros)
+    QG_XLA_ENTRY(B_nonzeros)
+    QG_XLA_ENTRY(linearize)
+    QG_XLA_ENTRY(linearize_nonzeros)
+    QG_XLA_ENTRY(step)
+    QG_XLA_ENTRY(step_jacobians)
+    {NULL, NULL},
+};
 
 static PyMethodDef methods[] = {
     {"f", (PyCFunction)(void (*)(void))py_f, METH_FASTCALL, doc_f},
@@ -269,5 +294,5 @@ static struct PyModuleDef module = {
 
 PyMODINIT_FUNC PyInit__ext_hexa(void)
 {
-    return qg_module_create(&module, &model);
+    return qg_module_create(&module, &model, xla_handlers);
 }

@@ -407,9 +407,8 @@ def jax(model: str = DEFAULT_MODEL) -> Backend:
     whatever the caller's jax_enable_x64 (under `jax.enable_x64`, which is per thread), their
     results copied into new NumPy arrays. Every check happens here, on the NumPy arguments, before
     the compiled function is called: a traced function cannot raise on a value."""
-    library, module, meta = import_module("jax"), generated("jax", model), metadata(model)
-    compiled = {name: library.jit(getattr(module, name))
-                for name in (*meta.SIGNATURES, "step", "step_jacobians", "rollout", "closed_loop")}
+    library, meta = import_module("jax"), metadata(model)
+    compiled = {name: library.jit(function) for name, function in jax_functions(model).items()}
 
     def run(name, *arrays):
         with library.enable_x64(True):
@@ -480,6 +479,31 @@ REQUIREMENTS = {
 }
 
 
+@functools.cache
+def jax_functions(model: str = DEFAULT_MODEL) -> Mapping[str, Callable]:
+    """The generated JAX module's pure functions (rollout and closed_loop included), with f, A, B,
+    step and step_jacobians computed on CPU in float64 by the extension's kernels where the
+    extension has them (quadgen.jax_kernels), and rollout and closed_loop scanning that step.
+    Made once per model: the same function objects every time, so jax.jit's caches hold."""
+    from quadgen import jax_kernels
+
+    module = generated("jax", model)
+    try:
+        extension_module = import_module(f"quadgen._ext_{model}")
+    except ImportError:
+        extension_module = None
+    functions = {name: getattr(module, name) for name in (*metadata(model).SIGNATURES, "step", "step_jacobians")}
+    kernels = jax_kernels.accelerated(module, extension_module)
+    if kernels is not None:
+        functions.update(kernels)
+        functions["rollout"] = functools.wraps(module.rollout)(functools.partial(module.rollout, step=kernels["step"]))
+        functions["closed_loop"] = functools.wraps(module.closed_loop)(
+            functools.partial(module.closed_loop, step=kernels["step"]))
+    else:
+        functions.update(rollout=module.rollout, closed_loop=module.closed_loop)
+    return MappingProxyType(functions)
+
+
 def raw_functions(backend: str, model: str = DEFAULT_MODEL) -> Mapping[str, Callable]:
     """The backend's own functions by name, as its target generates them: the extension's C
     functions; the NumPy module's (arrays broadcast over leading axes, no checks); CasADi's
@@ -488,8 +512,9 @@ def raw_functions(backend: str, model: str = DEFAULT_MODEL) -> Mapping[str, Call
     for jit, vmap, grad and scan (float64 under jax_enable_x64; no checks inside)."""
     if backend == "extension":
         return MappingProxyType(extension(model))
+    if backend == "jax":
+        return jax_functions(model)
     module = generated(backend, model)
     if backend == "casadi":
         return MappingProxyType(module.functions())
-    extra = ("step", "step_jacobians", "rollout", "closed_loop") if backend == "jax" else ("step", "step_jacobians")
-    return MappingProxyType({name: getattr(module, name) for name in (*metadata(model).SIGNATURES, *extra)})
+    return MappingProxyType({name: getattr(module, name) for name in (*metadata(model).SIGNATURES, "step", "step_jacobians")})

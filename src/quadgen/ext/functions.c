@@ -244,7 +244,19 @@ static PyMethodDef module_functions[] = {
     {NULL, NULL, 0, NULL},
 };
 
-PyObject *qg_module_create(PyModuleDef *definition, const qg_model *model)
+/* {name: capsule} of the handlers: what jax.ffi.register_ffi_target takes. */
+static PyObject *xla_handler_capsules(const qg_xla_handler *handlers)
+{
+    PyObject *capsules = PyDict_New();
+    for (const qg_xla_handler *h = handlers; capsules != NULL && h->name != NULL; ++h) {
+        PyObject *capsule = PyCapsule_New((void *)h->handler, NULL, NULL);
+        if (capsule == NULL || PyDict_SetItemString(capsules, h->name, capsule) != 0) Py_CLEAR(capsules);
+        Py_XDECREF(capsule);
+    }
+    return capsules;
+}
+
+PyObject *qg_module_create(PyModuleDef *definition, const qg_model *model, const qg_xla_handler *handlers)
 {
     if (!qg_import_numpy() || !qg_pool_init()) return NULL;
     PyObject *errors = PyImport_ImportModule("quadgen.errors");
@@ -256,12 +268,15 @@ PyObject *qg_module_create(PyModuleDef *definition, const qg_model *model)
     PyObject *module = PyModule_Create(definition);
     if (module == NULL) return NULL;
     PyObject *min_regularity = PyFloat_FromDouble(model->min_regularity), *rounding = PyFloat_FromDouble(model->rounding);
+    PyObject *capsules = xla_handler_capsules(handlers);
     const int added = PyModule_AddFunctions(module, module_functions) == 0
                       && PyModule_AddStringConstant(module, "model", model->name) == 0
                       && PyModule_AddObjectRef(module, "MIN_REGULARITY", min_regularity) == 0
-                      && PyModule_AddObjectRef(module, "ROUNDING", rounding) == 0;
+                      && PyModule_AddObjectRef(module, "ROUNDING", rounding) == 0
+                      && PyModule_AddObjectRef(module, "XLA_HANDLERS", capsules) == 0;
     Py_XDECREF(min_regularity);
     Py_XDECREF(rounding);
+    Py_XDECREF(capsules);
     if (!added) Py_CLEAR(module);
     return module;
 }

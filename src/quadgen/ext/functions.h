@@ -86,7 +86,14 @@ typedef struct {
 } qg_model;
 
 /* The module of `definition` (its functions calling qg_call) with threads(), the model's name
- * and constants: what PyInit__ext returns. */
-PyObject *qg_module_create(PyModuleDef *definition, const qg_model *model);
+ * and constants, and XLA_HANDLERS: {name: capsule} of `handlers` (a table that ends with a NULL
+ * name, of xla.h's qg_xla_handler). What PyInit__ext returns. */
+typedef void (*qg_xla_function)(void);
+typedef struct {
+    const char *name;
+    qg_xla_function handler;  /* an XLA_FFI_Handler, cast */
+} qg_xla_handler;
+
+PyObject *qg_module_create(PyModuleDef *definition, const qg_model *model, const qg_xla_handler *handlers);
 
 #endif /* QG_FUNCTIONS_H */

@@ -249,6 +249,13 @@ int qg_run_batch(const char *function, qg_work work, qg_batch *batch, size_t n, 
     return done == QG_DONE;
 }
 
+int qg_run_unwatched(qg_work work, qg_batch *batch, size_t n, size_t grain)
+{
+    batch->look = NULL;
+    batch->watch = NULL;
+    return run_parallel(work, batch, n, grain) == QG_DONE;
+}
+
 int qg_pool_init(void)
 {
     qg_count_cpus();

@@ -32,4 +32,8 @@ size_t qg_thread_count(void);
  * (the error names `function`). */
 int qg_run_batch(const char *function, qg_work work, qg_batch *batch, size_t n, size_t grain, int release);
 
+/* The same from a thread that is not Python's (XLA's, xla.c): no GIL, no signal handlers. 0 when
+ * the process forked while the workers computed (the result is incomplete). */
+int qg_run_unwatched(qg_work work, qg_batch *batch, size_t n, size_t grain);
+
 #endif /* QG_POOL_H */
