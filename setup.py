@@ -56,6 +56,9 @@ if __name__ == "__main__":
     # The Makefile's editable install sets it: `quadgen build` compiles the extensions right after,
     # in place, once (an editable build would compile them in a folder of its own, then again).
     skip = os.environ.get("QUADGEN_SKIP_EXTENSIONS") == "1"
+    # `quadgen build` compiles each model in a process of its own, with a build folder of its own:
+    # the models share source files, whose objects two builds at once would write over each other.
+    only = os.environ.get("QUADGEN_BUILD_MODEL")
     setup(
         ext_modules=[] if skip else [
             Extension(
@@ -70,6 +73,6 @@ if __name__ == "__main__":
                 extra_compile_args=["-O3", "-std=c99", "-ffp-contract=off", "-pthread", "-fvisibility=hidden"],
                 extra_link_args=["-pthread"],
             )
-            for model in MODELS
+            for model in MODELS if only in (None, model)
         ]
     )

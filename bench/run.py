@@ -362,18 +362,23 @@ def agree(name: str, work: str, result, reference, tolerance: float = 1e-9) -> N
 
 
 def jax_rows(sizes: list[int], rollout_size: tuple[int, int], budget: float, repeats: int):
-    """The generated JAX functions, jit-compiled, beside the extension in this run, timed in turn
-    with it: f and step at each size in float64 and float32, on arrays already on the device
-    (JAX's best, the results waited for), and through `load("jax")` (NumPy in and out, checked,
-    float64); a lax.scan rollout; and the time each compilation took (not in the timings: every
-    timed call is compiled)."""
+    """The JAX functions, jit-compiled, beside the extension in this run, timed in turn with it:
+    f and step at each size, on arrays already on the device (JAX's best, the results waited
+    for), as `load("jax").functions` has them (float64 on CPU: the extension's kernels through
+    XLA's FFI), as XLA compiles the generated code alone (what runs on a GPU, and in float32),
+    and in float32; through `load("jax")` (NumPy in and out, checked, float64); a lax.scan
+    rollout and closed loop; and the time each compilation took (not in the timings: every timed
+    call is compiled). Each ratio to the extension is the median of the ratios of calls made in
+    turn (a row's times are medians of their own)."""
     import jax
 
-    functions, model = quadgen.load("jax").functions, quadgen.load()
-    kinds = {"JAX float64": (np.float64, 1e-9), "JAX float32": (np.float32, 1e-5)}
+    kernels, model = quadgen.load("jax").functions, quadgen.load()
+    xla = {name: getattr(generated("jax"), name) for name in kernels}
+    kinds = {"JAX float64": (kernels, np.float64, 0.0), "JAX float64, XLA": (xla, np.float64, 1e-9),
+             "JAX float32": (xla, np.float32, 1e-5)}
     rows, compile_seconds = [], {}
 
-    def compiled(work, label, args):
+    def compiled(functions, work, label, args):
         start = time.perf_counter()
         function = jax.jit(functions[work]).lower(*args).compile()
         compile_seconds[(work, label)] = time.perf_counter() - start
@@ -382,24 +387,27 @@ def jax_rows(sizes: list[int], rollout_size: tuple[int, int], budget: float, rep
     def device(dtype, *arrays):
         return [jax.device_put(np.asarray(a, dtype=dtype)) for a in arrays]
 
+    def timed(title, n, calls, per, rounds):
+        times, ratios = in_turn(calls, budget, rounds)
+        rows.append((title, n, {name: t / per for name, t in times.items()}, ratios))
+
     with jax.enable_x64(True):
         for work in ("f", "step"):
             for n in sizes:
                 X, U = points(n)
                 ours = quadgen_paths("extension")[work]
                 calls = {"quadgen": functools.partial(ours, X, U)}
-                for label, (dtype, tolerance) in kinds.items():
+                for label, (functions, dtype, tolerance) in kinds.items():
                     x, u, p = device(dtype, X, U, P.array)
                     args = (x, u, p) if work == "f" else (x, u, DT, p)
-                    function = compiled(work, label, args)
+                    function = compiled(functions, work, label, args)
                     print(f"{work} (jit) N={n} {label}", file=sys.stderr, flush=True)
                     agree(label, work, np.asarray(function(*args)), ours(X, U), tolerance)
                     calls[label] = lambda function=function, args=args: function(*args).block_until_ready()
                 theirs = quadgen_paths("jax")[work]
-                agree("load('jax')", work, theirs(X, U), ours(X, U))
+                agree("load('jax')", work, theirs(X, U), ours(X, U), 0.0)
                 calls["load('jax')"] = functools.partial(theirs, X, U)
-                times, _ = in_turn(calls, budget, repeats)  # the machine's load drifts less within a round
-                rows.append((f"{work} (jit)", n, {name: t / n for name, t in times.items()}))
+                timed(f"{work} (jit)", n, calls, n, repeats)
         vehicles, steps = rollout_size
         X0, _ = points(vehicles)
         schedule = np.tile(model.hover_input(P), (vehicles, steps, 1)) + np.random.default_rng(2).normal(
@@ -407,16 +415,15 @@ def jax_rows(sizes: list[int], rollout_size: tuple[int, int], budget: float, rep
         ours = functools.partial(model.rollout, X0, schedule, DT, P.array)
         final = ours()[:, -1]  # each vehicle's state after the last step
         calls = {"quadgen": ours}
-        for label, (dtype, tolerance) in kinds.items():
+        for label, (functions, dtype, tolerance) in kinds.items():
             x0, U, p = device(dtype, X0, schedule, P.array)
-            function = compiled("rollout", label, (x0, U, DT, p))
+            function = compiled(functions, "rollout", label, (x0, U, DT, p))
             print(f"rollout (lax.scan) {vehicles}x{steps} {label}", file=sys.stderr, flush=True)
             # A thousand steps of tumbling vehicles carry the rounding further than one call.
             agree(label, "rollout", np.asarray(function(x0, U, DT, p))[:, -1], final, tolerance * 100)
             calls[label] = lambda function=function, args=(x0, U, DT, p): function(*args).block_until_ready()
-        times, _ = in_turn(calls, budget, min(repeats, 3))
-        rows.append((f"rollout (lax.scan), {vehicles} vehicles × {steps} steps (per step)", vehicles,
-                     {name: t / (vehicles * steps) for name, t in times.items()}))
+        timed(f"rollout (lax.scan), {vehicles} vehicles × {steps} steps (per step)", vehicles, calls,
+              vehicles * steps, min(repeats, 3))
         # The default LQR about hover from the same starts, the preset's rotor limits.
         from quadgen import control
 
@@ -425,25 +432,28 @@ def jax_rows(sizes: list[int], rollout_size: tuple[int, int], budget: float, rep
         ours = functools.partial(model.closed_loop, X0, design, DT, P, steps, on_singular="stop")
         final = ours().x[:, -1]
         calls = {"quadgen": ours}
-        for label, (dtype, tolerance) in kinds.items():
+        for label, (functions, dtype, tolerance) in kinds.items():
             args = (*device(dtype, X0, design.K, np.broadcast_to(design.x_ref, (steps, 12)), design.u_ref), DT,
                     *device(dtype, P.array, limits, np.zeros(4)))
-            function = compiled("closed_loop", label, args)
+            function = compiled(functions, "closed_loop", label, args)
             print(f"closed loop (lax.scan) {vehicles}x{steps} {label}", file=sys.stderr, flush=True)
-            agree(label, "closed loop", np.asarray(function(*args)[0])[:, -1], final, tolerance * 100)
+            # The controller is XLA's in every JAX path: to rounding, not the bits.
+            agree(label, "closed loop", np.asarray(function(*args)[0])[:, -1], final, max(tolerance, 1e-9) * 100)
             calls[label] = lambda function=function, args=args: function(*args)[0].block_until_ready()
-        times, _ = in_turn(calls, budget, min(repeats, 3))
-        rows.append((f"closed loop (lax.scan), {vehicles} vehicles × {steps} steps (per step)", vehicles,
-                     {name: t / (vehicles * steps) for name, t in times.items()}))
+        timed(f"closed loop (lax.scan), {vehicles} vehicles × {steps} steps (per step)", vehicles, calls,
+              vehicles * steps, min(repeats, 3))
     return rows, compile_seconds
 
 
 # --- the table ---------------------------------------------------------------------------------
 
-def table(rows: list[tuple[str, int, dict[str, float]]], columns: list[str]) -> str:
+def table(rows: list[tuple], columns: list[str]) -> str:
+    """A row is (work, N, {column: ns}) or, with the ratios to quadgen measured in turn,
+    (work, N, {column: ns}, {column: ratio}); otherwise a ratio is of the two medians."""
     head = "| work | N | " + " | ".join(columns) + " |"
     lines = [head, "|" + " --- |" * (len(columns) + 2)]
-    for work, n, values in rows:
+    for work, n, values, *measured in rows:
+        ratios = measured[0] if measured else {}
         base = values.get("quadgen")
         cells = []
         for c in columns:
@@ -453,7 +463,7 @@ def table(rows: list[tuple[str, int, dict[str, float]]], columns: list[str]) -> 
             elif c == "quadgen" or base is None:
                 cells.append(f"{v:.1f}")
             else:
-                cells.append(f"{v:.1f} ({v / base:.1f}×)")
+                cells.append(f"{v:.1f} ({ratios.get(c, v / base):.1f}×)")
         lines.append(f"| {work} | {n:g} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -647,13 +657,16 @@ def main() -> None:
 
 def print_jax(jax_table, compile_seconds) -> None:
     print("\n## JAX, jit-compiled on this CPU, beside the extension\n")
-    print(table(jax_table, ["quadgen", "JAX float64", "JAX float32", "load('jax')"]))
+    print(table(jax_table, ["quadgen", "JAX float64", "JAX float64, XLA", "JAX float32", "load('jax')"]))
     import jax
 
-    compiled = ", ".join(f"{work} {seconds:.2f} s ({label.split()[-1]})" for (work, label), seconds in compile_seconds.items())
-    print(f"\nJAX {jax.__version__} on {jax.devices()[0].platform}, XLA's own threads; arrays on the device, results "
-          f"waited for; load('jax'): NumPy float64 in and out, checked; each row timed in turn with the extension. "
-          f"Compilation, the last of each (not in the times): {compiled}.")
+    compiled = ", ".join(f"{work} {seconds:.2f} s ({label.removeprefix('JAX ')})"
+                         for (work, label), seconds in compile_seconds.items())
+    print(f"\nJAX {jax.__version__} on {jax.devices()[0].platform}; arrays on the device, results waited for. JAX "
+          f"float64: load('jax').functions, the extension's kernels called by XLA (its FFI) on CPU; XLA: the "
+          f"generated code compiled by XLA alone (its own threads; what a GPU runs); float32: XLA's code; "
+          f"load('jax'): NumPy float64 in and out, checked. Each row timed in turn with the extension, its "
+          f"ratios the medians of the ratios in turn. Compilation, the last of each (not in the times): {compiled}.")
 
 
 if __name__ == "__main__":

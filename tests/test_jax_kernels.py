@@ -1,6 +1,6 @@
-"""The extension's kernels inside JAX (quadgen.jax_kernels): load("jax").functions' f, A, B, step
-and step_jacobians call them on CPU in float64, and are still what the generated functions are to
-JAX. References: the extension (the same kernels: the same bits), XLA's own code for the same
+"""The extension's kernels inside JAX (quadgen.jax_kernels): load("jax").functions' f, A, B, step,
+step_jacobians, rollout and closed_loop call them on CPU in float64, and are still what the
+generated functions are to JAX. References: the extension (the same kernels: the same bits), XLA's own code for the same
 functions (the generated module, to rounding), and the mpmath tests of test_jax.py, which run
 over both.
 """
@@ -12,13 +12,14 @@ import numpy as np
 import pytest
 
 import quadgen
+import quadgen.control
 from quadgen import jax_kernels
 
 jax = pytest.importorskip("jax")
 jnp = jax.numpy
 
 CRAZYFLIE = quadgen.Params.preset("crazyflie")
-KERNELS = tuple(jax_kernels.KERNEL_FUNCTIONS)
+KERNELS = ("f", "A", "B", "step", "step_jacobians")  # of (x, u[, dt], p); the rollout and closed loop apart
 PRESETS = {"plus": "hummingbird", "x": "crazyflie", "hexa": "firefly"}
 
 
@@ -63,9 +64,20 @@ def test_the_kernels_give_the_extensions_bits(x64, airframe):
         ours, theirs = jax.jit(functions[name])(*args), getattr(model, name)(*args)
         for a, b in zip(*((r,) if not isinstance(r, tuple) else r for r in (ours, theirs))):
             np.testing.assert_array_equal(np.asarray(a), b, err_msg=name)
-    schedule = np.tile(U[:, None], (1, 20, 1))
-    np.testing.assert_array_equal(np.asarray(jax.jit(functions["rollout"])(X[:, :], schedule, 0.01, p)),
+    schedule = U[:, None] + rng.normal(scale=1e-4, size=(len(U), 20, 4))
+    X[5, 6] = 0.3
+    assert custom_calls(functions["rollout"], X, schedule, 0.01, p) == 1
+    np.testing.assert_array_equal(np.asarray(jax.jit(functions["rollout"])(X, schedule, 0.01, p)),
                                   model.rollout(X, schedule, 0.01, p))
+    # The closed loop: an LQR from the starts, some rotors saturating.
+    design = quadgen.control.lqr(model, params)
+    limits = np.array([params.sigma_min, params.sigma_max])
+    flight = model.closed_loop(X, design, 0.01, params, 30, on_singular="stop")
+    assert flight.saturated.any() and (flight.stopped < 0).all()
+    args = (X, design.K, np.broadcast_to(design.x_ref, (30, 12)), design.u_ref, 0.01, p, limits)
+    assert custom_calls(functions["closed_loop"], *args) == 1
+    for ours, theirs in zip(jax.jit(functions["closed_loop"])(*args), (flight.x, flight.u, flight.saturated)):
+        np.testing.assert_array_equal(np.asarray(ours), theirs)
 
 
 def test_xlas_code_agrees_to_rounding(x64):
@@ -80,6 +92,9 @@ def test_xlas_code_agrees_to_rounding(x64):
         assert custom_calls(getattr(generated, name), *args) == 0
         for a, b in zip(*((r,) if not isinstance(r, tuple) else r for r in (ours, theirs))):
             np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=0, atol=1e-13 * np.abs(b).max(), err_msg=name)
+    schedule = U[:50, None] + rng.normal(scale=1e-4, size=(50, 30, 4))
+    ours, theirs = (jax.jit(F["rollout"])(X[:50], schedule, 0.002, CRAZYFLIE.array) for F in (functions, vars(generated)))
+    np.testing.assert_allclose(np.asarray(ours), np.asarray(theirs), rtol=0, atol=1e-12 * np.abs(theirs).max())
 
 
 def test_float32_and_other_platforms_take_xlas_code(x64):
@@ -100,7 +115,10 @@ def test_vmap_joins_the_kernels_batch_in_every_arrangement(x64):
     X, U = states(rng, 6)
     P = CRAZYFLIE.array * rng.uniform(0.9, 1.1, (6, 8))
     functions, generated = quadgen.load("jax").functions, xla()
-    f, step = functions["f"], functions["step"]
+    f, step, loop = functions["f"], functions["step"], functions["closed_loop"]
+    schedule = U[:, None] + rng.normal(scale=1e-4, size=(6, 5, 4))
+    gains = quadgen.control.lqr(quadgen.load(airframe="x"), CRAZYFLIE).K * np.array([0.5, 1.0, 2.0])[:, None, None]
+    reference = np.zeros((5, 12))
     cases = [
         (f, generated.f, (0, 0, None), (X, U, CRAZYFLIE.array), f(X, U, CRAZYFLIE.array)),
         (f, generated.f, (0, None, 0), (X, U[0], P), f(X, U[0], P)),
@@ -108,13 +126,18 @@ def test_vmap_joins_the_kernels_batch_in_every_arrangement(x64):
         (step, generated.step, (0, 0, None, 0), (X, U, 0.01, P), step(X, U, 0.01, P)),
         (functions["A"], generated.A, (0, None, None), (X[:, None], U[:3], CRAZYFLIE.array),
          functions["A"](X[:, None], U[:3], CRAZYFLIE.array)),
+        (functions["rollout"], generated.rollout, (0, 0, None, None), (X, schedule, 0.01, CRAZYFLIE.array),
+         functions["rollout"](X, schedule, 0.01, CRAZYFLIE.array)),
+        # three controllers, each flying all six starts
+        (loop, generated.closed_loop, (None, 0, None, None, None, None), (X / 5, gains, reference, U[0], 0.01, CRAZYFLIE.array),
+         loop(X / 5, gains[:, None], reference, U[0], 0.01, CRAZYFLIE.array)),
     ]
     for ours, theirs, axes, args, broadcast in cases:
         mapped = jax.jit(jax.vmap(ours, in_axes=axes))
         assert custom_calls(jax.vmap(ours, in_axes=axes), *args) == 1, axes
-        np.testing.assert_array_equal(np.asarray(mapped(*args)), np.asarray(broadcast), err_msg=str(axes))
-        reference = np.asarray(jax.jit(jax.vmap(theirs, in_axes=axes))(*args))
-        np.testing.assert_allclose(np.asarray(mapped(*args)), reference, rtol=0, atol=1e-13 * np.abs(reference).max())
+        for a, b, c in zip(*(jax.tree.leaves(r) for r in (mapped(*args), broadcast, jax.jit(jax.vmap(theirs, in_axes=axes))(*args)))):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b), err_msg=str(axes))
+            np.testing.assert_allclose(np.asarray(a, float), np.asarray(c, float), rtol=0, atol=1e-13 * np.abs(c).max())
     nested = jax.jit(jax.vmap(jax.vmap(step, in_axes=(0, None, None, None)), in_axes=(None, 0, None, None)))
     np.testing.assert_array_equal(np.asarray(nested(X, U, 0.01, CRAZYFLIE.array)),
                                   np.asarray(step(X[None], U[:, None], 0.01, CRAZYFLIE.array)))
@@ -130,13 +153,17 @@ def test_derivatives_are_xlas(x64):
     the values, jax.jvp of the generated function the derivatives)."""
     rng = np.random.default_rng(44)
     X, U = states(rng, 4)
+    X[:, 6:9] /= 5  # flights the LQR holds
     functions, generated, p = quadgen.load("jax").functions, xla(), CRAZYFLIE.array
     pairs = [
         (lambda F: jax.vmap(jax.jacfwd(F.f, argnums=(0, 1, 2)), in_axes=(0, 0, None))(X, U, p)),
         (lambda F: jax.grad(lambda x, p: F.step(x, U[0], 0.01, p).sum() ** 2, argnums=(0, 1))(X[0], p)),
         (lambda F: jax.hessian(lambda x: jnp.sum(F.f(x, U[0], p) ** 3))(X[1])),
         (lambda F: jax.jacrev(lambda u: F.step_jacobians(X[2], u, 0.01, p)[1])(U[2])),
+        (lambda F: jax.grad(lambda U: jnp.sum(F.rollout(X, U, 0.01, p)[..., :3] ** 2))(jnp.tile(U[:, None], (1, 8, 1)))),
+        (lambda F: jax.grad(lambda K: jnp.sum(F.closed_loop(X, K, jnp.zeros((8, 12)), U[0], 0.01, p)[0] ** 2))(K)),
     ]
+    K = quadgen.control.lqr(quadgen.load(airframe="x"), CRAZYFLIE).K
     ours = SimpleNamespace(**functions)
     for derivative in pairs:
         for a, b in zip(jax.tree.leaves(jax.jit(lambda: derivative(ours))()),

@@ -231,6 +231,7 @@ static const qg_function function_rollout = {
 };
 PyDoc_STRVAR(doc_rollout, "rollout(x0, U, dt, p, min_regularity=0)\n--\n\nRK4 steps from x0 under the inputs U, (T, 4) or (N, T, 4). Returns the states, (T + 1, 12) or (N, T + 1, 12), starting with x0.");
 ENTRY_POINT(rollout)
+QG_XLA_HANDLER(rollout)
 
 static const qg_function function_closed_loop = {
     .name = "closed_loop", .signature = "(x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, dt, steps, reference=None, feedforward=None, min_regularity=0)", .method = QG_CLOSED_LOOP,
@@ -240,6 +241,7 @@ static const qg_function function_closed_loop = {
 };
 PyDoc_STRVAR(doc_closed_loop, "closed_loop(x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, dt, steps, reference=None, feedforward=None, min_regularity=0)\n--\n\n`steps` steps of the closed loop u = u_ref - K (x - x_ref) (K (4, 12) flattened, the wrapped states' error in (-pi, pi]; u_ref the feedforward of every step unless `feedforward` (steps, 4) gives one per step), each rotor's sigma^2 = W+ u (W of mixer_p) clipped into rotor_limits^2, the rotors' input (W of p) plus bias held over an RK4 step; x_ref the reference of every step unless `reference` (steps, 12) gives one per step. Returns (states, inputs applied, saturated, stopped), with a leading N for a batch: (steps + 1, 12), (steps, 4), (steps,), (); NaN after a stop; a vehicle stops at its first state within min_regularity of the singularity, as in rollout, stopped its index or -1; the runtime's closed_loop raises the error.");
 ENTRY_POINT(closed_loop)
+QG_XLA_HANDLER(closed_loop)
 
 static const qg_function function_flight_metrics = {
     .name = "flight_metrics", .signature = "(x0, K, x_ref, u_ref, bias, rotor_limits, p, mixer_p, dt, steps, settle_band, feedforward=None, min_regularity=0)", .method = QG_FLIGHT_METRICS,
@@ -262,6 +264,8 @@ static const qg_xla_handler xla_handlers[] = {
     QG_XLA_ENTRY(linearize_nonzeros)
     QG_XLA_ENTRY(step)
     QG_XLA_ENTRY(step_jacobians)
+    QG_XLA_ENTRY(rollout)
+    QG_XLA_ENTRY(closed_loop)
     {NULL, NULL},
 };
 

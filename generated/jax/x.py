@@ -17,6 +17,10 @@ Nothing here looks at a value (a traced function cannot raise on one): parameter
 against their rules, states at or near the model's singularity are evaluated (to inf or NaN at it),
 and rotor speeds where a σ² < 0 are NaN. `quadgen.load("jax")` checks all of them outside the
 traced code, before it calls these functions.
+
+This is XLA's code for every function, on every platform. `quadgen.load("jax").functions` are
+these, but for f, A, B, step, step_jacobians, rollout and closed_loop, which on CPU in float64
+call the compiled extension's kernels instead (quadgen.jax_kernels), with the derivatives of these.
 """
 
 import functools
@@ -459,10 +463,9 @@ def step_jacobians(x, u, dt, p):
     return identity + dt / 6.0 * sum_x, dt / 6.0 * sum_u
 
 
-def rollout(x0, U, dt, p, step=step):
+def rollout(x0, U, dt, p):
     """RK4 steps of size dt from x0 (..., 12) under the inputs U (..., T, 4), one
-    jax.lax.scan over the T steps of `step` (this module's; `quadgen.load("jax").functions`
-    passes its own). Returns the states from x0 on, shape (..., T + 1, 12)."""
+    jax.lax.scan over the T steps. Returns the states from x0 on, shape (..., T + 1, 12)."""
     batch = jax.numpy.broadcast_shapes(x0.shape[:-1], U.shape[:-2], p.shape[:-1])
     # The carry keeps one shape and type through the scan: the whole batch's, the result's.
     start = jax.numpy.broadcast_to(x0, batch + x0.shape[-1:]).astype(jax.numpy.result_type(float, x0, U, dt, p))
@@ -475,7 +478,7 @@ def rollout(x0, U, dt, p, step=step):
     return jax.numpy.concatenate([start[..., None, :], jax.numpy.moveaxis(states, 0, -2)], axis=-2)
 
 
-def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforward=None, mixer_p=None, step=step):
+def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforward=None, mixer_p=None):
     """The closed loop of quadgen.control in one jax.lax.scan over the steps k = 0 … T − 1:
         u_k = u_k* − K (x_k − reference_k)           (theta1's error wrapped into (−π, π])
         σ² = Ŵ⁺ u_k, each clipped into [σ_min², σ_max²]    (limits = (σ_min, σ_max))
@@ -483,8 +486,7 @@ def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforw
     x0 (..., 12), K (..., 4, 12), reference (..., T, 12) (a constant x_ref broadcast to T
     states), u_ref and bias (..., 4), p (..., 8), limits (..., 2); limits None: [0, ∞), bias None: 0.
     feedforward (..., T, 4): u_k* step by step (None: u_ref); mixer_p (..., 8): the parameters
-    of the mixer Ŵ the controller inverts (None: p, the rotors' own W); step: this module's, or
-    the one `quadgen.load("jax").functions` passes.
+    of the mixer Ŵ the controller inverts (None: p, the rotors' own W).
     Returns (X, U, saturated): the states from x0 on (..., T + 1, 12), the inputs applied
     (..., T, 4) and whether a rotor was at a limit at each step (..., T). Nothing stops at gimbal
     lock (`quadgen.load("jax").closed_loop` does, as every backend's). Differentiable in x0, K,

@@ -482,9 +482,9 @@ REQUIREMENTS = {
 @functools.cache
 def jax_functions(model: str = DEFAULT_MODEL) -> Mapping[str, Callable]:
     """The generated JAX module's pure functions (rollout and closed_loop included), with f, A, B,
-    step and step_jacobians computed on CPU in float64 by the extension's kernels where the
-    extension has them (quadgen.jax_kernels), and rollout and closed_loop scanning that step.
-    Made once per model: the same function objects every time, so jax.jit's caches hold."""
+    step, step_jacobians, rollout and closed_loop computed on CPU in float64 by the extension's
+    kernels where the extension has them (quadgen.jax_kernels). Made once per model: the same
+    function objects every time, so jax.jit's caches hold."""
     from quadgen import jax_kernels
 
     module = generated("jax", model)
@@ -492,15 +492,9 @@ def jax_functions(model: str = DEFAULT_MODEL) -> Mapping[str, Callable]:
         extension_module = import_module(f"quadgen._ext_{model}")
     except ImportError:
         extension_module = None
-    functions = {name: getattr(module, name) for name in (*metadata(model).SIGNATURES, "step", "step_jacobians")}
-    kernels = jax_kernels.accelerated(module, extension_module)
-    if kernels is not None:
-        functions.update(kernels)
-        functions["rollout"] = functools.wraps(module.rollout)(functools.partial(module.rollout, step=kernels["step"]))
-        functions["closed_loop"] = functools.wraps(module.closed_loop)(
-            functools.partial(module.closed_loop, step=kernels["step"]))
-    else:
-        functions.update(rollout=module.rollout, closed_loop=module.closed_loop)
+    names = (*metadata(model).SIGNATURES, "step", "step_jacobians", "rollout", "closed_loop")
+    functions = {name: getattr(module, name) for name in names}
+    functions.update(jax_kernels.accelerated(module, extension_module) or {})
     return MappingProxyType(functions)
 
 

@@ -359,14 +359,19 @@ def cmd_build(args: argparse.Namespace) -> int:
     if not (root / "setup.py").is_file():
         raise CommandError("build compiles the extension in a quadgen checkout; an installed quadgen has it built")
     print("building the extensions from generated/ (gcc -O3; a minute when the C changed)", flush=True)
+    models = sorted(path.stem for path in (root / "generated/extension").glob("*.c"))
     with step("build the extensions (in place)"):
-        # One extension per model, compiled side by side on every core.
-        done = subprocess.run([sys.executable, "setup.py", "--quiet", "build_ext", "--inplace", f"--parallel={os.cpu_count() or 1}"],
-                              cwd=root, capture_output=True, text=True)
-    if done.returncode != 0:
-        print(f"quadgen: building the extension failed:\n{done.stdout}{done.stderr}", file=sys.stderr)
-        return 1
-    return 0
+        # One process per model, side by side, each in a build folder of its own (their shared
+        # sources' objects would otherwise be written by two compilers at once).
+        builds = [subprocess.Popen([sys.executable, "setup.py", "--quiet", "build_ext", "--inplace",
+                                    f"--build-temp=build/temp-{model}"], cwd=root, text=True,
+                                   env={**os.environ, "QUADGEN_BUILD_MODEL": model},
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT) for model in models]
+        outputs = [build.communicate()[0] for build in builds]
+    failed = [(model, output) for model, build, output in zip(models, builds, outputs) if build.returncode != 0]
+    for model, output in failed:
+        print(f"quadgen: building the {model} extension failed:\n{output}", file=sys.stderr)
+    return 1 if failed else 0
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

@@ -1,9 +1,10 @@
-"""The extension's tile kernels inside JAX on CPU: f, A, B, step and step_jacobians of a generated
-JAX module (generated/jax/<model>.py) with XLA's code for them replaced, on CPU in float64, by a
-call of the compiled kernel (an XLA FFI custom call, src/quadgen/ext/xla.c).
+"""The extension's kernels inside JAX on CPU: f, A, B, step, step_jacobians, rollout and
+closed_loop of a generated JAX module (generated/jax/<model>.py) with XLA's code for them
+replaced, on CPU in float64, by a call of the compiled kernel (an XLA FFI custom call,
+src/quadgen/ext/xla.c).
 
 Why: XLA on CPU does not fuse a function of many outputs into one loop, so the generated code
-reads its inputs again for every output and runs 4–7× slower than the extension
+reads its inputs again for every output and runs 4–8× slower than the extension
 (docs/performance.md); the kernel is the extension's own code, the same bits as `load()`'s.
 
 Each function stays what the generated one is to JAX — a pure function for `jax.jit`, `jax.vmap`,
@@ -29,8 +30,14 @@ import jax
 import jax.custom_batching
 import jax.numpy as jnp
 
-# The functions the kernels replace, and which of their arguments are scalars (dt), not points.
-KERNEL_FUNCTIONS = {"f": (), "A": (), "B": (), "step": (2,), "step_jacobians": (2,)}
+# The functions the kernels replace, and the rank of a point of each argument: 1 for a vector
+# (x, u, p), 2 for a matrix or one per step (K, a schedule), 0 for a scalar (dt).
+KERNEL_FUNCTIONS = {
+    "f": (1, 1, 1), "A": (1, 1, 1), "B": (1, 1, 1), "step": (1, 1, 0, 1), "step_jacobians": (1, 1, 0, 1),
+    "rollout": (1, 2, 0, 1),
+    # (x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p), every one given
+    "closed_loop": (1, 2, 2, 1, 0, 1, 1, 1, 2, 1),
+}
 
 _registered: set[str] = set()
 _registering = threading.Lock()
@@ -50,17 +57,51 @@ def accelerated(module: ModuleType, extension: ModuleType | None) -> dict[str, C
             if target not in _registered:
                 jax.ffi.register_ffi_target(target, handlers[name], platform="cpu", api_version=1)
                 _registered.add(target)
-    return {name: _with_kernel(getattr(module, name), f"{model}_{name}", scalars)
-            for name, scalars in KERNEL_FUNCTIONS.items()}
+    made = {name: _with_kernel(getattr(module, name), f"{model}_{name}", KERNEL_FUNCTIONS[name])
+            for name in ("f", "A", "B", "step", "step_jacobians", "rollout")}
+    made["closed_loop"] = _closed_loop(module.closed_loop, f"{model}_closed_loop")
+    return made
 
 
-def _with_kernel(generated: Callable, target: str, scalars: tuple[int, ...]) -> Callable:
-    """`generated` with its values from the kernel `target` on CPU in float64."""
+def _closed_loop(generated: Callable, target: str) -> Callable:
+    """The generated closed_loop's signature, its defaults filled in as it fills them, then the
+    kernel's closed loop: (x0, K flattened, x_ref, u_ref, bias, limits, p, mixer_p, dt, steps,
+    reference, feedforward), x_ref unused (the reference of every step is given)."""
+
+    def every_argument(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p):
+        return generated(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p)
+
+    def kernel_order(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p):
+        steps = reference.shape[-1] // x0.shape[-1]
+        return (x0, K, jnp.zeros((1, x0.shape[-1]), jnp.float64), u_ref, bias, limits, p, mixer_p, dt,
+                jnp.asarray(steps, jnp.int64), reference, feedforward)
+
+    given = _with_kernel(every_argument, target, KERNEL_FUNCTIONS["closed_loop"], kernel_order)
+
+    @functools.wraps(generated)
+    def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforward=None, mixer_p=None):
+        u_ref, reference = jnp.asarray(u_ref), jnp.asarray(reference)
+        limits = jnp.array([0.0, math.inf]) if limits is None else limits
+        bias = jnp.zeros(u_ref.shape[-1]) if bias is None else bias
+        mixer_p = p if mixer_p is None else mixer_p
+        if feedforward is None:
+            feedforward = jnp.broadcast_to(u_ref[..., None, :], (*u_ref.shape[:-1], reference.shape[-2], u_ref.shape[-1]))
+        return given(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p)
+
+    return closed_loop
+
+
+def _with_kernel(generated: Callable, target: str, ranks: tuple[int, ...], kernel_order: Callable | None = None
+                 ) -> Callable:
+    """`generated` with its values from the kernel `target` on CPU in float64 (`kernel_order`
+    arranges the arguments' rows as the kernel takes them, when not in the same order)."""
+    scalars = [i for i, rank in enumerate(ranks) if rank == 0]
+    call = _kernel_call(generated, target, ranks, kernel_order)
 
     def on_platform(*args):
         if jnp.result_type(float, *args) != jnp.float64 or any(jnp.ndim(args[i]) != 0 for i in scalars):
             return generated(*args)
-        return jax.lax.platform_dependent(*args, cpu=_kernel_call(generated, target, scalars), default=generated)
+        return jax.lax.platform_dependent(*args, cpu=call, default=generated)
 
     @jax.custom_batching.custom_vmap
     def batched(*args):
@@ -73,13 +114,9 @@ def _with_kernel(generated: Callable, target: str, scalars: tuple[int, ...]) -> 
         if any(in_batched[i] for i in scalars):  # a dt per element: XLA's code, mapped
             result = jax.vmap(generated, in_axes=tuple(0 if b else None for b in in_batched), axis_size=size)(*args)
             return result, jax.tree.map(lambda _: True, result)
-        points = [i for i in range(len(args)) if i not in scalars]
-        depth = max(jnp.ndim(args[i]) - (2 if in_batched[i] else 1) for i in points)
-        lined = list(args)
-        for i in points:
-            if in_batched[i]:
-                a = args[i]
-                lined[i] = a.reshape(a.shape[:1] + (1,) * (depth - (a.ndim - 2)) + a.shape[1:])
+        depth = max(a.ndim - rank - mapped for a, rank, mapped in zip(args, ranks, in_batched) if rank)
+        lined = [a.reshape(a.shape[:1] + (1,) * (depth - (a.ndim - 1 - rank)) + a.shape[1:]) if mapped and rank else a
+                 for a, rank, mapped in zip(args, ranks, in_batched)]
         result = batched(*lined)
         return result, jax.tree.map(lambda _: True, result)
 
@@ -100,29 +137,26 @@ def _with_kernel(generated: Callable, target: str, scalars: tuple[int, ...]) -> 
     return function
 
 
-def _kernel_call(generated: Callable, target: str, scalars: tuple[int, ...]) -> Callable:
+def _kernel_call(generated: Callable, target: str, ranks: tuple[int, ...], kernel_order: Callable | None) -> Callable:
     """The custom call of `target` with `generated`'s arguments: each point argument as rows
-    (n, width), or one row (1, width) when it has no batch axes (the kernel takes it for every
-    point), the scalars as float64 scalars; the results reshaped to the batch."""
+    (n, size of a point), or one row (1, size) when it has no batch axes (the kernel takes it for
+    every point), the scalars as float64 scalars; the results, of the generated function's
+    shapes and types, reshaped to the batch."""
 
     def call(*args):
         args = [jnp.asarray(a, jnp.float64) for a in args]
-        points = [i for i in range(len(args)) if i not in scalars]
-        batch = jnp.broadcast_shapes(*(args[i].shape[:-1] for i in points))
+        batch = jnp.broadcast_shapes(*(a.shape[:a.ndim - rank] for a, rank in zip(args, ranks) if rank))
         n = math.prod(batch)
-        shapes = jax.eval_shape(generated, *args)  # the results' shapes per point, from the generated code
-        shapes = shapes if isinstance(shapes, tuple) else (shapes,)
+        shapes = jax.tree.leaves(jax.eval_shape(generated, *args))  # the results', from the generated code
         tails = [s.shape[len(batch):] for s in shapes]
         if n == 0:
-            results = tuple(jnp.zeros(s.shape, jnp.float64) for s in shapes)
+            results = [jnp.zeros(s.shape, s.dtype) for s in shapes]
         else:
-            rows = list(args)
-            for i in points:
-                a = args[i]
-                rows[i] = a.reshape(1, a.shape[-1]) if a.ndim == 1 else (
-                    jnp.broadcast_to(a, (*batch, a.shape[-1])).reshape(n, a.shape[-1]))
-            flat = jax.ffi.ffi_call(target, [jax.ShapeDtypeStruct((n, math.prod(t)), jnp.float64) for t in tails])(*rows)
-            results = tuple(r.reshape(*batch, *t) for r, t in zip(flat, tails))
-        return results if len(results) > 1 else results[0]
+            rows = [a if rank == 0 else jnp.broadcast_to(a, (batch if a.ndim > rank else ()) + a.shape[a.ndim - rank:])
+                    .reshape(n if a.ndim > rank else 1, math.prod(a.shape[a.ndim - rank:])) for a, rank in zip(args, ranks)]
+            flat = jax.ffi.ffi_call(target, [jax.ShapeDtypeStruct((n, math.prod(t)), s.dtype)
+                                             for t, s in zip(tails, shapes)])(*(kernel_order or (lambda *r: r))(*rows))
+            results = [r.reshape(*batch, *t) for r, t in zip(flat, tails)]
+        return tuple(results) if len(results) > 1 else results[0]
 
     return call

@@ -13,8 +13,9 @@
 #ifdef QG_XLA_FFI
 #include "xla/ffi/api/c_api.h"
 
-/* A kernel function's call from XLA: its inputs in the descriptor's order, each (n or 1, width)
- * float64 (1: the same for every point) and dt a float64 scalar; its results (n, size). */
+/* A kernel's, a rollout's or a closed loop's call from XLA: its inputs in the descriptor's order
+ * (xla.c: take_inputs), its results (n, size), a closed loop's the states, the inputs applied and
+ * the saturation flags (bool). */
 XLA_FFI_Error *qg_xla_call(const qg_function *function, XLA_FFI_CallFrame *frame);
 
 #define QG_XLA_HANDLER(name)                                            \
