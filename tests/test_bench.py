@@ -21,9 +21,12 @@ def test_tiny_benchmark_runs_every_path():
             cells = rows[(work, n)].split("|")[3:9]
             assert all(re.match(r"\s*\d+\.\d", c) for c in cells), rows[(work, n)]
     assert any("C library, from C" in line for line in table)
-    # The JAX table: jit-compiled float64 and float32 and load("jax") beside the extension.
+    # The JAX table: jit-compiled float64 (the kernels, and XLA's code), float32 and load("jax") beside the extension.
+    jax_head = next(line for line in table if "JAX float64" in line)
+    assert [c.strip(" |") for c in jax_head.split(" | ")[2:]] == ["quadgen", "JAX float64", "JAX float64, XLA", "JAX float32",
+                                                                "load('jax')"]
     for work in ("f (jit)", "step (jit)"):
-        cells = rows[(work, "10")].split("|")[3:7]
+        cells = rows[(work, "10")].split("|")[3:8]
         assert all(re.match(r"\s*\d+\.\d", c) for c in cells), rows[(work, "10")]
     assert any(line.startswith("| rollout (lax.scan), 3 vehicles × 4 steps") for line in table)
     assert "Compilation, the last of each" in done.stdout
