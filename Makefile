@@ -40,7 +40,7 @@ asan-test: $(STAMP)
 	    && cp -r generated/jax $(ASAN_DIR)/quadgen/_jax
 	pids=; for model in $$($(BIN)/python -c 'import setup; print(*setup.MODELS)'); do \
 	    gcc -std=c99 -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined -DQG_BASELINE_ONLY \
-	        -shared -fPIC -pthread $$($(BIN)/python -c 'import sysconfig, numpy, setup; print(*("-I" + d for d in setup.EXTENSION_INCLUDE_DIRS), "-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
+	        -shared -fPIC -pthread $$($(BIN)/python -c 'import sysconfig, numpy, setup; print(*("-I" + d for d in setup.EXTENSION_INCLUDE_DIRS), *("-D%s=%s" % m for m in setup.EXTENSION_MACROS), "-I" + sysconfig.get_paths()["include"], "-I" + numpy.get_include())') \
 	        $$($(BIN)/python -c "import setup; print(*setup.extension_sources('$$model'))") -lm \
 	        -o $(ASAN_DIR)/quadgen/_ext_$$model$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_config_var("EXT_SUFFIX"))') & \
 	    pids="$$pids $$!"; \
