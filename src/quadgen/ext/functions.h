@@ -85,15 +85,16 @@ typedef struct {
     double min_regularity, rounding;             /* the model's, the module's MIN_REGULARITY and ROUNDING */
 } qg_model;
 
-/* The module of `definition` (its functions calling qg_call) with threads(), the model's name
- * and constants, and XLA_HANDLERS: {name: capsule} of `handlers` (a table that ends with a NULL
- * name, of xla.h's qg_xla_handler). What PyInit__ext returns. */
+/* A function's XLA FFI handler (xla.h), by the function's name. */
 typedef void (*qg_xla_function)(void);
 typedef struct {
     const char *name;
     qg_xla_function handler;  /* an XLA_FFI_Handler, cast */
 } qg_xla_handler;
 
+/* The module of `definition` (its functions calling qg_call) with threads(), the model's name
+ * and constants, and XLA_HANDLERS: {name: capsule} of `handlers` (a table that ends with a NULL
+ * name). What PyInit__ext returns. */
 PyObject *qg_module_create(PyModuleDef *definition, const qg_model *model, const qg_xla_handler *handlers);
 
 #endif /* QG_FUNCTIONS_H */
