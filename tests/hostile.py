@@ -16,6 +16,7 @@ HOSTILE = {
     "python_keyword": "lambda",
     "js_reserved": "function",
     "generated_name": "out",
+    "lane_index": "k",  # the extension's tiles' lane index
     "group_name": "x",
 }
 HOSTILE_TEXT = {

@@ -3,6 +3,7 @@ and cosine (mpmath), and the kernels' clones and thread counts giving the same b
 
 import importlib.util
 import math
+import re
 import subprocess
 from pathlib import Path
 
@@ -162,3 +163,22 @@ def test_kernels_equal_the_portable_c_library():
     for name in ("f", "A", "B"):
         np.testing.assert_allclose(getattr(model, name)(X, U, p), getattr(quadgen.load("numpy", airframe=p.airframe), name)(X, U, p),
                                    rtol=1e-13, atol=1e-13)
+
+
+def test_every_name_a_tile_declares_beside_the_models_variables_is_reserved():
+    """A tile function declares the model's variables in the scope of its own lanes, entries and
+    arguments: each of those names is in the table's reserved names, so that no model may take
+    one (a variable named k would otherwise be the lane index)."""
+    from quadgen import backends, codegen
+
+    c_words = "const double int for if else return continue size_t void static unsigned char"
+    for model in backends.models():
+        text = re.sub(r"/\*.*?\*/", "", (ROOT / f"generated/extension/{model}.kernels.h").read_text(), flags=re.S)
+        meta = backends.metadata(model)
+        model_names = {n for names in meta.NAMES.values() for n in names} | set(meta.NAMES)
+        tiles = re.findall(r"QG_INLINE \w+ qg_\w+_tile\((.*?)\)\n\{(.*?)\n\}", text, flags=re.S)
+        assert len(tiles) >= 5, model
+        for arguments, body in tiles:
+            names = set(re.findall(r"\b[A-Za-z_]\w*\b", arguments + body)) - model_names - set(c_words.split())
+            names = {n for n in names if not re.fullmatch(r"t\d+(_B)?|(sin|cos)_\w+|qg_\w+|[A-Z_0-9]+", n)}
+            assert names <= codegen.RESERVED, (model, sorted(names - codegen.RESERVED))

@@ -55,7 +55,9 @@ TABLE = (
            _words("sinf cosf tanf sqrtf powf expf logf fabsf remainderf x_ref u_ref K sigma_min sigma_max squares low "
                   "high saturated sigma_sq wrap_angle angle turn wrapped error feedback")),
     Target("extension", "the CPython extension quadgen._ext over batched kernels", "extension",
-           _words("self args nargs tail in_ argument release take"), backend="extension"),
+           # the kernels' tiles declare the model's variables beside their lanes and entries
+           _words("self args nargs tail in_ argument release take k lanes exact ab later_ab at column e row next"),
+           backend="extension"),
     Target("numpy", "pure-Python vectorized NumPy", "numpy", _words("numpy np math"), backend="numpy"),
     Target("casadi", "casadi.Function objects for Opti, nlpsol and integrator", "casadi",
            _words("casadi ca symbols made functions"), backend="casadi"),
