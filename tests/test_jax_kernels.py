@@ -209,6 +209,13 @@ def test_a_malformed_call_is_named_not_computed(x64):
         jax.block_until_ready(call(jnp.zeros((3, 12)), jnp.zeros((3, 4), jnp.float32), jnp.zeros((1, 8))))
     with pytest.raises(jax.errors.JaxRuntimeError, match=r"quadgen f: called with 2 arguments and 1 results, not 3 and 1"):
         jax.block_until_ready(call(jnp.zeros((3, 12)), jnp.zeros((3, 4))))
+    # a closed loop whose number of steps is not its reference's
+    loop = jax.ffi.ffi_call("quadgen_plus_closed_loop", [jax.ShapeDtypeStruct((1, 24), jnp.float64),
+                                                          jax.ShapeDtypeStruct((1, 4), jnp.float64),
+                                                          jax.ShapeDtypeStruct((1, 1), jnp.bool_)])
+    points = [jnp.zeros((1, w)) for w in (12, 48, 12, 4, 4)] + [jnp.array([[0.0, 1e4]])] + [jnp.ones((1, 8))] * 2
+    with pytest.raises(jax.errors.JaxRuntimeError, match=r"quadgen closed_loop: reference is not \(1 or 1, steps × 12\)"):
+        jax.block_until_ready(loop(*points, jnp.float64(0.01), jnp.int64(5), jnp.zeros((1, 12)), jnp.zeros((1, 20))))
 
 
 def test_an_empty_batch_and_an_extension_without_handlers(x64):

@@ -478,6 +478,17 @@ def rollout(x0, U, dt, p):
     return jax.numpy.concatenate([start[..., None, :], jax.numpy.moveaxis(states, 0, -2)], axis=-2)
 
 
+def closed_loop_defaults(reference, u_ref, p, limits, bias, feedforward, mixer_p):
+    """closed_loop's (limits, bias, feedforward, mixer_p), each given or its default: [0, ∞), 0 for
+    every input, u_ref at every step of the reference, p."""
+    u_ref = jax.numpy.asarray(u_ref)
+    limits = jax.numpy.array([0.0, math.inf]) if limits is None else jax.numpy.asarray(limits)
+    bias = jax.numpy.zeros(u_ref.shape[-1]) if bias is None else jax.numpy.asarray(bias)
+    if feedforward is None:
+        feedforward = jax.numpy.broadcast_to(u_ref[..., None, :], (*u_ref.shape[:-1], reference.shape[-2], u_ref.shape[-1]))
+    return limits, bias, feedforward, p if mixer_p is None else mixer_p
+
+
 def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforward=None, mixer_p=None):
     """The closed loop of quadgen.control in one jax.lax.scan over the steps k = 0 … T − 1:
         u_k = u_k* − K (x_k − reference_k)           (theta1's error wrapped into (−π, π])
@@ -491,12 +502,7 @@ def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforw
     (..., T, 4) and whether a rotor was at a limit at each step (..., T). Nothing stops at gimbal
     lock (`quadgen.load("jax").closed_loop` does, as every backend's). Differentiable in x0, K,
     the reference, u_ref, p and bias: a rotor at a limit passes no derivative on."""
-    limits = jax.numpy.array([0.0, math.inf]) if limits is None else jax.numpy.asarray(limits)
-    bias = 0.0 if bias is None else jax.numpy.asarray(bias)
-    mixer_p = p if mixer_p is None else mixer_p
-    if feedforward is None:
-        u_ref = jax.numpy.asarray(u_ref)
-        feedforward = jax.numpy.broadcast_to(u_ref[..., None, :], (*u_ref.shape[:-1], reference.shape[-2], u_ref.shape[-1]))
+    limits, bias, feedforward, mixer_p = closed_loop_defaults(reference, u_ref, p, limits, bias, feedforward, mixer_p)
     batch = jax.numpy.broadcast_shapes(x0.shape[:-1], K.shape[:-2], reference.shape[:-2], feedforward.shape[:-2],
                                        p.shape[:-1], mixer_p.shape[:-1], limits.shape[:-1], jax.numpy.shape(bias)[:-1])
     dtype = jax.numpy.result_type(float, x0, K, reference, feedforward, dt, p, mixer_p, limits, bias)

@@ -59,17 +59,18 @@ def accelerated(module: ModuleType, extension: ModuleType | None) -> dict[str, C
                 _registered.add(target)
     made = {name: _with_kernel(getattr(module, name), f"{model}_{name}", KERNEL_FUNCTIONS[name])
             for name in ("f", "A", "B", "step", "step_jacobians", "rollout")}
-    made["closed_loop"] = _closed_loop(module.closed_loop, f"{model}_closed_loop")
+    made["closed_loop"] = _closed_loop(module, f"{model}_closed_loop")
     return made
 
 
-def _closed_loop(generated: Callable, target: str) -> Callable:
-    """The generated closed_loop's signature, its defaults filled in as it fills them, then the
-    kernel's closed loop: (x0, K flattened, x_ref, u_ref, bias, limits, p, mixer_p, dt, steps,
-    reference, feedforward), x_ref unused (the reference of every step is given)."""
+def _closed_loop(module: ModuleType, target: str) -> Callable:
+    """The generated closed_loop's signature, its defaults filled in by the module's own
+    closed_loop_defaults, then the kernel's closed loop: (x0, K flattened, x_ref, u_ref, bias,
+    limits, p, mixer_p, dt, steps, reference, feedforward), x_ref unused (the reference of every
+    step is given)."""
 
     def every_argument(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p):
-        return generated(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p)
+        return module.closed_loop(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p)
 
     def kernel_order(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p):
         steps = reference.shape[-1] // x0.shape[-1]
@@ -78,14 +79,10 @@ def _closed_loop(generated: Callable, target: str) -> Callable:
 
     given = _with_kernel(every_argument, target, KERNEL_FUNCTIONS["closed_loop"], kernel_order)
 
-    @functools.wraps(generated)
+    @functools.wraps(module.closed_loop)
     def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforward=None, mixer_p=None):
-        u_ref, reference = jnp.asarray(u_ref), jnp.asarray(reference)
-        limits = jnp.array([0.0, math.inf]) if limits is None else limits
-        bias = jnp.zeros(u_ref.shape[-1]) if bias is None else bias
-        mixer_p = p if mixer_p is None else mixer_p
-        if feedforward is None:
-            feedforward = jnp.broadcast_to(u_ref[..., None, :], (*u_ref.shape[:-1], reference.shape[-2], u_ref.shape[-1]))
+        limits, bias, feedforward, mixer_p = module.closed_loop_defaults(reference, u_ref, p, limits, bias,
+                                                                         feedforward, mixer_p)
         return given(x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p)
 
     return closed_loop

@@ -78,10 +78,10 @@ static int take_inputs(const qg_function *function, const XLA_FFI_CallFrame *fra
             continue;
         }
         b = buffer(frame->args.args, frame->args.types, i, XLA_FFI_DataType_F64, 2);
-        if (b != NULL && input->kind == QG_SCHEDULE && b->dims[1] % width == 0
-            && (in->steps < 0 || b->dims[1] == in->steps * width)) {
-            in->steps = b->dims[1] / width;
-            width = b->dims[1];
+        if (b != NULL && input->kind == QG_SCHEDULE) {  /* as many steps as the others give, if they give any */
+            const int64_t steps = b->dims[1] / width;
+            width = in->steps < 0 || steps == in->steps ? steps * width : -1;
+            if (in->steps < 0) in->steps = steps;
         }
         if (b == NULL || b->dims[1] != width || (b->dims[0] != n && b->dims[0] != 1)) {
             snprintf(message, size, "quadgen %s: %s is not (%lld or 1, %s%lld) float64", function->name, input->name,
@@ -134,11 +134,6 @@ static int closed_loop(const qg_function *function, const XLA_FFI_CallFrame *fra
     unsigned char *saturated = inputs == NULL ? NULL : take_result(function, frame, 2, n, steps, XLA_FFI_DataType_PRED,
                                                                    message, size);
     if (saturated == NULL || !take_inputs(function, frame, *n, in, message, size)) return -1;
-    if (in->steps != steps) {
-        snprintf(message, size, "quadgen %s: steps is %lld, the reference's %lld", function->name, (long long)in->steps,
-                 (long long)steps);
-        return -1;
-    }
     *control = (qg_control){
         .K = in->data[1], .x_ref = in->data[2], .u_ref = in->data[3], .bias = in->data[4], .limits = in->data[5],
         .mixer_p = in->data[7], .reference = in->data[10], .feedforward = in->data[11], .settle_band = NULL,
