@@ -44,7 +44,8 @@ def test_generated_tree_is_fresh_and_independent_of_hash_seed(tmp_path):
     trees = []
     for seed in ("0", "12345"):
         out = tmp_path / f"seed{seed}"
-        result = run("generate", "--out", str(out), env={"PYTHONHASHSEED": seed})
+        # --fresh: derived under this seed, not served from a run under another
+        result = run("generate", "--fresh", "--out", str(out), env={"PYTHONHASHSEED": seed})
         assert result.returncode == 0, result.stderr
         trees.append(files.read_tree(out) | {files.MANIFEST: (out / files.MANIFEST).read_bytes()})
     assert trees[0] == trees[1]
@@ -58,12 +59,14 @@ def test_generate_prints_a_line_per_step_with_its_time(tmp_path, capsys):
     lines = capsys.readouterr().out.splitlines()
     steps = [line for line in lines if line.endswith(" s")]
     labels = [line.rsplit(None, 2)[0] for line in steps]  # "<label> <seconds> s"
-    # Every airframe's model, the notes' own first: its code is generated while another process
-    # parses the notes; the check, then the report, which shows the verdicts.
-    per_model = ["derive", "common-subexpressions", *(f"generate {t}" for t in CODE_TARGETS), None, "check",
-                 "render the report"]
-    expected = [*(f"{model}: {what}" if what else "read the notes (derivation.notes)"
-                  for model in ("plus", "hexa", "x") for what in per_model), "write"]
+    # Every airframe's model derived, the notes' own first, while another process parses the
+    # notes; each checked; only then code generated (no printer sees a model that fails the
+    # check), then the report, which shows the verdicts.
+    models = ("plus", "hexa", "x")
+    generated = ["common-subexpressions", *(f"generate {t}" for t in CODE_TARGETS), "render the report"]
+    expected = [*(f"{model}: derive" for model in models),
+                *(line for model in models for line in ("read the notes (derivation.notes)", f"{model}: check")),
+                *(f"{model}: {what}" for model in models for what in generated), "write"]
     assert len(labels) == len(expected) and all(label.startswith(e) for label, e in zip(labels, expected)), labels
     assert lines[len(steps)].startswith(f"{tmp_path / 'g'}/: ") and lines[-1] == "models: plus, hexa, x"
 

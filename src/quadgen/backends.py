@@ -139,6 +139,30 @@ def singular_states(margins: np.ndarray, min_regularity: float) -> tuple[np.ndar
     return near, crossed
 
 
+def stop_at_singular(margins: np.ndarray, min_regularity: float, x: np.ndarray, u: np.ndarray, saturated: np.ndarray):
+    """A flight's paths (x (…, T + 1, n), u (…, T, m), saturated (…, T)) with each vehicle stopped
+    at its first state too near or across the singularity (margins (…, T + 1, k), the regularity
+    at each state), as a rollout stops: NaN after that state, no input or saturation from it.
+    Returns (x, u, saturated, first), first (…,) that state's index, −1 where a vehicle flew on."""
+    near, crossed = singular_states(margins, min_regularity)
+    hit = (near | crossed).any(axis=-1)
+    first = np.where(hit.any(axis=-1), np.argmax(hit, axis=-1), -1)
+    if not hit.any():
+        return x, u, saturated, first
+    x, u, saturated = x.copy(), u.copy(), saturated.copy()
+    for vehicle, k in enumerate(first.reshape(-1)):
+        if k >= 0:
+            _per_vehicle(x)[vehicle, k + 1:] = np.nan
+            _per_vehicle(u)[vehicle, k:] = np.nan
+            _per_vehicle(saturated, 1)[vehicle, k:] = False
+    return x, u, saturated, first
+
+
+def _per_vehicle(array: np.ndarray, tail: int = 2) -> np.ndarray:
+    """(vehicle, …) view of a flight's array whose last `tail` axes are a vehicle's own."""
+    return array.reshape(-1, *array.shape[array.ndim - tail:])
+
+
 @contextlib.contextmanager
 def _naming_memory_errors(function: str):
     try:
@@ -444,16 +468,11 @@ def jax(model: str = DEFAULT_MODEL) -> Backend:
 def _jax_closed_loop(meta, rules: ModelRules, backend: Backend, run) -> Callable:
     """The JAX backend's closed loop, with the extension's arguments (quadgen.control.closed_loop
     checked them; K flattened, `reference` None for x_ref throughout): the generated
-    `closed_loop`, one lax.scan, then each vehicle stopped at its first singular state as the
-    NumPy backend's flights are (quadgen.control.closed_loop.stopped)."""
-    from types import SimpleNamespace
-
+    `closed_loop`, one lax.scan, then each vehicle stopped at its first singular state, as the
+    extension's kernel stops it (`stop_at_singular`)."""
     width, inputs = len(meta.NAMES["x"]), len(meta.NAMES["u"])
-    checked = SimpleNamespace(metadata=meta, regularity=backend["regularity"])
 
     def closed_loop(x0, K, x_ref, u_ref, bias, limits, p, mixer_p, dt, steps, reference, feedforward, min_regularity):
-        from quadgen.control.closed_loop import ClosedLoop, stopped
-
         rules.check_parameters(p)
         K = K.reshape(*K.shape[:-1], inputs, width)
         if reference is None:
@@ -461,9 +480,10 @@ def _jax_closed_loop(meta, rules: ModelRules, backend: Backend, run) -> Callable
         if feedforward is None:
             feedforward = np.broadcast_to(u_ref[..., None, :], (*u_ref.shape[:-1], steps, inputs))
         X, U, S = run("closed_loop", x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p)
-        shape = X.shape[:-2]
-        flight = stopped(checked, ClosedLoop(X, U, S, np.full(shape, -1, dtype=np.int64), dt), min_regularity)
-        return flight.x, flight.u, flight.saturated, flight.stopped
+        if meta.REGULARITY is None or min_regularity <= 0 or X.size == 0:
+            return X, U, S, np.full(X.shape[:-2], -1, dtype=np.int64)
+        margins = np.asarray(backend["regularity"](X.reshape(-1, width))).reshape(*X.shape[:-1], -1)
+        return stop_at_singular(margins, min_regularity, X, U, S)
 
     return closed_loop
 

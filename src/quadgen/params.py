@@ -27,7 +27,9 @@ UNITS = {name: unit for name, unit, _ in RULES}
 STANDARD_GRAVITY = 9.80665
 
 
-def _number(value, where: str) -> float:
+def finite_number(value, where: str) -> float:
+    """A number of a user's file (TOML), as a float: a ParamsError naming `where` for anything
+    else (a bool, a string) and for an infinite or NaN value."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParamsError(f"{where}: expected a number, got {type(value).__name__} {shown(value)}")
     value = _float(value, f"{where}: expected a finite number")
@@ -155,13 +157,13 @@ class Params:
             raise ParamsError(f"{where}: unknown key {shown('params.' + sorted(extra)[0])} (expected {', '.join(NAMES)})")
         if missing:
             raise ParamsError(f"{where}: missing key 'params.{missing[0]}' ({UNITS[missing[0]]})")
-        values = {n: _number(table[n], f"{where}: key 'params.{n}'") for n in NAMES}
+        values = {n: finite_number(table[n], f"{where}: key 'params.{n}'") for n in NAMES}
         speeds = data.get("rotor_speed", {})
         if not isinstance(speeds, dict) or set(speeds) - {"min", "max"}:
             raise ParamsError(f"{where}: [rotor_speed] takes min and max (rad/s) only")
         for key, field in (("min", "sigma_min"), ("max", "sigma_max")):
             if key in speeds:
-                values[field] = _number(speeds[key], f"{where}: key 'rotor_speed.{key}'")
+                values[field] = finite_number(speeds[key], f"{where}: key 'rotor_speed.{key}'")
         for key in ("name", "source", "airframe"):
             if key in data:
                 if not isinstance(data[key], str):

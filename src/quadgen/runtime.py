@@ -80,8 +80,9 @@ class Dynamics:
         self.state_names, self.input_names = meta.NAMES["x"], meta.NAMES["u"]
         self.param_names, self.rotor_speed_names = meta.NAMES["p"], meta.NAMES["sigma"]
 
-    def _p(self, p):
-        """p as the array the functions take; a Params of another airframe refused."""
+    def parameter_array(self, p):
+        """p as the array the model's functions take: a `Params` as its array (one of another
+        airframe refused), anything else as it is (the functions check it)."""
         if isinstance(p, Params):
             if p.airframe not in self._accepted:
                 raise ParamsError(f"Params {p.name!r} belongs to the airframe {p.airframe!r}, and this model is "
@@ -89,6 +90,11 @@ class Dynamics:
                                   f"quadgen.vehicle({p.name!r})")
             return p.array
         return p
+
+    def compiled(self, name: str):
+        """The backend's own checked function `name` (the extension's C closed loop, say), as the
+        methods call it, or None where the backend has none."""
+        return self._functions.get(name)
 
     @functools.cached_property
     def functions(self):
@@ -105,7 +111,7 @@ class Dynamics:
 
     def step(self, x, u, dt, p, out=None):
         """One classical Runge-Kutta (RK4) step of size dt, u held constant; `out` may be x."""
-        return self._functions["step"](x, u, dt, self._p(p), self.min_regularity, out)
+        return self._functions["step"](x, u, dt, self.parameter_array(p), self.min_regularity, out)
 
     def step_jacobians(self, x, u, dt, p, out=None):
         """The derivatives of step's next state x1 = step(x, u, dt, p): (dx1/dx, dx1/du), shapes
@@ -118,22 +124,22 @@ class Dynamics:
         dt/6 (dk_1/dx + 2 dk_2/dx + 2 dk_3/dx + dk_4/dx), and dx1/du the same sum without I.
         Guarded at x as step is. `out`: a tuple of two float64 arrays of the results' shapes to
         write into."""
-        return self._functions["step_jacobians"](x, u, dt, self._p(p), self.min_regularity, out)
+        return self._functions["step_jacobians"](x, u, dt, self.parameter_array(p), self.min_regularity, out)
 
     def linearize(self, x, u, p, nonzeros: bool = False, out=None):
         """(A, B) at (x, u, p) from one pass over the points (notes 1.5); with nonzeros=True, the
         entries of each at A_sparsity and B_sparsity. `out`: a tuple of two float64 arrays of the
         results' shapes to write into."""
         name = "linearize_nonzeros" if nonzeros else "linearize"
-        return self._functions[name](x, u, self._p(p), self.min_regularity, out)
+        return self._functions[name](x, u, self.parameter_array(p), self.min_regularity, out)
 
     def A_nonzeros(self, x, u, p, out=None):
         """The entries of A that are not identically zero, at `A_sparsity` (rows, columns)."""
-        return self._functions["A_nonzeros"](x, u, self._p(p), self.min_regularity, out)
+        return self._functions["A_nonzeros"](x, u, self.parameter_array(p), self.min_regularity, out)
 
     def B_nonzeros(self, x, u, p, out=None):
         """The entries of B that are not identically zero, at `B_sparsity` (rows, columns)."""
-        return self._functions["B_nonzeros"](x, u, self._p(p), self.min_regularity, out)
+        return self._functions["B_nonzeros"](x, u, self.parameter_array(p), self.min_regularity, out)
 
     @property
     def A_sparsity(self):
@@ -147,7 +153,7 @@ class Dynamics:
         """RK4 steps from x0 under the inputs U; the states from x0 on, with no Python per step.
         At a state within min_regularity of gimbal lock it stops: SingularStateError names the
         vehicle and the step, and carries the states (NaN after that one) as `.states`."""
-        return self._functions["rollout"](x0, U, dt, self._p(p), self.min_regularity)
+        return self._functions["rollout"](x0, U, dt, self.parameter_array(p), self.min_regularity)
 
     def discretize(self, x, u, dt, p):
         """(Ad, Bd, c): the exact zero-order-hold discretization of the linearization at (x, u)
@@ -231,7 +237,7 @@ class Dynamics:
     def _thrust_scale(self, u, p, shape):
         """The command in the allocation's units, v = D⁻¹u with D = (l k_f, l k_f, k_m, k_f) per
         point (W = D W0, see quadgen.allocation), broadcast to the batch of `shape`."""
-        array = np.asarray(self._p(p), dtype=np.float64)
+        array = np.asarray(self.parameter_array(p), dtype=np.float64)
         l, k_f, k_m = (array[..., self.param_names.index(name)] for name in ("l", "k_f", "k_m"))
         D = np.stack(np.broadcast_arrays(l * k_f, l * k_f, k_m, k_f), axis=-1)
         return np.broadcast_to(np.asarray(u, dtype=np.float64) / D, (*shape[:-1], 4))
@@ -264,7 +270,7 @@ def _facade(name: str, groups: tuple[str, ...], doc: str, output: str, guarded: 
     __init__, so that its parameters have their names (keywords, help()) and a call costs one
     lookup."""
     parameters = ", ".join(groups) + (", out=None" if guarded else "")
-    arguments = ", ".join("(p._array if p.__class__ is Params and p.airframe in self._accepted else self._p(p))"
+    arguments = ", ".join("(p._array if p.__class__ is Params and p.airframe in self._accepted else self.parameter_array(p))"
                           if g == "p" else g for g in groups)
     tail = ", self.min_regularity, out" if guarded else ""
     source = f"def {name}(self, {parameters}):\n    return self._functions[{name!r}]({arguments}{tail})\n"

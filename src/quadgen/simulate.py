@@ -50,7 +50,7 @@ from quadgen.control import scenario as controller_table
 from quadgen.control.scenario import ControllerTable
 from quadgen.errors import ParamsError, SingularStateError
 from quadgen.params import NAMES as PARAM_NAMES
-from quadgen.params import Params, _number
+from quadgen.params import Params, finite_number
 from quadgen.runtime import Dynamics, airframes
 from quadgen.runtime import load as load_model
 from quadgen.userfiles import printable, read_toml, shown
@@ -176,12 +176,12 @@ def _size(count: int) -> str:
 
 def _positive(value, where: str) -> float:
     try:
-        number = _number(value, where)
+        taken = finite_number(value, where)
     except ParamsError as error:
         raise ScenarioError(str(error)) from None
-    if not number > 0:
-        raise ScenarioError(f"{where}: must be > 0, got {number}")
-    return number
+    if not taken > 0:
+        raise ScenarioError(f"{where}: must be > 0, got {taken}")
+    return taken
 
 
 def _params(value, path: Path, file: str, key: str = "params") -> Params:
@@ -195,7 +195,7 @@ def _params(value, path: Path, file: str, key: str = "params") -> Params:
             if unknown or missing:
                 named = f"{key}.{(unknown or missing)[0]}"
                 raise ScenarioError(f"{file}: key {shown(named)}: {'unknown' if unknown else 'missing'} (expected {', '.join(PARAM_NAMES)})")
-            return Params(**{n: _number(value[n], f"{file}: key '{key}.{n}'") for n in PARAM_NAMES}, name=path.stem)
+            return Params(**{n: finite_number(value[n], f"{file}: key '{key}.{n}'") for n in PARAM_NAMES}, name=path.stem)
     except ParamsError as error:
         message = str(error)
         raise ScenarioError(message if message.startswith(file) else f"{file}: key '{key}': {message}") from None
@@ -231,7 +231,7 @@ def _start(table, file: str) -> np.ndarray:
     if unknown:
         raise ScenarioError(f"{file}: key {shown('start.' + unknown[0])}: unknown (expected {', '.join(STATE_NAMES)})")
     try:
-        return np.array([_number(table.get(n, 0.0), f"{file}: key 'start.{n}'") for n in STATE_NAMES])
+        return np.array([finite_number(table.get(n, 0.0), f"{file}: key 'start.{n}'") for n in STATE_NAMES])
     except ParamsError as error:
         raise ScenarioError(str(error)) from None
 
@@ -249,7 +249,7 @@ def _schedule(entries, file: str, duration: float, airframe: str):
         if "at" not in entry:
             raise ScenarioError(f"{where('at')}: missing (the time in s from which the entry holds)")
         try:
-            at = _number(entry["at"], where("at"))
+            at = finite_number(entry["at"], where("at"))
         except ParamsError as error:
             raise ScenarioError(str(error)) from None
         previous = schedule[-1][0] if schedule else None
@@ -274,7 +274,7 @@ def _schedule(entries, file: str, duration: float, airframe: str):
         if not isinstance(values, list) or len(values) != count:
             raise ScenarioError(f"{where(kind)}: expected {count} numbers ({each}), got {shown(values)}")
         try:
-            numbers = tuple(_number(v, where(kind)) for v in values)
+            numbers = tuple(finite_number(v, where(kind)) for v in values)
         except ParamsError as error:
             raise ScenarioError(str(error)) from None
         if kind != "u" and min(numbers) < 0:

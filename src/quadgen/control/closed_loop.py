@@ -27,7 +27,7 @@ import operator
 import numpy as np
 
 from quadgen.arrays import as_points, batch_size
-from quadgen.backends import ModelRules, singular_states
+from quadgen.backends import ModelRules, singular_states, stop_at_singular
 from quadgen.control.discrete import positive_dt
 from quadgen.control.linear import LinearController, wrapped_error
 from quadgen.params import Params
@@ -154,8 +154,8 @@ def _limits(rotor_limits, p):
 
 def _parameters(model, p):
     if isinstance(p, (list, tuple)) and p and all(isinstance(each, Params) for each in p):
-        return np.stack([model._p(each) for each in p])
-    return model._p(p)
+        return np.stack([model.parameter_array(each) for each in p])
+    return model.parameter_array(p)
 
 
 def saturated_inputs(model, u, p, limits, mixer_p=None):
@@ -200,23 +200,9 @@ def stopped(model, flight: ClosedLoop, min_regularity: float) -> ClosedLoop:
     extension's kernel does this itself): NaN after the state, no input or saturation from it."""
     if model.metadata.REGULARITY is None or min_regularity <= 0 or flight.x.size == 0:
         return flight
-    near, crossed = singular_states(margins_of(model, flight.x), min_regularity)
-    hit = (near | crossed).any(axis=-1)
-    if not hit.any():
-        return flight
-    X, U, S = flight.x.copy(), flight.u.copy(), flight.saturated.copy()
-    first = np.where(hit.any(axis=-1), np.argmax(hit, axis=-1), -1)
-    for vehicle, k in enumerate(first.reshape(-1)):
-        if k >= 0:
-            _vehicles(X)[vehicle, k + 1:] = np.nan
-            _vehicles(U)[vehicle, k:] = np.nan
-            _vehicles(S, 1)[vehicle, k:] = False
-    return ClosedLoop(X, U, S, first, flight.dt)
-
-
-def _vehicles(array: np.ndarray, tail: int = 2) -> np.ndarray:
-    """(vehicle, …) view of a flight's array whose last `tail` axes are a vehicle's own."""
-    return array.reshape(-1, *array.shape[array.ndim - tail:])
+    x, u, saturated, first = stop_at_singular(margins_of(model, flight.x), min_regularity, flight.x, flight.u,
+                                              flight.saturated)
+    return ClosedLoop(x, u, saturated, first, flight.dt)
 
 
 def raised(model, flight: ClosedLoop, min_regularity: float, on_singular: str) -> ClosedLoop:
@@ -227,7 +213,7 @@ def raised(model, flight: ClosedLoop, min_regularity: float, on_singular: str) -
         return flight
     vehicle = int(np.flatnonzero(stops >= 0)[0])
     k = int(stops[vehicle])
-    path = _vehicles(flight.x)[vehicle, max(k - 1, 0):k + 1]
+    path = flight.x.reshape(-1, *flight.x.shape[-2:])[vehicle, max(k - 1, 0):k + 1]
     margins = margins_of(model, path)
     near, crossed = singular_states(margins, min_regularity)
     j = int(np.argmax(near[-1] | crossed[-1]))
@@ -251,7 +237,7 @@ def closed_loop(model, x0, controller, dt, p, steps, reference=None, bias=None, 
 def _flown(model, plan: Flight) -> ClosedLoop:
     """`plan` flown, each vehicle stopped at its first singular state: by the backend's own closed
     loop (the extension's kernel, JAX's lax.scan) where it has one, else here."""
-    compiled = model._functions.get("closed_loop")
+    compiled = model.compiled("closed_loop")
     if compiled is not None:
         return ClosedLoop(*compiled(*_kernel_arguments(plan), plan.reference, plan.feedforward, model.min_regularity),
                           plan.dt)
@@ -268,7 +254,7 @@ def _flown_here(model, plan: Flight) -> ClosedLoop:
     """`plan` flown in Python a batched step at a time (the backends with no closed-loop kernel),
     not yet stopped at gimbal lock; the extension checks the parameters in C."""
     ModelRules(model.metadata, None).check_parameters(plan.p)
-    return fly(model, plan, lambda x, u, dt, p: model._functions["step"](x, u, dt, p, 0.0))
+    return fly(model, plan, lambda x, u, dt, p: model.compiled("step")(x, u, dt, p, 0.0))
 
 
 def flight_metrics(model, x0, controller, dt, p, steps, settle_band, bias=None, rotor_limits=None, feedforward=None,
@@ -279,7 +265,7 @@ def flight_metrics(model, x0, controller, dt, p, steps, settle_band, bias=None, 
 
     plan = flight(model, x0, controller, dt, p, steps, None, bias, rotor_limits, feedforward, mixer_params)
     settle = band(settle_band)
-    compiled = model._functions.get("flight_metrics")
+    compiled = model.compiled("flight_metrics")
     if compiled is not None:
         values, stops = compiled(*_kernel_arguments(plan), settle, plan.feedforward, model.min_regularity)
         return FlightMetrics.of(values, stops)

@@ -28,7 +28,7 @@ import numpy as np
 from quadgen.control.lqr import HOVER_FREE
 from quadgen.control.weights import Tolerances
 from quadgen.errors import ParamsError
-from quadgen.params import _number
+from quadgen.params import finite_number
 from quadgen.userfiles import shown
 
 KEYS = ("dt", "bias", "tolerances", "Q", "R", "setpoint", "params")
@@ -75,7 +75,7 @@ def parse(table, file: str, states: tuple[str, ...], duration: float, error, par
 
     def number(value, key):
         try:
-            return _number(value, where(key))
+            return finite_number(value, where(key))
         except ParamsError as failure:
             raise error(str(failure)) from None
 

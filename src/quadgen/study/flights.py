@@ -34,7 +34,7 @@ class Plan:
 def plan(study: Study, backend: str = "extension") -> Plan:
     """The study's controller: its [controller]'s LQR about its setpoint, or, open loop, K = 0
     about the start's position and yaw with the schedule as the feedforward."""
-    model = _model(study.airframe, backend)
+    model = model_of(study.airframe, backend)
     scenario = study.scenario()
     if study.controller is not None:
         try:
@@ -51,7 +51,7 @@ def plan(study: Study, backend: str = "extension") -> Plan:
 
 
 @functools.lru_cache(maxsize=None)
-def _model(airframe: str, backend: str):
+def model_of(airframe: str, backend: str):
     from quadgen.runtime import load
 
     return load(backend, airframe=airframe)
@@ -62,7 +62,7 @@ def fly(plan: Plan, first: int, stop: int, threads: int | None = None, backend: 
     as arrays, and with the flights below save_paths, "paths" ({"flight", "x", "u", "saturated"}).
     threads: the extension's threads for this call (a Dask worker's one), else as they are."""
     study = plan.study
-    model = _model(study.airframe, backend)
+    model = model_of(study.airframe, backend)
     if threads is not None and backend == "extension":
         importlib.import_module(f"quadgen._ext_{study.airframe}").threads(threads)
     drawn = draw(study, first, stop)

@@ -103,9 +103,9 @@ def scenario_of(study, flight: int, x0: np.ndarray, bias: np.ndarray, p: np.ndar
 
 
 def _open_loop_schedule(study, p: np.ndarray, bias: np.ndarray) -> list[dict]:
-    from quadgen.study.flights import _model
+    from quadgen.study.flights import model_of
 
-    model = _model(study.airframe, "extension")
+    model = model_of(study.airframe, "extension")
     nominal = study.scenario()
     entries = []
     for (at, _, _), u in zip(study.schedule, _entry_inputs(nominal, model)):

@@ -46,7 +46,7 @@ from quadgen.control import scenario as controller_table
 from quadgen.control.scenario import ControllerTable
 from quadgen.errors import ParamsError
 from quadgen.params import NAMES as PARAM_NAMES
-from quadgen.params import RULES, Params, _number
+from quadgen.params import RULES, Params, finite_number
 from quadgen.simulate import STATE_NAMES, ScenarioError
 from quadgen.userfiles import printable, read_toml, shown
 
@@ -194,17 +194,17 @@ def _count(value, where: str, least: int, most: int) -> int:
     if isinstance(value, bool):
         raise StudyError(f"{where}: expected a whole number, got {shown(value)}")
     try:
-        number = operator.index(value)
+        count = operator.index(value)
     except TypeError:
         raise StudyError(f"{where}: expected a whole number, got {shown(value)}") from None
-    if not least <= number <= most:
-        raise StudyError(f"{where}: must be between {least} and {most:,}, got {number}")
-    return number
+    if not least <= count <= most:
+        raise StudyError(f"{where}: must be between {least} and {most:,}, got {count}")
+    return count
 
 
 def _number_at(value, where: str) -> float:
     try:
-        return _number(value, where)
+        return finite_number(value, where)
     except ParamsError as error:
         raise StudyError(str(error)) from None
 
