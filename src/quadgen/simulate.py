@@ -126,27 +126,27 @@ def load(path: str | Path) -> Scenario:
     if ("schedule" in data) == ("controller" in data):
         raise ScenarioError(f"{file}: needs a [[schedule]] of inputs or a [controller], "
                             f"{'not both' if 'schedule' in data else 'got neither'}")
-    dt, duration = (_positive(data[key], where(key)) for key in ("dt", "duration"))
-    steps = _steps(dt, duration, where("duration"))
+    dt, duration = (parse_positive(data[key], where(key)) for key in ("dt", "duration"))
+    steps = parse_steps(dt, duration, where("duration"))
     texts = {}
     for key in ("name", "description"):
         if not isinstance(data.get(key, ""), str):
             raise ScenarioError(f"{where(key)}: expected a string, got {shown(data[key])}")
         texts[key] = data.get(key, "")
-    params = _params(data.get("params", DEFAULT_PRESET), path, file)
-    airframe = _airframe(data.get("airframe"), params, file)
-    schedule = _schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
+    params = parse_params(data.get("params", DEFAULT_PRESET), path, file)
+    airframe = parse_airframe(data.get("airframe"), params, file)
+    schedule = parse_schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
     controller = (controller_table.parse(data["controller"], file, STATE_NAMES, duration, ScenarioError,
-                                         lambda value: _params(value, path, file, "controller.params"))
+                                         lambda value: parse_params(value, path, file, "controller.params"))
                   if "controller" in data else None)
     if controller is not None and controller.params is not None and controller.params.airframe not in (None, airframe):
         raise ScenarioError(f"{file}: key 'controller.params': {shown(controller.params.name)} belong to the airframe "
                             f"{shown(controller.params.airframe)}, and the scenario flies {shown(airframe)}")
     return Scenario(texts["name"] or path.stem, texts["description"], dt, steps, params, airframe,
-                    _start(data.get("start", {}), file), schedule, controller)
+                    parse_start(data.get("start", {}), file), schedule, controller)
 
 
-def _steps(dt: float, duration: float, where: str) -> int:
+def parse_steps(dt: float, duration: float, where: str) -> int:
     """The number of steps of dt in the duration: a whole number, and one that memory holds."""
     count = duration / dt
     if not count < MAX_STEPS:
@@ -174,7 +174,7 @@ def _size(count: int) -> str:
     return f"{count:,} bytes ({count / 2**30:.3g} GiB)"
 
 
-def _positive(value, where: str) -> float:
+def parse_positive(value, where: str) -> float:
     try:
         taken = finite_number(value, where)
     except ParamsError as error:
@@ -184,7 +184,7 @@ def _positive(value, where: str) -> float:
     return taken
 
 
-def _params(value, path: Path, file: str, key: str = "params") -> Params:
+def parse_params(value, path: Path, file: str, key: str = "params") -> Params:
     try:
         if isinstance(value, str):
             if value.endswith(".toml"):
@@ -202,7 +202,7 @@ def _params(value, path: Path, file: str, key: str = "params") -> Params:
     raise ScenarioError(f"{file}: key '{key}': expected a preset name, a .toml file or a table, got {shown(value)}")
 
 
-def _airframe(value, params: Params, file: str) -> str:
+def parse_airframe(value, params: Params, file: str) -> str:
     """The airframe flown: the scenario's own `airframe` if it names one, else its parameters'
     (a preset's), else the notes' plus; one of the generated models, and the parameters' own."""
     known = airframes()
@@ -224,7 +224,7 @@ def _rotor_count(airframe: str) -> int:
     return len(metadata(airframe).NAMES["sigma"])
 
 
-def _start(table, file: str) -> np.ndarray:
+def parse_start(table, file: str) -> np.ndarray:
     if not isinstance(table, dict):
         raise ScenarioError(f"{file}: key 'start': expected a table of {', '.join(STATE_NAMES)}")
     unknown = sorted(set(table) - set(STATE_NAMES))
@@ -236,7 +236,7 @@ def _start(table, file: str) -> np.ndarray:
         raise ScenarioError(str(error)) from None
 
 
-def _schedule(entries, file: str, duration: float, airframe: str):
+def parse_schedule(entries, file: str, duration: float, airframe: str):
     if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
         raise ScenarioError(f"{file}: key 'schedule': expected one or more [[schedule]] tables")
     schedule = []

@@ -160,12 +160,12 @@ def parse(data: dict, path: Path, file: str, fingerprint: str = "") -> Study:
         raise StudyError(f"{file}: needs a [controller] or a [[schedule]] flown open loop, "
                          f"{'not both' if 'schedule' in data else 'got neither'}")
     try:
-        dt, duration = (simulate._positive(data[key], where(key)) for key in ("dt", "duration"))
-        steps = simulate._steps(dt, duration, where("duration"))
-        params = simulate._params(data.get("params", simulate.DEFAULT_PRESET), path, file)
-        airframe = simulate._airframe(data.get("airframe"), params, file)
-        x0 = simulate._start(data.get("start", {}), file)
-        schedule = simulate._schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
+        dt, duration = (simulate.parse_positive(data[key], where(key)) for key in ("dt", "duration"))
+        steps = simulate.parse_steps(dt, duration, where("duration"))
+        params = simulate.parse_params(data.get("params", simulate.DEFAULT_PRESET), path, file)
+        airframe = simulate.parse_airframe(data.get("airframe"), params, file)
+        x0 = simulate.parse_start(data.get("start", {}), file)
+        schedule = simulate.parse_schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
         controller = (controller_table.parse(data["controller"], file, STATE_NAMES, duration, StudyError)
                       if "controller" in data else None)
     except ScenarioError as error:
