@@ -49,9 +49,11 @@ INPUTS = (
     Variable(u3, "N*m", "torque about body z"),
     Variable(u4, "N", "total thrust, along body -z"),
 )
+# Standard gravity (CGPM 1901), a parameter set's g unless it gives its own.
+STANDARD_GRAVITY = 9.80665
 PARAMS = (
     Variable(m, "kg", "mass", "positive"),
-    Variable(g, "m/s^2", "gravitational acceleration", "nonnegative"),
+    Variable(g, "m/s^2", "gravitational acceleration", "nonnegative", default=STANDARD_GRAVITY),
     Variable(l, "m", "arm length, centre to rotor axis", "positive"),
     Variable(k_f, "N/(rad/s)^2", "thrust coefficient", "positive"),
     Variable(k_m, "N*m/(rad/s)^2", "reaction-torque coefficient", "positive"),
@@ -202,6 +204,13 @@ def newton_euler(f_world: sp.Matrix, S: sp.Matrix, torque: sp.Matrix) -> sp.Matr
     return sp.Matrix.vstack(X[3:6, 0], v_dot, S * w, w_dot.applyfunc(sp.factor_terms))
 
 
+def state_kinds() -> dict[str, str]:
+    """What each state of x = (q, v, θ, w) is (1.4): θ1 is yaw, θ2 and θ3 roll and pitch."""
+    kinds = {**dict.fromkeys((q1, q2, q3), "position"), **dict.fromkeys((v1, v2, v3), "velocity"),
+             theta1: "yaw", theta2: "attitude", theta3: "attitude", **dict.fromkeys((w1, w2, w3), "angular rate")}
+    return {str(state): kinds[state] for state in X}
+
+
 # --- 1.5 linearization -----------------------------------------------------------------------
 
 def hover_state() -> dict[sp.Symbol, sp.Expr]:
@@ -316,6 +325,9 @@ def derive(airframe: Airframe | None = None) -> Model:
         # What a flight's metrics measure: where the vehicle is, and how it is turned.
         position=("q1", "q2", "q3"),
         attitude=("theta1", "theta2", "theta3"),
+        kinds=state_kinds(),
+        # Hover holds at any position and yaw: the states hover_state leaves free.
+        free=tuple(str(s) for s in X if s not in hover_state()),
         regularity="regularity",
         # Within 1e-6 rad of θ2 = ±90° S(θ) is ~1e6 times its size at hover: refuse, or stop there.
         min_regularity=1e-6,

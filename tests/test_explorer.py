@@ -133,9 +133,10 @@ def test_the_config_names_the_models_and_carries_the_presets_as_params_reads_the
     # The LQR's default weights, as quadgen.control weighs each state and input.
     tolerances = quadgen.control.Tolerances()
     kinds = config["bryson"]["tolerances"]
-    for name in quadgen.load(airframe="plus").state_names:
+    model = quadgen.load(airframe="plus")
+    for name in model.state_names:
         prefix, kind, tolerance = next(entry for entry in kinds if name.startswith(entry[0]))
-        assert kind == quadgen.control.weights.kind(name) and tolerance == tolerances.state(name)
+        assert kind == quadgen.control.weights.kind(model, name) and tolerance == tolerances.of_kind(kind)
     assert config["bryson"]["rotorThrust"] == tolerances.rotor_thrust
 
 

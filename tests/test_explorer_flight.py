@@ -432,7 +432,7 @@ def test_the_csv_is_quadgen_simulates_and_equals_a_python_rollout(page, tmp_path
     header, table = parsed_csv(page.evaluate("explorer.exportCSV()"))
     u = model.inputs_from_rotor_speeds(sigma, p)
     X = model.rollout(np.zeros(12), np.tile(u, (60, 1)), 0.005, p)
-    write_csv(tmp_path / "python.csv", 0.005 * np.arange(61), X, np.tile(u, (60, 1)))
+    write_csv(tmp_path / "python.csv", 0.005 * np.arange(61), X, np.tile(u, (60, 1)), model.metadata)
     python_header, python = parsed_csv((tmp_path / "python.csv").read_text())
     assert header == python_header
     assert np.isnan(table[-1, 13:]).all()

@@ -188,8 +188,13 @@ def test_a_name_with_a_colon_keeps_the_file_error_whole(tmp_path):
 
 
 def test_params_fields_are_the_models_parameters_in_order():
-    from dataclasses import fields
-
+    """Params takes its fields from the model of its airframe: the metadata's names, in order."""
     from quadgen.backends import metadata
 
-    assert tuple(f.name for f in fields(Params))[:8] == metadata().NAMES["p"]
+    for preset in Params.presets():
+        params = Params.preset(preset)
+        names = metadata(params.airframe).NAMES["p"]
+        assert params.parameter_names == names and tuple(params.fields())[:len(names)] == names
+        assert params.array.tolist() == [getattr(params, name) for name in names]
+    with pytest.raises(TypeError, match="unexpected keyword 'tau'"):
+        Params(**Params.preset("crazyflie").fields(), tau=0.05)

@@ -298,7 +298,7 @@ def memory():
 
 @pytest.mark.parametrize("steps", [10**9, 10**13])
 def test_more_steps_than_memory_holds_are_counted_before_allocating(steps, tmp_path, capsys):
-    needed = simulate.BYTES_PER_STEP * (steps + 1)
+    needed = simulate.bytes_per_step(quadgen.load(airframe="x").metadata) * (steps + 1)
     if needed <= memory():
         pytest.skip(f"this machine holds {needed} bytes")
     scenario = tmp_path / "long.toml"
@@ -314,7 +314,8 @@ def test_memory_that_runs_out_while_flying_is_one_line_with_steps_and_bytes(tmp_
     scenario = tmp_path / "long.toml"
     scenario.write_text(f"dt = {2.0**-45!r}\nduration = 1.0\n{HOVER}")
     one_line(capsys, main(["simulate", str(scenario), "--out", str(tmp_path / "out")]),
-             f"{scenario}: not enough memory to fly {steps:,} steps: they need {simulate.BYTES_PER_STEP * (steps + 1):,} bytes")
+             f"{scenario}: not enough memory to fly {steps:,} steps: they need "
+             f"{simulate.bytes_per_step(quadgen.load(airframe='x').metadata) * (steps + 1):,} bytes")
 
 
 SHORT = f"dt = 0.01\nduration = 0.05\n{HOVER}"

@@ -182,7 +182,7 @@ def test_the_worst_flight_re_flown_by_simulate_gives_its_metrics(tmp_path):
     csv_file = next((tmp_path / "refly").glob("*.csv"))
     with csv_file.open() as handle:
         rows = list(csv.DictReader(handle))
-    X = np.array([[float(row[name]) for name in simulate.STATE_NAMES] for row in rows])
+    X = np.array([[float(row[name]) for name in quadgen.load(airframe="x").state_names] for row in rows])
     plan = flights.plan(study)
     model = quadgen.load(airframe=study.airframe)
     flown = ClosedLoop(X, np.zeros((len(X) - 1, 4)), np.zeros(len(X) - 1, bool), np.array(-1), study.dt)

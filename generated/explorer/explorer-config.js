@@ -35,7 +35,7 @@ globalThis.explorerConfig = {
         },
     },
     bryson: {
-        tolerances: [["theta1", "yaw", 0.2], ["theta", "attitude", 0.3], ["q", "position", 0.2], ["v", "velocity", 0.5], ["w", "angular rate", 2.0]],
+        tolerances: [["q1", "position", 0.2], ["q2", "position", 0.2], ["q3", "position", 0.2], ["v1", "velocity", 0.5], ["v2", "velocity", 0.5], ["v3", "velocity", 0.5], ["theta1", "yaw", 0.2], ["theta2", "attitude", 0.3], ["theta3", "attitude", 0.3], ["w1", "angular rate", 2.0], ["w2", "angular rate", 2.0], ["w3", "angular rate", 2.0]],
         rotorThrust: 0.2,
     },
 };

@@ -28,6 +28,10 @@ PARAMETER_RULES = (
     ("J2", "kg*m^2", "positive"),
     ("J3", "kg*m^2", "positive"),
 )
+# The standard value of each parameter that has one, which a parameter set may leave out.
+PARAMETER_DEFAULTS = {
+    "g": 9.80665,
+}
 # The function whose entries vanish where the model is singular: (name, output, what it means).
 REGULARITY = ("regularity", "cos_theta2", "cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4")
 # Nearer than this to the singularity (|regularity| below it) functions of x refuse to evaluate and
@@ -42,6 +46,23 @@ WRAPPED = ("theta1", )
 # What a flight's metrics measure: the Euclidean error of the position, the largest (wrapped) error of the attitude.
 POSITION = ("q1", "q2", "q3", )
 ATTITUDE = ("theta1", "theta2", "theta3", )
+# What each state is, as controllers weigh it (Bryson's rule) and messages name it.
+KINDS = {
+    "q1": "position",
+    "q2": "position",
+    "q3": "position",
+    "v1": "velocity",
+    "v2": "velocity",
+    "v3": "velocity",
+    "theta1": "yaw",
+    "theta2": "attitude",
+    "theta3": "attitude",
+    "w1": "angular rate",
+    "w2": "angular rate",
+    "w3": "angular rate",
+}
+# The states an equilibrium leaves free (hover: any position and yaw), which a setpoint may set.
+FREE = ("q1", "q2", "q3", "theta1", )
 # The airframe the model was derived for: rotors in order, positions in units of l in the body
 # frame (x forward, y right, z down), spins +1 clockwise / -1 anticlockwise seen from above.
 AIRFRAME = {

@@ -114,7 +114,6 @@ def cmd_export_controller(args: argparse.Namespace) -> int:
 
     from quadgen import control, runtime
     from quadgen.control.export import export
-    from quadgen.control.lqr import HOVER_FREE
     from quadgen.userfiles import printable
 
     params = _vehicle_params(args.vehicle)
@@ -122,7 +121,7 @@ def cmd_export_controller(args: argparse.Namespace) -> int:
     fields = tuple(field.name for field in dataclasses.fields(control.Tolerances))
     try:
         tolerances = control.Tolerances(**_assignments(args.tolerance, "--tolerance", fields))
-        setpoint = _assignments(args.setpoint, "--setpoint", HOVER_FREE)
+        setpoint = _assignments(args.setpoint, "--setpoint", model.metadata.FREE)
         x_ref = np.array([setpoint.get(name, 0.0) for name in model.state_names])
         Q, R = control.bryson(model, params, tolerances)
         design = control.lqr(model, params, Q, R, args.dt, x_ref)

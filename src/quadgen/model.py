@@ -17,13 +17,15 @@ import sympy as sp
 
 @dataclass(frozen=True)
 class Variable:
-    """One scalar of a model: its symbol, a unit, a line saying what it is, and the values it
-    admits at run time ("real", "positive" or "nonnegative"), which generated code checks."""
+    """One scalar of a model: its symbol, a unit, a line saying what it is, the values it admits
+    at run time ("real", "positive" or "nonnegative"), which generated code checks, and for a
+    parameter with a standard value (gravity) that value, which a parameter set may leave out."""
 
     symbol: sp.Symbol
     unit: str
     description: str
     admits: str = "real"
+    default: float | None = None
 
     def __post_init__(self) -> None:
         if self.admits not in ("real", "positive", "nonnegative"):
@@ -128,6 +130,10 @@ class Model:
     position, attitude: the states a flight's metrics measure (quadgen.control.metrics): the
         position error is the Euclidean norm over the first, the attitude error the largest
         (wrapped) error over the second.
+    kinds: what each state is, by name ("position", "velocity", "yaw", "attitude" for roll and
+        pitch, "angular rate"), as controllers weigh it (Bryson's rule) and messages name it.
+    free: the states an equilibrium leaves free (a quadrotor's hover: position and yaw), which a
+        controller's setpoint may set.
     """
 
     name: str
@@ -144,6 +150,8 @@ class Model:
     wrapped: tuple[str, ...] = ()
     position: tuple[str, ...] = ()
     attitude: tuple[str, ...] = ()
+    kinds: Mapping[str, str] = field(default_factory=dict)
+    free: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for required in ("x", "u", "p"):
@@ -158,7 +166,7 @@ class Model:
         unknown = [name for name in self.guarded if name not in names]
         if unknown:
             raise ValueError(f"model {self.name!r}: guarded names no function {unknown[0]!r}")
-        for kind in ("wrapped", "position", "attitude"):
+        for kind in ("wrapped", "position", "attitude", "kinds", "free"):
             unknown = [name for name in getattr(self, kind) if name not in self.names("x")]
             if unknown:
                 raise ValueError(f"model {self.name!r}: {kind} names no state {unknown[0]!r}")
@@ -166,6 +174,7 @@ class Model:
             raise ValueError(f"model {self.name!r}: regularity {self.regularity!r} must be a function of x alone")
         object.__setattr__(self, "groups", MappingProxyType(dict(self.groups)))
         object.__setattr__(self, "results", MappingProxyType(dict(self.results)))
+        object.__setattr__(self, "kinds", MappingProxyType(dict(self.kinds)))
 
     def symbols(self, group: str) -> tuple[sp.Symbol, ...]:
         return tuple(v.symbol for v in self.groups[group])

@@ -1,8 +1,10 @@
-"""Parameter sets p = (m, g, l, k_f, k_m, J1, J2, J3): presets with sources, TOML files, validation.
+"""Parameter sets p: presets with sources, TOML files, validation.
 
-The order is the notes'. Every generated function takes p at run time; a `Params` converts to the
-(8,) float64 array they take (`np.asarray(params)` or `params.array`). The rotor-speed range is
-kept beside p, for sliders and clipping; it is not an input of the model.
+A parameter set belongs to a model (an airframe's), whose generated metadata names its
+parameters, their order, units, what each admits and which have a standard value (gravity):
+`Params` takes its fields from there. Every generated function takes p at run time; a `Params`
+converts to the float64 array they take (`np.asarray(params)` or `params.array`). The
+rotor-speed range is kept beside p, for sliders and clipping; it is not an input of the model.
 """
 
 from __future__ import annotations
@@ -14,17 +16,25 @@ from pathlib import Path
 
 import numpy as np
 
-from quadgen.backends import BOUNDS, inadmissible, metadata
+from quadgen.backends import BOUNDS, DEFAULT_MODEL, inadmissible, metadata
 from quadgen.errors import ParamsError
 from quadgen.presets import names as preset_names
 from quadgen.presets import table as preset_table
 from quadgen.userfiles import printable, read_toml, shown
 
-# The parameters, their units and what each admits, as the model says (its generated metadata).
+# The parameters, their units and what each admits, of the model a parameter set of no airframe
+# ("": any) is read for (the notes' model; every built-in model has these parameters).
 RULES = metadata().PARAMETER_RULES
 NAMES = tuple(name for name, _, _ in RULES)
 UNITS = {name: unit for name, unit, _ in RULES}
-STANDARD_GRAVITY = 9.80665
+# What a parameter set carries beside the model's parameters.
+DESCRIPTION = ("sigma_min", "sigma_max", "name", "source", "airframe")
+
+
+def layout(airframe: str = "") -> tuple[tuple, dict]:
+    """(rules, standard values) of the parameters of `airframe`'s model (the notes' for "")."""
+    meta = metadata(airframe or DEFAULT_MODEL)
+    return meta.PARAMETER_RULES, getattr(meta, "PARAMETER_DEFAULTS", {})
 
 
 def finite_number(value, where: str) -> float:
@@ -47,57 +57,93 @@ def _float(value, expected: str) -> float:
         raise ParamsError(f"{expected}, got an integer too large for a float (about 1e{int(math.log10(abs(value)))})") from None
 
 
-def check_values(values, where: str = "p") -> None:
-    """Every parameter physically valid, by what the model says each admits (the backends' rule):
-    finite, and positive or ≥ 0 (g may be 0: free fall in orbit)."""
-    hit = inadmissible(np.array([values], dtype=np.float64), RULES)
+def check_values(values, where: str = "p", rules=RULES) -> None:
+    """Every parameter physically valid, by what the model says each admits (`rules`, the
+    backends' rule): finite, and positive or ≥ 0 (g may be 0: free fall in orbit)."""
+    hit = inadmissible(np.array([values], dtype=np.float64), rules)
     if hit is not None:
-        name, unit, admits = RULES[hit[1]]
+        name, unit, admits = rules[hit[1]]
         value = float(values[hit[1]])
         if not math.isfinite(value):
             raise ParamsError(f"{where}: {name} must be finite, got {value}")
         raise ParamsError(f"{where}: {name} must be {BOUNDS[admits]} ({unit}), got {value}")
 
 
-@dataclasses.dataclass(frozen=True, kw_only=True)
 class Params:
-    """One vehicle's parameters in SI units, in the notes' order, with where they come from and
+    """One vehicle's parameters in SI units, in its model's order, with where they come from and
     the airframe they belong to ("" for any: a model of another airframe refuses the others).
 
-    Keyword-only, so that no one passes (m, g, l, …) positionally in the wrong order.
+    Params(m=…, l=…, …, airframe="x"): a keyword for each parameter of the airframe's model
+    (`Params.names(airframe)`; those with a standard value, such as g, may be left out), and
+    sigma_min, sigma_max (the rotor-speed range, rad/s), name, source. Keyword-only, so that no
+    one passes the values positionally in the wrong order; immutable, each value readable by its
+    name (`params.m`).
     """
 
-    m: float
-    g: float = STANDARD_GRAVITY
-    l: float
-    k_f: float
-    k_m: float
-    J1: float
-    J2: float
-    J3: float
-    sigma_min: float = 0.0
-    sigma_max: float = math.inf
-    name: str = "custom"
-    source: str = ""
-    airframe: str = ""
+    __slots__ = ("_values", "_array", *DESCRIPTION)
 
-    def __post_init__(self) -> None:
-        for field in ("name", "source", "airframe"):
-            value = getattr(self, field)
+    def __init__(self, *, sigma_min: float = 0.0, sigma_max: float = math.inf, name: str = "custom",
+                 source: str = "", airframe: str = "", **values):
+        for field, value in (("name", name), ("source", source), ("airframe", airframe)):
             if not isinstance(value, str):
                 raise TypeError(f"Params: {field} must be a str, got {type(value).__name__} {shown(value)}")
-        where = f"Params {shown(self.name)}"
-        for field in (*NAMES, "sigma_min", "sigma_max"):
-            value = getattr(self, field)
+            object.__setattr__(self, field, value)
+        rules, defaults = layout(airframe)
+        names = tuple(n for n, _, _ in rules)
+        unknown = sorted(set(values) - set(names))
+        if unknown:
+            raise TypeError(f"Params: unexpected keyword {unknown[0]!r} (the parameters are {', '.join(names)})")
+        missing = [n for n in names if n not in values and n not in defaults]
+        if missing:
+            raise TypeError(f"Params: missing the keyword {missing[0]!r} (the parameters are {', '.join(names)})")
+        where = f"Params {shown(name)}"
+        taken = {}
+        for field, value in (*((n, values.get(n, defaults.get(n))) for n in names),
+                             ("sigma_min", sigma_min), ("sigma_max", sigma_max)):
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise ParamsError(f"{where}: {field} must be a number, got {type(value).__name__} {shown(value)}")
-            object.__setattr__(self, field, _float(value, f"{where}: {field} must be finite"))
-        check_values([getattr(self, n) for n in NAMES], where)
-        if not 0 <= self.sigma_min < self.sigma_max:
-            raise ParamsError(f"{where}: need 0 ≤ sigma_min < sigma_max, got [{self.sigma_min}, {self.sigma_max}]")
+            taken[field] = _float(value, f"{where}: {field} must be finite")
+        check_values([taken[n] for n in names], where, rules)
+        if not 0 <= taken["sigma_min"] < taken["sigma_max"]:
+            raise ParamsError(f"{where}: need 0 ≤ sigma_min < sigma_max, got [{taken['sigma_min']}, {taken['sigma_max']}]")
+        object.__setattr__(self, "sigma_min", taken["sigma_min"])
+        object.__setattr__(self, "sigma_max", taken["sigma_max"])
+        object.__setattr__(self, "_values", {n: taken[n] for n in names})
         # Memory no one can write: NumPy refuses to set the writeable flag of an array over bytes.
-        values = np.array([getattr(self, n) for n in NAMES], dtype=np.float64).tobytes()
+        values = np.array([taken[n] for n in names], dtype=np.float64).tobytes()
         object.__setattr__(self, "_array", np.frombuffer(values, dtype=np.float64))
+
+    def __getattr__(self, name: str) -> float:
+        try:
+            return object.__getattribute__(self, "_values")[name]
+        except KeyError:
+            raise AttributeError(f"Params has no parameter {name!r} (its parameters are "
+                                 f"{', '.join(self._values)})") from None
+
+    # Frozen as a frozen dataclass is, with its error.
+    def __setattr__(self, name: str, value) -> None:
+        raise dataclasses.FrozenInstanceError(f"cannot assign to field {name!r}: use params.replace({name}=...)")
+
+    def __delattr__(self, name: str) -> None:
+        raise dataclasses.FrozenInstanceError(f"cannot delete field {name!r}")
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """The parameters, in the model's order: what `array` holds."""
+        return tuple(self._values)
+
+    def fields(self) -> dict:
+        """Every value by keyword: the parameters, then sigma_min, sigma_max, name, source, airframe."""
+        return {**self._values, **{field: getattr(self, field) for field in DESCRIPTION}}
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and self.fields() == other.fields()
+
+    def __hash__(self) -> int:
+        return hash(tuple(self.fields().items()))
+
+    def __repr__(self) -> str:
+        return f"Params({', '.join(f'{key}={value!r}' for key, value in self.fields().items())})"
 
     @property
     def array(self) -> np.ndarray:
@@ -114,7 +160,7 @@ class Params:
     # Every copy is made by the constructor, from the fields, so it is as valid and as read-only as
     # the original; copy and deepcopy of an immutable value are the value itself.
     def __reduce__(self):
-        return functools.partial(type(self), **{f.name: getattr(self, f.name) for f in dataclasses.fields(self)}), ()
+        return functools.partial(type(self), **self.fields()), ()
 
     def __copy__(self) -> "Params":
         return self
@@ -123,7 +169,8 @@ class Params:
         return self
 
     def replace(self, **changes) -> "Params":
-        return dataclasses.replace(self, **changes)
+        """A copy with the values `changes` names changed (checked as the constructor checks)."""
+        return type(self)(**{**self.fields(), **changes})
 
     @classmethod
     def presets(cls) -> tuple[str, ...]:
@@ -139,8 +186,9 @@ class Params:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "Params":
-        """Read a parameter file: `[params]` with all of m, g, l, k_f, k_m, J1, J2, J3 (numbers, SI
-        units), optional `[rotor_speed]` min and max in rad/s, optional `name`, `source` and `airframe`."""
+        """Read a parameter file: `[params]` with every parameter of its airframe's model (numbers,
+        SI units; for the built-in models m, g, l, k_f, k_m, J1, J2, J3), optional `[rotor_speed]`
+        min and max in rad/s, optional `name`, `source` and `airframe`."""
         return cls._from_table(read_toml(path, ParamsError), printable(path))
 
     @classmethod
@@ -149,28 +197,34 @@ class Params:
         if unknown:
             raise ParamsError(f"{where}: unknown key {shown(sorted(unknown)[0])} "
                               "(expected name, source, airframe, [params], [rotor_speed])")
-        table = data.get("params")
-        if not isinstance(table, dict):
-            raise ParamsError(f"{where}: missing table [params] with {', '.join(NAMES)}")
-        extra, missing = set(table) - set(NAMES), [n for n in NAMES if n not in table]
-        if extra:
-            raise ParamsError(f"{where}: unknown key {shown('params.' + sorted(extra)[0])} (expected {', '.join(NAMES)})")
-        if missing:
-            raise ParamsError(f"{where}: missing key 'params.{missing[0]}' ({UNITS[missing[0]]})")
-        values = {n: finite_number(table[n], f"{where}: key 'params.{n}'") for n in NAMES}
-        speeds = data.get("rotor_speed", {})
-        if not isinstance(speeds, dict) or set(speeds) - {"min", "max"}:
-            raise ParamsError(f"{where}: [rotor_speed] takes min and max (rad/s) only")
-        for key, field in (("min", "sigma_min"), ("max", "sigma_max")):
-            if key in speeds:
-                values[field] = finite_number(speeds[key], f"{where}: key 'rotor_speed.{key}'")
+        values = {}
         for key in ("name", "source", "airframe"):
             if key in data:
                 if not isinstance(data[key], str):
                     raise ParamsError(f"{where}: key {key!r}: expected a string")
                 values[key] = data[key]
         try:
+            rules, _ = layout(values.get("airframe", ""))
+        except ValueError as error:  # a model not generated here
+            raise ParamsError(f"{where}: key 'airframe': {error}") from None
+        names, units = tuple(n for n, _, _ in rules), {n: unit for n, unit, _ in rules}
+        table = data.get("params")
+        if not isinstance(table, dict):
+            raise ParamsError(f"{where}: missing table [params] with {', '.join(names)}")
+        extra, missing = set(table) - set(names), [n for n in names if n not in table]
+        if extra:
+            raise ParamsError(f"{where}: unknown key {shown('params.' + sorted(extra)[0])} (expected {', '.join(names)})")
+        if missing:
+            raise ParamsError(f"{where}: missing key 'params.{missing[0]}' ({units[missing[0]]})")
+        values.update({n: finite_number(table[n], f"{where}: key 'params.{n}'") for n in names})
+        speeds = data.get("rotor_speed", {})
+        if not isinstance(speeds, dict) or set(speeds) - {"min", "max"}:
+            raise ParamsError(f"{where}: [rotor_speed] takes min and max (rad/s) only")
+        for key, field in (("min", "sigma_min"), ("max", "sigma_max")):
+            if key in speeds:
+                values[field] = finite_number(speeds[key], f"{where}: key 'rotor_speed.{key}'")
+        try:
             return cls(**values)
         except ParamsError as error:
-            reason = str(error).removeprefix(f"Params {shown(values.get('name', cls.name))}: ")
+            reason = str(error).removeprefix(f"Params {shown(values.get('name', 'custom'))}: ")
             raise ParamsError(f"{where}: {reason}") from None

@@ -240,7 +240,8 @@ def files(checked: Checked, targets: Sequence[str] = (*TARGETS, "report"), tree_
                 out[f"report/{model.name}.md"] = report(model, checked.verdicts[model.name], checked.errata)
     if "explorer" in targets and checked.models:
         first = checked.models[0]
-        out.update(explorer.shared_files(sorted({*checked.names, *tree_models}), first.names("p"), first.source))
+        out.update(explorer.shared_files(sorted({*checked.names, *tree_models}), first.names("p"), first.kinds,
+                                         first.source))
     return out
 
 

@@ -55,7 +55,6 @@ from quadgen.runtime import Dynamics, airframes
 from quadgen.runtime import load as load_model
 from quadgen.userfiles import printable, read_toml, shown
 
-STATE_NAMES = ("q1", "q2", "q3", "v1", "v2", "v3", "theta1", "theta2", "theta3", "w1", "w2", "w3")
 COMMANDS = ("hover", "sigma", "sigma_hover_factor", "u")
 TOP_LEVEL = ("name", "description", "dt", "duration", "params", "airframe", "start", "schedule", "controller")
 DEFAULT_PRESET = "crazyflie"
@@ -63,8 +62,6 @@ DEFAULT_PRESET = "crazyflie"
 DEFAULT_AIRFRAME = "plus"
 # Steps of a schedule entry's start within this fraction of dt of a step count start on that step.
 SNAP = 1e-9
-# What a flight holds in memory per step: its input (4 float64), its state (12) and its time (1).
-BYTES_PER_STEP = 8 * (4 + 12 + 1)
 # Step times k dt are exact counts only below 2**53.
 MAX_STEPS = 2**53
 # Rows of the CSV formatted at a time.
@@ -127,7 +124,6 @@ def load(path: str | Path) -> Scenario:
         raise ScenarioError(f"{file}: needs a [[schedule]] of inputs or a [controller], "
                             f"{'not both' if 'schedule' in data else 'got neither'}")
     dt, duration = (parse_positive(data[key], where(key)) for key in ("dt", "duration"))
-    steps = parse_steps(dt, duration, where("duration"))
     texts = {}
     for key in ("name", "description"):
         if not isinstance(data.get(key, ""), str):
@@ -135,18 +131,25 @@ def load(path: str | Path) -> Scenario:
         texts[key] = data.get(key, "")
     params = parse_params(data.get("params", DEFAULT_PRESET), path, file)
     airframe = parse_airframe(data.get("airframe"), params, file)
+    layout = metadata(airframe)
+    steps = parse_steps(dt, duration, where("duration"), layout)
     schedule = parse_schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
-    controller = (controller_table.parse(data["controller"], file, STATE_NAMES, duration, ScenarioError,
+    controller = (controller_table.parse(data["controller"], file, layout, duration, ScenarioError,
                                          lambda value: parse_params(value, path, file, "controller.params"))
                   if "controller" in data else None)
     if controller is not None and controller.params is not None and controller.params.airframe not in (None, airframe):
         raise ScenarioError(f"{file}: key 'controller.params': {shown(controller.params.name)} belong to the airframe "
                             f"{shown(controller.params.airframe)}, and the scenario flies {shown(airframe)}")
     return Scenario(texts["name"] or path.stem, texts["description"], dt, steps, params, airframe,
-                    parse_start(data.get("start", {}), file), schedule, controller)
+                    parse_start(data.get("start", {}), file, layout), schedule, controller)
 
 
-def parse_steps(dt: float, duration: float, where: str) -> int:
+def bytes_per_step(layout) -> int:
+    """What a flight holds in memory per step: its input, its state and its time, in float64."""
+    return 8 * (len(layout.NAMES["u"]) + len(layout.NAMES["x"]) + 1)
+
+
+def parse_steps(dt: float, duration: float, where: str, layout) -> int:
     """The number of steps of dt in the duration: a whole number, and one that memory holds."""
     count = duration / dt
     if not count < MAX_STEPS:
@@ -155,7 +158,7 @@ def parse_steps(dt: float, duration: float, where: str) -> int:
     steps = round(count)
     if steps < 1 or abs(steps * dt - duration) > 1e-9 * duration:
         raise ScenarioError(f"{where}: must be a whole number of steps of dt = {dt} s, got {duration} s")
-    needed, memory = BYTES_PER_STEP * (steps + 1), _memory()
+    needed, memory = bytes_per_step(layout) * (steps + 1), _memory()
     if needed > memory:
         raise ScenarioError(f"{where}: {steps:,} steps of dt = {dt} s need {_size(needed)} for the inputs, states "
                             f"and times, more than this machine's {memory / 2**30:.3g} GiB of memory")
@@ -167,7 +170,7 @@ def _memory() -> int:
     try:
         return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (AttributeError, OSError, ValueError):
-        return MAX_STEPS * BYTES_PER_STEP
+        return 2**63
 
 
 def _size(count: int) -> str:
@@ -224,14 +227,16 @@ def _rotor_count(airframe: str) -> int:
     return len(metadata(airframe).NAMES["sigma"])
 
 
-def parse_start(table, file: str) -> np.ndarray:
+def parse_start(table, file: str, layout) -> np.ndarray:
+    """The [start] table: any of the model's states (its `layout`), the rest 0."""
+    states = layout.NAMES["x"]
     if not isinstance(table, dict):
-        raise ScenarioError(f"{file}: key 'start': expected a table of {', '.join(STATE_NAMES)}")
-    unknown = sorted(set(table) - set(STATE_NAMES))
+        raise ScenarioError(f"{file}: key 'start': expected a table of {', '.join(states)}")
+    unknown = sorted(set(table) - set(states))
     if unknown:
-        raise ScenarioError(f"{file}: key {shown('start.' + unknown[0])}: unknown (expected {', '.join(STATE_NAMES)})")
+        raise ScenarioError(f"{file}: key {shown('start.' + unknown[0])}: unknown (expected {', '.join(states)})")
     try:
-        return np.array([finite_number(table.get(n, 0.0), f"{file}: key 'start.{n}'") for n in STATE_NAMES])
+        return np.array([finite_number(table.get(n, 0.0), f"{file}: key 'start.{n}'") for n in states])
     except ParamsError as error:
         raise ScenarioError(str(error)) from None
 
@@ -324,13 +329,14 @@ def _fly_closed_loop(scenario: Scenario, model: Dynamics, design):
     return scenario.dt * np.arange(last), flight.x[:last], flight.u[: last - 1], error
 
 
-def write_csv(path: Path, t, X, U) -> None:
-    """t, the 12 states, and the input held from that row's time to the next (NaN on the last row)."""
+def write_csv(path: Path, t, X, U, layout) -> None:
+    """t, the states, and the input held from that row's time to the next (NaN on the last row),
+    in columns named as the model's `layout` names them."""
     with path.open("w", encoding="utf-8") as out:
-        out.write(",".join(("t", *STATE_NAMES, "u1", "u2", "u3", "u4")) + "\n")
+        out.write(",".join(("t", *layout.NAMES["x"], *layout.NAMES["u"])) + "\n")
         for start in range(0, len(t), ROWS):  # a few rows at a time: no copy of the whole flight
             rows = slice(start, start + ROWS)
-            inputs = np.full((len(t[rows]), 4), np.nan)
+            inputs = np.full((len(t[rows]), len(layout.NAMES["u"])), np.nan)
             inputs[: len(U[rows])] = U[rows]
             for row in np.column_stack([t[rows], X[rows], inputs]):
                 out.write(",".join(repr(float(v)) for v in row) + "\n")
@@ -348,18 +354,23 @@ def _pyplot():
 
 
 def write_figure(path: Path, scenario: Scenario, t, X) -> None:
-    """Position, Euler angles and body rates over time, and the path in 3D (altitude −q3 up)."""
+    """Position, attitude and body rates over time (the states of each kind, as the model's
+    metadata says), and the path in 3D (altitude −q3 up)."""
+    layout = metadata(scenario.airframe)
+    states, units = layout.NAMES["x"], layout.UNITS["x"]
+    rates = tuple(name for name in states if layout.KINDS.get(name) == "angular rate")
+    panels = [(title, [states.index(name) for name in names]) for title, names in
+              (("position", layout.POSITION), ("attitude", layout.ATTITUDE), ("body rates", rates))]
     plt = _pyplot()
     figure = plt.figure(figsize=(12, 8), layout="constrained")
     # Names are the file's text: escaped, and not read as TeX ($…$ that does not parse would raise).
     figure.suptitle(f"{printable(scenario.name)} ({printable(scenario.params.name)} on the {scenario.airframe} airframe, "
                     f"dt = {scenario.dt} s)", parse_math=False)
-    for k, (title, unit, columns) in enumerate((("position q", "m", (0, 1, 2)), ("Euler angles θ", "rad", (6, 7, 8)),
-                                                 ("body rates w", "rad/s", (9, 10, 11)))):
+    for k, (title, columns) in enumerate(panels):
         axes = figure.add_subplot(2, 2, k + 1)
         for column in columns:
-            axes.plot(t, X[:, column], label=STATE_NAMES[column])
-        axes.set(title=title, xlabel="t (s)", ylabel=unit)
+            axes.plot(t, X[:, column], label=states[column])
+        axes.set(title=title, xlabel="t (s)", ylabel=units[columns[0]] if columns else "")
         axes.legend(loc="best")
         axes.grid(alpha=0.3)
     axes = figure.add_subplot(2, 2, 4, projection="3d")
@@ -481,11 +492,12 @@ def run(scenario_path: str | Path, out: str | Path = ".", animate: bool = False,
         t, X, U, error = fly(scenario, model, design)
     except MemoryError:
         raise ScenarioError(f"{printable(scenario_path)}: not enough memory to fly {scenario.steps:,} steps: they need "
-                            f"{_size(BYTES_PER_STEP * (scenario.steps + 1))} for the inputs, states and times") from None
+                            f"{_size(bytes_per_step(model.metadata) * (scenario.steps + 1))} for the inputs, states and "
+                            "times") from None
     stem = out / scenario_path.stem
     written = [stem.with_suffix(".csv"), stem.with_suffix(".png")]
     try:
-        write_csv(written[0], t, X, U)
+        write_csv(written[0], t, X, U, model.metadata)
         write_figure(written[1], scenario, t, X)
         if animate:
             written += write_animation(stem, scenario, model, t, X)

@@ -47,7 +47,7 @@ SHARED_NAMES = _words("out n i j t k1 k2 k3 k4 stage steps dt min_regularity mar
 TABLE = (
     Target("metadata", "the model's names, units, rules and signatures, which every runtime backend reads",
            "metadata", _words("NAMES UNITS DOCS SIGNATURES PARAMETER_RULES REGULARITY SPARSITY MIN_REGULARITY "
-                              "ROUNDING GUARDED WRAPPED AIRFRAME")),
+                              "ROUNDING GUARDED WRAPPED AIRFRAME POSITION ATTITUDE KINDS FREE PARAMETER_DEFAULTS")),
     Target("c", "C99 library, libm only: for firmware and C programs", "c",
            _words("fabs isfinite NAN violations stage_jacobians nonzero_row nonzero_column entry ahead_x ahead_u "
                   "B_stage dx du")),

@@ -18,7 +18,7 @@ import math
 
 from quadgen import presets
 from quadgen.codegen import javascript
-from quadgen.control.weights import KINDS, Tolerances
+from quadgen.control.weights import Tolerances
 from quadgen.codegen.printing import source_header
 from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
@@ -46,12 +46,12 @@ def preset_table(parameter_names: tuple[str, ...]) -> dict:
     return table
 
 
-def bryson_table() -> dict:
-    """What the page's LQR weighs by Bryson's rule, from quadgen.control's defaults (Tolerances()
-    and the kinds of state, by the first letters of their names): per kind [prefix, kind,
-    tolerance] in the order the prefixes are tried, and the fraction of each rotor's hover thrust."""
+def bryson_table(kinds) -> dict:
+    """What the page's LQR weighs by Bryson's rule, from quadgen.control's defaults (Tolerances())
+    and the model's kinds of state: per state [name, kind, tolerance], and the fraction of each
+    rotor's hover thrust."""
     tolerances = Tolerances()
-    return {"tolerances": [[prefix, words, tolerances.state(prefix)] for prefix, words in KINDS],
+    return {"tolerances": [[name, kind, tolerances.of_kind(kind)] for name, kind in kinds.items()],
             "rotorThrust": tolerances.rotor_thrust}
 
 
@@ -62,10 +62,10 @@ def files(model: Model, code: dict[str, StraightLine] | None = None) -> dict[str
     return {f"explorer/{model.name}.js": javascript.script(model, code)}
 
 
-def shared_files(models: list[str], parameter_names: tuple[str, ...], source: str) -> dict[str, str]:
+def shared_files(models: list[str], parameter_names: tuple[str, ...], kinds, source: str) -> dict[str, str]:
     """The page and its configuration for the models `models` (sorted names), whose scripts lie
     beside it; `parameter_names`: p in the models' order (the same for all); `source`: the
-    derivation that made them."""
+    derivation that made them; `kinds`: what each state is (the models' metadata KINDS)."""
     # Each name and value as JavaScript (JSON) text, for the template to lay out.
     table = {json.dumps(name): {key: json.dumps(value, ensure_ascii=True) for key, value in preset.items()}
              for name, preset in preset_table(parameter_names).items()}
@@ -74,7 +74,7 @@ def shared_files(models: list[str], parameter_names: tuple[str, ...], source: st
         template = f"explorer/{name}.jinja"
         out[f"explorer/{name}"] = render(template, header=source_header(source, f"templates/{template}"),
                                          models=models, parameter_names=parameter_names, presets=table,
-                                         bryson={key: json.dumps(value, ensure_ascii=False) for key, value in bryson_table().items()})
+                                         bryson={key: json.dumps(value, ensure_ascii=False) for key, value in bryson_table(kinds).items()})
     for folder, name in COPIED:
         out[f"explorer/{name}"] = (TEMPLATES / "explorer" / folder / name).read_text(encoding="utf-8")
     return out

@@ -59,9 +59,11 @@ class LinearController:
         if self.yaw is None:
             meta = metadata(self.model or DEFAULT_MODEL)
             object.__setattr__(self, "yaw", meta.NAMES["x"].index(meta.WRAPPED[0]))
-        object.__setattr__(self, "K", _frozen(self.K, "K", (4, 12)))
-        object.__setattr__(self, "x_ref", _frozen(self.x_ref, "x_ref", (12,)))
-        object.__setattr__(self, "u_ref", _frozen(self.u_ref, "u_ref", (4,)))
+        names = metadata(self.model or DEFAULT_MODEL).NAMES
+        states, inputs = len(names["x"]), len(names["u"])
+        object.__setattr__(self, "K", _frozen(self.K, "K", (inputs, states)))
+        object.__setattr__(self, "x_ref", _frozen(self.x_ref, "x_ref", (states,)))
+        object.__setattr__(self, "u_ref", _frozen(self.u_ref, "u_ref", (inputs,)))
         counts = {a.shape[0] for a, rank in ((self.K, 3), (self.x_ref, 2), (self.u_ref, 2)) if a.ndim == rank}
         if len(counts) > 1:
             raise ValueError(f"LinearController: K, x_ref and u_ref are for different numbers of vehicles: {sorted(counts)}")

@@ -12,8 +12,6 @@ from quadgen.control.linear import LinearController
 from quadgen.control.scipy_needed import linalg
 from quadgen.control.weights import bryson, kind
 
-# What a hover state may hold besides zeros: where the vehicle is, and which way it faces.
-HOVER_FREE = ("q1", "q2", "q3", "theta1")
 # A Riccati solution whose residual ‖ARE(P)‖ exceeds this fraction of ‖Q‖ is not one.
 RESIDUAL = 1e-6
 
@@ -22,13 +20,13 @@ def lqr(model, p, Q=None, R=None, dt=None, x_ref=None) -> LinearController:
     """The LQR controller holding x_ref (a hover state: position and yaw; the origin facing θ1 = 0
     by default) with u_ref = the hover input, for `model` (`quadgen.load()`) with parameters p.
 
-    Q (12 × 12) ⪰ 0 and R (4 × 4) ≻ 0, symmetric; by default Bryson's rule from
+    Q (n_x × n_x) ⪰ 0 and R (n_u × n_u) ≻ 0, symmetric; by default Bryson's rule from
     `quadgen.control.Tolerances()` (`quadgen.control.bryson`). dt=None: continuous LQR (the CARE);
     dt given: discrete LQR on the zero-order hold (Ad, Bd) (the DARE). Before solving, the problem
     is checked and what fails is named: R ≻ 0, Q ⪰ 0, (A, B) stabilizable, (A, Q) detectable."""
     scipy_linalg = linalg("lqr")
     names = model.state_names
-    x_ref = _hover_state(x_ref, names)
+    x_ref = _hover_state(x_ref, names, model.metadata.FREE)
     u_ref = np.asarray(model.hover_input(p), dtype=np.float64)
     default_Q, default_R = bryson(model, p) if Q is None or R is None else (None, None)
     Q = _weights("Q", default_Q if Q is None else Q, len(names), semidefinite=True)
@@ -39,8 +37,8 @@ def lqr(model, p, Q=None, R=None, dt=None, x_ref=None) -> LinearController:
         dt = positive_dt(dt)
         A, B, _ = discretize(model, x_ref, u_ref, dt, p)
     discrete = dt is not None
-    _check_stabilizable(A, B, names, discrete)
-    _check_detectable(A, Q, names, discrete)
+    _check_stabilizable(model, A, B, discrete)
+    _check_detectable(model, A, Q, discrete)
     if discrete:
         P = scipy_linalg.solve_discrete_are(A, B, Q, R)
         K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
@@ -69,7 +67,8 @@ def riccati_residual(A, B, Q, R, P, discrete: bool) -> float:
     return float(np.linalg.norm(equation))
 
 
-def _hover_state(x_ref, names) -> np.ndarray:
+def _hover_state(x_ref, names, free) -> np.ndarray:
+    """x_ref checked: a state of the model's, nonzero only where hover leaves it free (`free`)."""
     if x_ref is None:
         return np.zeros(len(names))
     state = np.array(x_ref, dtype=np.float64)
@@ -77,9 +76,9 @@ def _hover_state(x_ref, names) -> np.ndarray:
         raise ValueError(f"lqr: x_ref must have shape ({len(names)},), got {state.shape}")
     if not np.isfinite(state).all():
         raise ValueError(f"lqr: x_ref: {names[int(np.argmin(np.isfinite(state)))]} is not finite")
-    moving = [name for name, value in zip(names, state) if value != 0 and name not in HOVER_FREE]
+    moving = [name for name, value in zip(names, state) if value != 0 and name not in free]
     if moving:
-        raise ValueError(f"lqr: x_ref must be a hover state (only {', '.join(HOVER_FREE)} nonzero), but "
+        raise ValueError(f"lqr: x_ref must be a hover state (only {', '.join(free)} nonzero), but "
                          f"{moving[0]} = {float(state[names.index(moving[0])])!r}")
     return state
 
@@ -102,19 +101,19 @@ def _weights(name: str, value, size: int, semidefinite: bool) -> np.ndarray:
     return matrix
 
 
-def _check_stabilizable(A, B, names, discrete: bool) -> None:
+def _check_stabilizable(model, A, B, discrete: bool) -> None:
     for value, vector in unobservable_modes(A.T, B.T, discrete):
-        state = names[largest_entry(vector)]
-        raise ValueError(f"lqr: (A, B) is not stabilizable: no input moves {state} ({kind(state)}) at x_ref, "
+        state = model.state_names[largest_entry(vector)]
+        raise ValueError(f"lqr: (A, B) is not stabilizable: no input moves {state} ({kind(model, state)}) at x_ref, "
                          f"directly or through the dynamics, and its mode does not decay by itself "
                          f"(eigenvalue {_shown(value)}); check the parameters (e.g. g = 0 leaves no way to move "
                          "sideways)")
 
 
-def _check_detectable(A, Q, names, discrete: bool) -> None:
+def _check_detectable(model, A, Q, discrete: bool) -> None:
     for value, vector in unobservable_modes(A, Q, discrete):
-        state = names[largest_entry(vector)]
-        raise ValueError(f"lqr: no weight on {kind(state)}: {state} is not detectable (Q reaches it neither "
+        state = model.state_names[largest_entry(vector)]
+        raise ValueError(f"lqr: no weight on {kind(model, state)}: {state} is not detectable (Q reaches it neither "
                          f"directly nor through the dynamics, and its mode, eigenvalue {_shown(value)}, does not "
                          f"decay by itself); give {state} a weight in Q")
 

@@ -6,7 +6,8 @@ is flown to, instead of a schedule of inputs.
     bias = [0.0, 0.0, 0.0, 0.05]  # optional: a constant offset of the applied u (N·m, N·m, N·m, N)
     [controller.tolerances]       # optional, Bryson's rule (quadgen.control.Tolerances): any of
     position = 0.1                #   position, velocity, yaw, attitude, rate, rotor_thrust
-    [[controller.setpoint]]       # from `at` seconds on: q1, q2, q3 (m) and theta1 (rad); the rest 0
+    [[controller.setpoint]]       # from `at` seconds on: the states hover leaves free (the model's
+                                  #   FREE: q1, q2, q3 (m) and theta1 (rad)); the rest 0
     at = 0.0
     q1 = 1.0
     [[controller.setpoint]]
@@ -15,7 +16,7 @@ is flown to, instead of a schedule of inputs.
     # params = "nominal.toml"     # optional: the parameters the controller is designed for and mixes
                                   #   with, when not the vehicle's own (a preset, a file or a table)
 
-`Q` and `R` (lists of the diagonal's 12 and 4 numbers) may replace the tolerances. The rotors
+`Q` and `R` (lists of the diagonals' numbers, a state's and an input's each) may replace the tolerances. The rotors
 saturate at the parameters' [rotor_speed] limits.
 """
 
@@ -25,7 +26,6 @@ import dataclasses
 
 import numpy as np
 
-from quadgen.control.lqr import HOVER_FREE
 from quadgen.control.weights import Tolerances
 from quadgen.errors import ParamsError
 from quadgen.params import finite_number
@@ -62,15 +62,18 @@ class ControllerTable:
         return lqr(model, params, Q, R, self.dt, np.array(self.setpoints[0][1]))
 
     def reference(self, steps: int, dt: float) -> np.ndarray:
-        """The setpoint in force over each step, (steps, 12)."""
+        """The setpoint in force over each step, (steps, n_x)."""
         starts = np.array([at for at, _ in self.setpoints])
         entry = np.searchsorted(starts, (np.arange(steps) + SNAP) * dt, side="right") - 1
         return np.array([state for _, state in self.setpoints])[entry]
 
 
-def parse(table, file: str, states: tuple[str, ...], duration: float, error, params_of=None) -> ControllerTable:
-    """The [controller] table of the scenario `file`, checked; `error` the exception to raise;
-    params_of(value) the Params of its `params` (a preset's name, a file, a table)."""
+def parse(table, file: str, layout, duration: float, error, params_of=None) -> ControllerTable:
+    """The [controller] table of the scenario `file`, checked against the model's `layout` (its
+    generated metadata: the states, inputs and free states named there); `error` the exception
+    to raise; params_of(value) the Params of its `params` (a preset's name, a file, a table)."""
+    states, inputs = layout.NAMES["x"], layout.NAMES["u"]
+    units = ", ".join(unit.replace("*", "·") for unit in layout.UNITS["u"])
     where = lambda key: f"{file}: key {shown('controller.' + key)}"  # noqa: E731
 
     def number(value, key):
@@ -95,15 +98,15 @@ def parse(table, file: str, states: tuple[str, ...], duration: float, error, par
         dt = number(table["dt"], "dt")
         if not dt > 0:
             raise error(f"{where('dt')}: must be > 0, got {dt}")
-    bias = numbers("bias", 4, "u1 … u4: N·m, N·m, N·m, N") if "bias" in table else (0.0, 0.0, 0.0, 0.0)
+    bias = numbers("bias", len(inputs), f"{inputs[0]} … {inputs[-1]}: {units}") if "bias" in table else (0.0,) * len(inputs)
     if ("Q" in table) != ("R" in table):
         raise error(f"{file}: key 'controller': give both Q and R (their diagonals), or neither")
     if "Q" in table and "tolerances" in table:
         raise error(f"{file}: key 'controller': give Q and R, or tolerances, not both")
     Q = numbers("Q", len(states), f"the diagonal of Q, one per state {states[0]} … {states[-1]}") if "Q" in table else None
-    R = numbers("R", 4, "the diagonal of R, one per input u1 … u4") if "R" in table else None
+    R = numbers("R", len(inputs), f"the diagonal of R, one per input {inputs[0]} … {inputs[-1]}") if "R" in table else None
     tolerances = _tolerances(table.get("tolerances", {}), where, number, error)
-    setpoints = _setpoints(table.get("setpoint", {}), where, number, states, duration, error)
+    setpoints = _setpoints(table.get("setpoint", {}), where, number, states, layout.FREE, duration, error)
     params = None
     if "params" in table:
         if params_of is None:
@@ -126,25 +129,26 @@ def _tolerances(table, where, number, error) -> Tolerances:
     return Tolerances(**values)
 
 
-def _setpoints(entries, where, number, states, duration, error):
-    """(at, hover state) of each setpoint: a table (from t = 0) or [[controller.setpoint]] entries."""
+def _setpoints(entries, where, number, states, free, duration, error):
+    """(at, hover state) of each setpoint: a table (from t = 0) or [[controller.setpoint]] entries,
+    each setting only the states hover leaves `free`."""
     entries = [dict(entries, at=entries.get("at", 0.0))] if isinstance(entries, dict) else entries
     if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
         raise error(f"{where('setpoint')}: expected a table or [[controller.setpoint]] tables")
     made = []
     for i, entry in enumerate(entries):
         key = lambda name: f"setpoint[{i}].{name}"  # noqa: E731
-        unknown = sorted(set(entry) - {"at", *HOVER_FREE})
+        unknown = sorted(set(entry) - {"at", *free})
         if unknown:
             raise error(f"{where(key(unknown[0]))}: unknown (a setpoint is a hover state: at and any of "
-                        f"{', '.join(HOVER_FREE)})")
+                        f"{', '.join(free)})")
         at = number(entry.get("at", 0.0), key("at"))
         previous = made[-1][0] if made else None
         if (previous is None and at != 0) or (previous is not None and not at > previous) or at >= duration:
             raise error(f"{where(key('at'))}: the first setpoint must be at 0 and each later one after the one "
                         f"before and before the duration ({duration} s), got {at}")
         state = [0.0] * len(states)
-        for name in HOVER_FREE:
+        for name in free:
             if name in entry:
                 state[states.index(name)] = number(entry[name], key(name))
         made.append((at, tuple(state)))

@@ -13,14 +13,10 @@ import dataclasses
 
 import numpy as np
 
-# What each state is, by the first letters of its name (notes 1.4's state order: q, v, θ, w), as
-# the weights and the LQR's messages speak of it.
-KINDS = (("theta1", "yaw"), ("theta", "attitude"), ("q", "position"), ("v", "velocity"), ("w", "angular rate"))
-
-
-def kind(state: str) -> str:
-    """"position", "velocity", "yaw", "attitude" (roll, pitch) or "angular rate"."""
-    return next(words for prefix, words in KINDS if state.startswith(prefix))
+def kind(model, state: str) -> str:
+    """What the state `state` of `model` is, as its metadata says: "position", "velocity", "yaw",
+    "attitude" (roll, pitch) or "angular rate"."""
+    return model.metadata.KINDS[state]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,14 +38,15 @@ class Tolerances:
             if not (isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value < float("inf")):
                 raise ValueError(f"Tolerances: {field.name} must be a positive number, got {value!r}")
 
-    def state(self, name: str) -> float:
+    def of_kind(self, kind: str) -> float:
+        """The tolerance of a state of this kind (`kind`)."""
         return {"position": self.position, "velocity": self.velocity, "yaw": self.yaw, "attitude": self.attitude,
-                "angular rate": self.rate}[kind(name)]
+                "angular rate": self.rate}[kind]
 
 
 def bryson(model, p, tolerances: Tolerances = Tolerances()) -> tuple[np.ndarray, np.ndarray]:
     """(Q, R) for `model` with parameters p by Bryson's rule from `tolerances`."""
-    Q = np.diag([tolerances.state(name) ** -2.0 for name in model.state_names])
+    Q = np.diag([tolerances.of_kind(kind(model, name)) ** -2.0 for name in model.state_names])
     n = model.rotor_count
     W = model.inputs_from_rotor_speeds(np.eye(n), p).T  # column j: u at σ² = e_j
     hover_squares = model.rotor_speed_squares_from_inputs(model.hover_input(p), p)

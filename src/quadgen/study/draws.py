@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from quadgen.backends import metadata
 from quadgen.study.spec import Study
 
 
@@ -49,11 +50,9 @@ def _again(distribution, rng: np.random.Generator) -> float:
 
 
 def vehicles(study: Study, drawn: dict[str, np.ndarray], count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(p (n, 8), x0 (n, 12), bias (n, 4)): the nominal ones with the drawn columns put in."""
-    from quadgen.study.spec import INPUT_NAMES, PARAM_NAMES, STATE_NAMES
-
-    arrays = {"p": (study.params.array, PARAM_NAMES), "start": (study.x0, STATE_NAMES),
-              "bias": (study.bias, INPUT_NAMES)}
+    """(p (n, n_p), x0 (n, n_x), bias (n, n_u)): the nominal ones with the drawn columns put in."""
+    names = metadata(study.airframe).NAMES
+    arrays = {"p": (study.params.array, names["p"]), "start": (study.x0, names["x"]), "bias": (study.bias, names["u"])}
     made = {prefix: np.tile(nominal, (count, 1)) for prefix, (nominal, _) in arrays.items()}
     for column, values in drawn.items():
         prefix, name = column.split(".")

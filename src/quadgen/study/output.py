@@ -9,11 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from quadgen.params import NAMES as PARAM_NAMES
+from quadgen.backends import metadata
 from quadgen.study.draws import draw, vehicles
 from quadgen.study.replaced import replaced
 from quadgen.study.run import Results
-from quadgen.study.spec import STATE_NAMES
 
 WORST = "worst"
 
@@ -73,7 +72,7 @@ def worst_scenarios(folder: Path, results: Results) -> list[Path]:
 
 def _params_file(values: np.ndarray, study, name: str) -> dict:
     return {"name": name, "airframe": study.airframe, "source": f"drawn by the study {study.file}",
-            "params": {n: float(v) for n, v in zip(PARAM_NAMES, values)},
+            "params": {n: float(v) for n, v in zip(metadata(study.airframe).NAMES["p"], values)},
             "rotor_speed": {"min": study.params.sigma_min, "max": study.params.sigma_max}}
 
 
@@ -84,7 +83,7 @@ def scenario_of(study, flight: int, x0: np.ndarray, bias: np.ndarray, p: np.ndar
     scenario = {"name": f"{study.name}: flight {flight}",
                 "description": f"flight {flight} of {study.file} (SeedSequence({study.seed}, spawn_key=({flight},)))",
                 "params": params_file, "airframe": study.airframe, "dt": study.dt, "duration": study.dt * study.steps,
-                "start": {n: float(v) for n, v in zip(STATE_NAMES, x0)}}
+                "start": {n: float(v) for n, v in zip(metadata(study.airframe).NAMES["x"], x0)}}
     table = study.controller
     if table is None:
         scenario["schedule"] = _open_loop_schedule(study, p, bias)
@@ -96,8 +95,9 @@ def scenario_of(study, flight: int, x0: np.ndarray, bias: np.ndarray, p: np.ndar
         controller["Q"], controller["R"] = list(table.Q), list(table.R)
     else:
         controller["tolerances"] = {f: getattr(table.tolerances, f) for f in table.tolerances.__dataclass_fields__}
-    setpoint = dict(zip(STATE_NAMES, table.setpoints[0][1]))
-    controller["setpoint"] = {n: setpoint[n] for n in ("q1", "q2", "q3", "theta1")}
+    layout = metadata(study.airframe)
+    setpoint = dict(zip(layout.NAMES["x"], table.setpoints[0][1]))
+    controller["setpoint"] = {n: setpoint[n] for n in layout.FREE}
     scenario["controller"] = controller
     return scenario
 

@@ -45,19 +45,16 @@ from quadgen import simulate
 from quadgen.control import scenario as controller_table
 from quadgen.control.scenario import ControllerTable
 from quadgen.errors import ParamsError
-from quadgen.params import NAMES as PARAM_NAMES
-from quadgen.params import RULES, Params, finite_number
-from quadgen.simulate import STATE_NAMES, ScenarioError
+from quadgen.backends import metadata
+from quadgen.params import Params, finite_number
+from quadgen.simulate import ScenarioError
 from quadgen.userfiles import printable, read_toml, shown
 
 TOP_LEVEL = ("name", "description", "params", "airframe", "dt", "duration", "flights", "seed", "chunk", "save_paths",
              "start", "controller", "schedule", "vary", "metrics")
-INPUT_NAMES = ("u1", "u2", "u3", "u4")
-# What can be varied: the group's key in [vary], its names, and the column prefix of the results.
-VARIED = {"params": PARAM_NAMES, "start": STATE_NAMES, "bias": INPUT_NAMES}
+# What can be varied: the group's key in [vary] and the model's group of variables it names.
+VARIED = {"params": "p", "start": "x", "bias": "u"}
 KINDS = ("normal", "uniform", "relative")
-# What each parameter admits (the model's rules): a draw outside is drawn again.
-ADMITS = {name: admits for name, _, admits in RULES}
 METRIC_KEYS = {"position_bound": "m", "attitude_bound": "rad", "settle_band": "m"}
 DEFAULT_METRICS = {"position_bound": 1.0, "attitude_bound": 1.0, "settle_band": 0.02}
 DEFAULT_CHUNK = 1000
@@ -161,12 +158,12 @@ def parse(data: dict, path: Path, file: str, fingerprint: str = "") -> Study:
                          f"{'not both' if 'schedule' in data else 'got neither'}")
     try:
         dt, duration = (simulate.parse_positive(data[key], where(key)) for key in ("dt", "duration"))
-        steps = simulate.parse_steps(dt, duration, where("duration"))
         params = simulate.parse_params(data.get("params", simulate.DEFAULT_PRESET), path, file)
         airframe = simulate.parse_airframe(data.get("airframe"), params, file)
-        x0 = simulate.parse_start(data.get("start", {}), file)
+        steps = simulate.parse_steps(dt, duration, where("duration"), metadata(airframe))
+        x0 = simulate.parse_start(data.get("start", {}), file, metadata(airframe))
         schedule = simulate.parse_schedule(data["schedule"], file, duration, airframe) if "schedule" in data else ()
-        controller = (controller_table.parse(data["controller"], file, STATE_NAMES, duration, StudyError)
+        controller = (controller_table.parse(data["controller"], file, metadata(airframe), duration, StudyError)
                       if "controller" in data else None)
     except ScenarioError as error:
         raise StudyError(str(error)) from None
@@ -177,14 +174,14 @@ def parse(data: dict, path: Path, file: str, fingerprint: str = "") -> Study:
     seed = _count(data["seed"], where("seed"), least=0, most=2**128)
     chunk = _count(data.get("chunk", DEFAULT_CHUNK), where("chunk"), least=1, most=MAX_FLIGHTS)
     save_paths = _count(data.get("save_paths", 0), where("save_paths"), least=0, most=flights)
-    bias = np.array(controller.bias if controller is not None else (0.0,) * len(INPUT_NAMES))
+    bias = np.array(controller.bias if controller is not None else (0.0,) * len(metadata(airframe).NAMES["u"]))
     texts = {}
     for key in ("name", "description"):
         if not isinstance(data.get(key, ""), str):
             raise StudyError(f"{where(key)}: expected a string, got {shown(data[key])}")
         texts[key] = data.get(key, "")
     nominal = {"params": params.array, "start": x0, "bias": bias}
-    distributions = _distributions(data.get("vary", {}), nominal, file)
+    distributions = _distributions(data.get("vary", {}), nominal, metadata(airframe), file)
     metrics = _metrics(data.get("metrics", {}), file)
     return Study(texts["name"] or path.stem, texts["description"], file, params, airframe, dt, steps, flights, seed,
                  chunk, save_paths, x0, bias, controller, schedule, distributions, **metrics, fingerprint=fingerprint)
@@ -209,16 +206,18 @@ def _number_at(value, where: str) -> float:
         raise StudyError(str(error)) from None
 
 
-def _distributions(vary, nominal: dict, file: str) -> tuple[Distribution, ...]:
-    """Every [vary] entry as a Distribution, in the order of VARIED and of each group's names (the
-    order a flight draws them in, whatever the file's order)."""
+def _distributions(vary, nominal: dict, layout, file: str) -> tuple[Distribution, ...]:
+    """Every [vary] entry as a Distribution, in the order of VARIED and of each group's names in
+    the model's `layout` (the order a flight draws them in, whatever the file's order)."""
+    admits = {name: admits for name, _, admits in layout.PARAMETER_RULES}
     if not isinstance(vary, dict):
         raise StudyError(f"{file}: key 'vary': expected tables {', '.join(VARIED)}")
     unknown = sorted(set(vary) - set(VARIED))
     if unknown:
         raise StudyError(f"{file}: key {shown('vary.' + unknown[0])}: unknown (expected {', '.join(VARIED)})")
     made = []
-    for group, names in VARIED.items():
+    for group, variables in VARIED.items():
+        names = layout.NAMES[variables]
         table = vary.get(group, {})
         if not isinstance(table, dict):
             raise StudyError(f"{file}: key {shown('vary.' + group)}: expected a table of any of {', '.join(names)}")
@@ -228,11 +227,12 @@ def _distributions(vary, nominal: dict, file: str) -> tuple[Distribution, ...]:
         for i, name in enumerate(names):
             if name in table:
                 made.append(_distribution(table[name], f"vary.{group}.{name}", group, name, float(nominal[group][i]),
-                                          file))
+                                          admits.get(name, "finite") if group == "params" else "finite", file))
     return tuple(made)
 
 
-def _distribution(entry, key: str, group: str, name: str, nominal: float, file: str) -> Distribution:
+def _distribution(entry, key: str, group: str, name: str, nominal: float, admits: str, file: str) -> Distribution:
+    """One [vary] entry, of a quantity that admits `admits` ("positive", "nonnegative", "finite")."""
     where = lambda sub="": f"{file}: key {shown(key + sub)}"  # noqa: E731
     if not isinstance(entry, dict):
         raise StudyError(f"{where()}: expected a table with one of {', '.join(KINDS)} (and optionally min, max)")
@@ -259,7 +259,6 @@ def _distribution(entry, key: str, group: str, name: str, nominal: float, file: 
         made = (dict(kind="normal", centre=nominal, scale=size) if kind == "normal"
                 else dict(kind="uniform", centre=nominal - abs(nominal) * size, scale=2 * abs(nominal) * size))
     cuts = {bound: _number_at(entry[bound], where("." + bound)) for bound in ("min", "max") if bound in entry}
-    admits = ADMITS[name] if group == "params" else "finite"
     low_cut = max(cuts.get("min", -math.inf), 0.0 if admits == "nonnegative" else -math.inf)
     distribution = Distribution(f"{_PREFIX[group]}.{name}", **made, low_cut=low_cut,
                                 high_cut=cuts.get("max", math.inf), positive=admits == "positive")
