@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 # `quadgen build` alone (the `extension` target, which generate, test and bench run), once.
 STAMP  := $(VENV)/.quadgen-installed
 
-.PHONY: generate extension check test asan-test bench clean
+.PHONY: generate extension check test test-all asan-test bench clean
 
 $(STAMP): pyproject.toml setup.py
 	@test -x $(BIN)/python || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
@@ -25,8 +25,13 @@ extension: $(STAMP)
 check: $(STAMP)
 	$(BIN)/quadgen check
 
+# The fast tier; test-all: every test (the slow ones too) and the sanitizer tests.
 test: $(STAMP) extension
 	$(BIN)/python -m pytest
+
+test-all: $(STAMP) extension
+	QUADGEN_HYPOTHESIS=all $(BIN)/python -m pytest -m 'slow or not slow'
+	$(MAKE) asan-test
 
 # The extensions (one per model, compiled side by side) built with AddressSanitizer into build/asan (a copy of the
 # package beside them) from setup.py's lists of sources, and the fuzz test and the runtime, fork,
@@ -47,7 +52,7 @@ asan-test: $(STAMP)
 	done; for pid in $$pids; do wait $$pid || exit 1; done
 	LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1 \
 	    QUADGEN_ASAN=1 QUADGEN_FUZZ_EXAMPLES=$${QUADGEN_FUZZ_EXAMPLES:-3000} PYTHONPATH=$(ASAN_DIR):. \
-	    $(BIN)/python -m pytest -p no:cacheprovider tests/test_fuzz.py tests/test_runtime.py tests/test_bad_input.py \
+	    $(BIN)/python -m pytest -p no:cacheprovider -m 'slow or not slow' tests/test_fuzz.py tests/test_runtime.py tests/test_bad_input.py \
 	        tests/test_fork.py tests/test_out_overlap.py tests/test_interrupt.py tests/test_airframe_models.py \
 	        tests/test_closed_loop.py tests/test_jax_kernels.py
 

@@ -1,9 +1,32 @@
-"""Shared fixtures: the derived model and the notes' claims, built once per test session."""
+"""Shared fixtures: the derived model and the notes' claims, built once per test session.
+
+No test writes outside its temporary folders: `quadgen generate`'s cache of earlier runs (in the
+checkout's build/ otherwise) goes to a folder of the session's own, which every subprocess the
+tests start inherits, and which is removed at the end. The tiers: `make test` runs every test
+not marked slow; `make test-all` runs them all (the slow ones: compiles, real-time browser
+flights, gradients through long rollouts, the benchmark, the wheel), and the property tests
+that take the profile's count of examples with 60 of them where the fast tier takes 15
+(QUADGEN_HYPOTHESIS=all).
+"""
+
+import atexit
+import os
+import shutil
+import tempfile
 
 import pytest
+from hypothesis import settings
 
-from derivation import notes
-from derivation.quadrotor import derive
+CACHE = tempfile.mkdtemp(prefix="quadgen-tests-generate-cache-")
+os.environ["QUADGEN_GENERATE_CACHE"] = CACHE
+atexit.register(shutil.rmtree, CACHE, ignore_errors=True)
+
+settings.register_profile("fast", max_examples=15, database=None)  # no example database in the checkout
+settings.register_profile("all", max_examples=60, database=None)
+settings.load_profile(os.environ.get("QUADGEN_HYPOTHESIS", "fast"))
+
+from derivation import notes  # noqa: E402 - after the cache's folder is chosen
+from derivation.quadrotor import derive  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -6,9 +6,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_tiny_benchmark_runs_every_path():
     done = subprocess.run([sys.executable, str(ROOT / "bench/run.py"), "--tiny"], capture_output=True, text=True,
                           cwd=ROOT, timeout=600)

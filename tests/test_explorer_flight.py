@@ -187,6 +187,7 @@ def test_gimbal_lock_disables_play_until_reset(page):
 
 # ---- real time ----
 
+@pytest.mark.slow
 @pytest.mark.parametrize("speed", [0.5, 1.0, 4.0])
 def test_simulated_time_follows_the_clock_at_the_chosen_speed(browser, speed):
     page = browser.new_page(viewport={"width": 1300, "height": 1000})

@@ -56,6 +56,7 @@ def write_source(folder, tree):
     return folder
 
 
+@pytest.mark.slow
 def test_an_interrupted_write_leaves_the_old_or_the_new_tree(tmp_path):
     # the new tree keeps one file, changes two, adds two (one in a new folder), and drops one file
     # and a whole folder; numpy/ is not regenerated, and the tree's folder is private (0700)

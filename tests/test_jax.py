@@ -89,6 +89,7 @@ def central_differences(loss, args, index, scale):
     return (differences / (2 * steps)).reshape(base.shape)
 
 
+@pytest.mark.slow
 def test_the_gradient_through_a_100_step_rollout_is_central_differences(x64, functions):
     params = HUMMINGBIRD
     t = np.arange(100) * 0.01

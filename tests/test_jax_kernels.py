@@ -148,6 +148,7 @@ def test_vmap_joins_the_kernels_batch_in_every_arrangement(x64):
         X, U, steps, CRAZYFLIE.array)), rtol=0, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_derivatives_are_xlas(x64):
     """jacfwd, grad and a Hessian through the kernels are those of XLA's code (the kernel gives
     the values, jax.jvp of the generated function the derivatives)."""

@@ -106,6 +106,7 @@ def extension_sources():
 LINT = ["-Wshadow", "-Wmissing-prototypes", "-Wstrict-prototypes", "-Wvla", "-Wcast-qual", "-Wundef", "-Wconversion"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("level", ["-O2", "-O3"])
 def test_the_extension_compiles_warning_free_with_strict_flags(tmp_path, level):
     """Every C file of the extension as setup.py compiles it, with every warning an error (not

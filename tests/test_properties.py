@@ -56,7 +56,7 @@ def central_difference(model, x, u, p, wrt):
         return columns
 
 
-@settings(max_examples=60, deadline=None)
+@settings(deadline=None)  # max_examples: the tier's Hypothesis profile (conftest)
 @given(points())
 def test_jacobians_match_finite_differences(model, point):
     x, u, p = point

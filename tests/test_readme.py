@@ -162,7 +162,7 @@ def shell_commands() -> list[list[str]]:
 
 def test_every_shell_command_exists():
     commands = shell_commands()
-    assert {c[1] for c in commands if c[0] == "make"} == {"generate", "test"}
+    assert {c[1] for c in commands if c[0] == "make"} == {"generate", "test", "test-all"}
     named = set()
     for command in commands:
         if command[0] == "make":

@@ -62,7 +62,7 @@ def check_batch(model, X, U, P, S, label):
     return f, A, B, x1, dt
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=BATCHES, phases=NO_SHRINK)
+@settings(deadline=None, suppress_health_check=BATCHES, phases=NO_SHRINK)  # max_examples: the profile's
 @given(points(COUNT))
 def test_targets_agree_with_the_derivation(backend, batch):
     X, U, P, S = batch
