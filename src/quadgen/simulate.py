@@ -146,7 +146,7 @@ def load(path: str | Path) -> Scenario:
 
 def bytes_per_step(layout) -> int:
     """What a flight holds in memory per step: its input, its state and its time, in float64."""
-    return 8 * (len(layout.NAMES["u"]) + len(layout.NAMES["x"]) + 1)
+    return np.dtype(np.float64).itemsize * (len(layout.NAMES["u"]) + len(layout.NAMES["x"]) + 1)
 
 
 def parse_steps(dt: float, duration: float, where: str, layout) -> int:
@@ -273,7 +273,8 @@ def parse_schedule(entries, file: str, duration: float, airframe: str):
         # Inputs u are the three torques and the thrust; rotor speeds, one per rotor of the airframe.
         values = entry[kind]
         if kind == "u":
-            count, each = 4, "u1 … u4, on every airframe"
+            inputs = metadata(airframe).NAMES["u"]
+            count, each = len(inputs), f"{inputs[0]} … {inputs[-1]}, on every airframe"
         else:
             count, each = rotors, f"one per rotor of the {airframe} airframe"
         if not isinstance(values, list) or len(values) != count:
@@ -374,10 +375,12 @@ def write_figure(path: Path, scenario: Scenario, t, X) -> None:
         axes.legend(loc="best")
         axes.grid(alpha=0.3)
     axes = figure.add_subplot(2, 2, 4, projection="3d")
-    axes.plot(X[:, 0], X[:, 1], -X[:, 2], color="k")
-    axes.scatter(*X[0, :2], -X[0, 2], color="tab:green", label="start")
-    axes.scatter(*X[-1, :2], -X[-1, 2], color="tab:red", label="end")
-    axes.set(title="path", xlabel="q1 (m)", ylabel="q2 (m)", zlabel="−q3, up (m)")
+    track = X[:, panels[0][1]]  # the position's columns
+    axes.plot(track[:, 0], track[:, 1], -track[:, 2], color="k")
+    axes.scatter(*track[0, :2], -track[0, 2], color="tab:green", label="start")
+    axes.scatter(*track[-1, :2], -track[-1, 2], color="tab:red", label="end")
+    axes.set(title="path", xlabel=f"{layout.POSITION[0]} (m)", ylabel=f"{layout.POSITION[1]} (m)",
+             zlabel=f"−{layout.POSITION[2]}, up (m)")
     axes.invert_yaxis()  # with altitude up, q2 reversed keeps the path from being drawn mirrored
     axes.legend(loc="upper left")
     figure.savefig(path, dpi=100)
@@ -424,6 +427,9 @@ def write_animation(path: Path, scenario: Scenario, model: Dynamics, t, X, fps: 
     from matplotlib.lines import Line2D
 
     l = scenario.params.l
+    position = model.metadata.POSITION
+    # The path: the position states' columns of X (world frame).
+    path_of = X[:, [model.state_names.index(name) for name in position]]
     drawn = np.unique(np.linspace(0, len(X) - 1, min(frames, len(X))).round().astype(int))
     body_to_world = model.rotation(X[drawn])
     drawing = vehicle_drawing(model, l)
@@ -440,10 +446,10 @@ def write_animation(path: Path, scenario: Scenario, model: Dynamics, t, X, fps: 
     def draw(frame):
         axes.cla()
         n, R = drawn[frame], body_to_world[frame]
-        x = X[n]
-        centre = up @ x[:3]
-        world = lambda points: (up @ (x[:3] + points @ R.T).T).T  # noqa: E731
-        axes.plot(*(up @ X[: n + 1, :3].T), color="0.6", lw=1)
+        where = path_of[n]
+        centre = up @ where
+        world = lambda points: (up @ (where + points @ R.T).T).T  # noqa: E731
+        axes.plot(*(up @ path_of[: n + 1].T), color="0.6", lw=1)
         for rotor, spin, label in zip(drawing.rotors, drawing.spins, drawing.labels):
             axes.plot(*world(np.array([np.zeros(3), rotor])).T, color="0.2", lw=3)
             axes.plot(*world(rotor + circle).T, color=SPIN_COLOURS[spin][0])
@@ -452,7 +458,8 @@ def write_animation(path: Path, scenario: Scenario, model: Dynamics, t, X, fps: 
             axes.plot(*world(np.array([np.zeros(3), 1.3 * l * axis])).T, color=colour, lw=1)
         reach = 2.5 * l
         axes.set(xlim=(centre[0] - reach, centre[0] + reach), ylim=(centre[1] + reach, centre[1] - reach),
-                 zlim=(centre[2] - reach, centre[2] + reach), xlabel="q1", ylabel="q2", zlabel="−q3")
+                 zlim=(centre[2] - reach, centre[2] + reach), xlabel=position[0], ylabel=position[1],
+                 zlabel=f"−{position[2]}")
         axes.set_box_aspect((1, 1, 1))
         axes.set_title(f"{printable(scenario.name)} ({scenario.airframe}): t = {t[n]:.3f} s", parse_math=False)
         axes.legend(handles=legend, loc="upper left", fontsize=7)

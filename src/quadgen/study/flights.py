@@ -45,7 +45,7 @@ def plan(study: Study, backend: str = "extension") -> Plan:
     x_ref = np.zeros(len(names))
     for name in (*model.metadata.POSITION, *model.metadata.WRAPPED):
         x_ref[names.index(name)] = study.x0[names.index(name)]
-    controller = LinearController(np.zeros((4, len(names))), x_ref, model.hover_input(study.params),
+    controller = LinearController(np.zeros((len(model.input_names), len(names))), x_ref, model.hover_input(study.params),
                                   model=model.model_name)
     return Plan(study, controller, scenario.inputs(model))
 
