@@ -192,7 +192,7 @@ def test_a_vehicle_stops_at_gimbal_lock_as_a_rollout_does(backend):
     ("steps", ValueError, "steps: must be >= 0, got -1"),
     ("float steps", TypeError, "steps: expected an int, got float"),
     ("dt", ValueError, "dt: must be > 0"),
-    ("limits", ValueError, "rotor_limits: need 0 ≤ sigma_min < sigma_max"),
+    ("limits", ValueError, "rotor_limits: need 0 <= sigma_min < sigma_max"),  # the extension's words, every backend's
     ("x0", ValueError, r"x0: expected shape \(12,\) or \(N, 12\), got \(11,\)"),
     ("nan", ValueError, "x0: has a value that is not finite"),
     ("reference", ValueError, "reference: expected 10 states, one per step, got 9"),

@@ -15,7 +15,7 @@
 #include "x.h"
 #include "x.kernels.h"
 
-/* What each parameter admits, as a ParamsError says it. */
+/* What each parameter admits, as a ParamsError says it (quadgen.errors.admitted). */
 static const char *const parameter_rules[] = {
     "m must be > 0 (kg)",
     "g must be >= 0 (m/s^2)",

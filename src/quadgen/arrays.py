@@ -1,4 +1,5 @@
-"""Argument checking for the Python backends, with the same rules and messages as the extension.
+"""Argument checking for the Python backends, with the same rules and messages as the extension
+(the messages' words: quadgen.errors.MESSAGES, which the extension says too).
 
 An argument is one point of width w, shape (w,), or a batch (N, w); whatever NumPy casts to
 float64 safely (lists, integer and float32 arrays, any strides) is accepted and anything else is a
@@ -12,23 +13,24 @@ import operator
 
 import numpy as np
 
+from quadgen.errors import message
+
 
 def as_points(name: str, value, width: int, leading: int = 1) -> tuple[np.ndarray, int]:
     """(array, N) with N = -1 for a single point. `leading` = 2 takes (T, w) or (N, T, w)."""
     try:
         array = np.asarray(value)
     except ValueError as error:
-        raise ValueError(f"{name}: cannot be converted to float64 values: {error}") from None
+        raise ValueError(message("not_float64", name=name, error=error)) from None
     if not np.can_cast(array.dtype, np.float64, "safe"):
-        raise TypeError(f"{name}: cannot be converted to float64 values: "
-                        f"Cannot cast array data from {array.dtype!r} to dtype('float64') according to the rule 'safe'")
+        raise TypeError(message("not_safely_float64", name=name, dtype=array.dtype))
     if not (leading <= array.ndim <= leading + 1 and array.shape[-1] == width):
-        expected = f"({width},) or (N, {width})" if leading == 1 else f"(T, {width}) or (N, T, {width})"
-        raise ValueError(f"{name}: expected shape {expected}, got {array.shape}")
+        raise ValueError(message("points_shape" if leading == 1 else "paths_shape", name=name, width=width,
+                                 shape=array.shape))
     try:
         converted = np.ascontiguousarray(array, dtype=np.float64)
     except MemoryError as error:
-        raise MemoryError(f"{name}: cannot be converted to float64 values: {error}") from None
+        raise MemoryError(message("not_float64", name=name, error=error)) from None
     if array.dtype.kind in "iu" and array.dtype.itemsize == 8:
         _refuse_rounded(name, array, converted)
     return converted, (array.shape[0] if array.ndim == leading + 1 else -1)
@@ -43,8 +45,7 @@ def _refuse_rounded(name: str, integers: np.ndarray, converted: np.ndarray) -> N
     rounded = beyond | (back != integers)
     if rounded.any():
         index = tuple(np.argwhere(rounded)[0])
-        raise ValueError(f"{name}: cannot be converted to float64 values without rounding: "
-                         f"{int(integers[index])} would become {float(converted[index])!r}")
+        raise ValueError(message("rounded", name=name, given=int(integers[index]), nearest=float(converted[index])))
 
 
 def batch_size(taken: list[tuple[str, np.ndarray, int]]) -> int:
@@ -56,7 +57,7 @@ def batch_size(taken: list[tuple[str, np.ndarray, int]]) -> int:
         if first is None:
             first = (name, n)
         elif n != first[1]:
-            raise ValueError(f"{first[0]} has {first[1]} points but {name} has {n}")
+            raise ValueError(message("points_differ", first=first[0], count=first[1], name=name, n=n))
     return -1 if first is None else first[1]
 
 
@@ -73,25 +74,25 @@ def as_real(name: str, value) -> float:
     (beyond 2**53); an error raised by the object's own __float__ passes as it is."""
     kind = type(value)
     if not (hasattr(kind, "__float__") or hasattr(kind, "__index__")):
-        raise TypeError(f"{name}: expected a real number, got {type_name(value)}")
+        raise TypeError(message("not_real", name=name, type=type_name(value)))
     try:
         number = float(value)
     except TypeError:
-        raise TypeError(f"{name}: expected a real number, got {type_name(value)}") from None
+        raise TypeError(message("not_real", name=name, type=type_name(value))) from None
     except OverflowError:
-        raise OverflowError(f"{name}: too large for a float64, got {type_name(value)}") from None
+        raise OverflowError(message("real_too_large", name=name, type=type_name(value))) from None
     if abs(number) >= 2.0**53 and hasattr(kind, "__index__"):
         try:
             integer = operator.index(value)
         except TypeError:  # no integer after all (a float array's __index__ refuses)
             return number
         if integer != int(number):
-            raise ValueError(f"{name}: cannot be converted to a float64 without rounding: {integer} would become {number!r}")
+            raise ValueError(message("real_rounded", name=name, given=integer, nearest=number))
     return number
 
 
 def as_dt(value) -> float:
     dt = as_real("dt", value)
     if not math.isfinite(dt):
-        raise ValueError(f"dt: must be finite, got {value!r}")
+        raise ValueError(message("dt_not_finite", value=value))
     return dt

@@ -26,7 +26,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from quadgen.arrays import as_dt, as_points, as_real, batch_size, type_name
-from quadgen.errors import ParamsError, SingularStateError
+from quadgen.errors import ParamsError, SingularStateError, admitted, argument_counts, message
 
 Backend = Mapping[str, Callable]
 
@@ -64,8 +64,6 @@ def extension(model: str = DEFAULT_MODEL) -> Backend:
     return {name: getattr(module, name) for name in names if hasattr(module, name)}
 
 
-# What each rule of a parameter admits, as its messages say it (beside being finite).
-BOUNDS = {"positive": "> 0", "nonnegative": ">= 0"}
 
 
 def inadmissible(points: np.ndarray, rules) -> tuple[int, int] | None:
@@ -101,8 +99,8 @@ class ModelRules:
             i, j = hit
             name, unit, admits = self.parameters[j]
             where = f" (point {i})" if p.ndim == 2 else ""
-            raise ParamsError(f"{argument}: {name} must be {BOUNDS.get(admits, 'finite')} ({unit}), "
-                              f"got {float(points[i, j])!r}{where}")
+            raise ParamsError(message("parameter", argument=argument, admitted=admitted(name, unit, admits),
+                                      value=float(points[i, j]), where=where))
 
     def singular(self, function: str, x: np.ndarray, min_regularity: float):
         """The SingularStateError for the first point of x too near the singularity, or None."""
@@ -124,10 +122,12 @@ class ModelRules:
         when = f" at step {step}" if step is not None else ""
         # Six significant digits: the backends' cosines may differ in the last bits.
         if previous is not None:
-            message = f"{function}:{where} {output} changed sign from {previous:.6g} to {value:.6g}{when}, crossing the singularity ({doc})"
+            text = message("singular_crossed", function=function, where=where, output=output, previous=previous,
+                           value=value, when=when, doc=doc)
         else:
-            message = f"{function}:{where} |{output}| = {value:.6g} is below min_regularity = {min_regularity:.6g}{when} ({doc})"
-        return SingularStateError(message, point, step, value, states)
+            text = message("singular_near", function=function, where=where, output=output, value=value,
+                           limit=min_regularity, when=when, doc=doc)
+        return SingularStateError(text, point, step, value, states)
 
 
 def singular_states(margins: np.ndarray, min_regularity: float) -> tuple[np.ndarray, np.ndarray]:
@@ -177,12 +177,11 @@ def _take_out(given, shape):
         return None
     shape = tuple(shape)
     if not isinstance(given, np.ndarray):
-        raise TypeError(f"out: expected a float64 array of shape {shape}, got {type_name(given)}")
+        raise TypeError(message("out_not_array", shape=shape, type=type_name(given)))
     flags = given.flags
     if not (given.dtype == np.float64 and given.shape == shape and flags.c_contiguous and flags.aligned
             and flags.writeable):
-        raise ValueError(f"out: expected a writable C-contiguous float64 array of shape {shape}, "
-                         f"got {given.dtype!r} {given.shape}")
+        raise ValueError(message("out_not_result", shape=shape, dtype=given.dtype, got=given.shape))
     return given
 
 
@@ -193,7 +192,7 @@ def _out_items(given, count: int) -> list:
         return [given] * count
     if not isinstance(given, tuple) or len(given) != count:
         got = f"a tuple of {len(given)}" if isinstance(given, tuple) else type_name(given)
-        raise TypeError(f"out: expected a tuple of {count} float64 arrays, got {got}")
+        raise TypeError(message("out_not_tuple", count=count, got=got))
     return list(given)
 
 
@@ -208,17 +207,14 @@ def min_regularity(value) -> float:
     """The guard distance to the singularity: a real number ≥ 0 (the same rule as dt's for its type)."""
     limit = as_real("min_regularity", value)
     if not limit >= 0:
-        raise ValueError(f"min_regularity: must be >= 0, got {value!r}")
+        raise ValueError(message("min_regularity_negative", value=value))
     return limit
 
 
 def _check_count(function: str, signature: str, args, low: int, high: int) -> None:
     if not low <= len(args) <= high:
-        if low == high:
-            counts = f"{low} argument{'' if low == 1 else 's'}"
-        else:
-            counts = f"{low} {'or' if high == low + 1 else 'to'} {high} arguments"
-        raise TypeError(f"{function}{signature} takes {counts}, got {len(args)}")
+        raise TypeError(message("argument_count", function=function, signature=signature,
+                                counts=argument_counts(low, high), given=len(args)))
 
 
 def _checked(name, signature, rules: ModelRules, evaluate, results: int = 1):

@@ -21,3 +21,54 @@ class SingularStateError(ValueError):
     def __init__(self, message, point=None, step=None, value=None, states=None):
         super().__init__(message)
         self.point, self.step, self.value, self.states = point, step, value, states
+
+
+# Every rule an argument is held to, by the words its error says, once: the Python backends
+# format them here, the compiled extension calls `message` with its values (functions.c's
+# qg_raise), so that every backend says the same thing in the same words.
+MESSAGES = {
+    "not_float64": "{name}: cannot be converted to float64 values: {error}",
+    "not_safely_float64": "{name}: cannot be converted to float64 values: Cannot cast array data from {dtype!r} to "
+                          "dtype('float64') according to the rule 'safe'",
+    "rounded": "{name}: cannot be converted to float64 values without rounding: {given} would become {nearest!r}",
+    "points_shape": "{name}: expected shape ({width},) or (N, {width}), got {shape!r}",
+    "paths_shape": "{name}: expected shape (T, {width}) or (N, T, {width}), got {shape!r}",
+    "points_differ": "{first} has {count} points but {name} has {n}",
+    "not_real": "{name}: expected a real number, got {type}",
+    "real_too_large": "{name}: too large for a float64, got {type}",
+    "real_rounded": "{name}: cannot be converted to a float64 without rounding: {given} would become {nearest!r}",
+    "dt_not_finite": "dt: must be finite, got {value!r}",
+    "min_regularity_negative": "min_regularity: must be >= 0, got {value!r}",
+    "steps_not_int": "steps: expected an int, got {type}",
+    "steps_negative": "steps: must be >= 0, got {value}",
+    "argument_count": "{function}{signature} takes {counts}, got {given}",
+    "no_memory": "{function}: not enough memory for a result of shape {shape!r}",
+    "out_not_array": "out: expected a float64 array of shape {shape!r}, got {type}",
+    "out_not_result": "out: expected a writable C-contiguous float64 array of shape {shape!r}, got {dtype!r} {got!r}",
+    "out_not_tuple": "out: expected a tuple of {count} float64 arrays, got {got}",
+    "parameter": "{argument}: {admitted}, got {value!r}{where}",
+    "rotor_limits": "rotor_limits: need 0 <= sigma_min < sigma_max (rad/s), got [{low!r}, {high!r}]{where}",
+    "per_step": "{name}: expected {steps} {what}, one per step, got {given}",
+    "singular_near": "{function}:{where} |{output}| = {value:.6g} is below min_regularity = {limit:.6g}{when} ({doc})",
+    "singular_crossed": "{function}:{where} {output} changed sign from {previous:.6g} to {value:.6g}{when}, crossing "
+                        "the singularity ({doc})",
+}
+# What a parameter admits, beside being finite, as its messages say it.
+BOUNDS = {"positive": "> 0", "nonnegative": ">= 0", "real": "finite"}
+
+
+def message(rule: str, /, **fields) -> str:
+    """The words of the rule `rule` (a key of MESSAGES), with its fields."""
+    return MESSAGES[rule].format(**fields)
+
+
+def admitted(name: str, unit: str, admits: str) -> str:
+    """What a parameter admits, as its error says it: "m must be > 0 (kg)"."""
+    return f"{name} must be {BOUNDS[admits]} ({unit})"
+
+
+def argument_counts(low: int, high: int) -> str:
+    """How many arguments a function takes, as its error says it: "4 arguments", "4 or 5 arguments"."""
+    if low == high:
+        return f"{low} argument{'' if low == 1 else 's'}"
+    return f"{low} {'or' if high == low + 1 else 'to'} {high} arguments"

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from quadgen.backends import BOUNDS, DEFAULT_MODEL, inadmissible, metadata
-from quadgen.errors import ParamsError
+from quadgen.backends import DEFAULT_MODEL, inadmissible, metadata
+from quadgen.errors import ParamsError, admitted, message
 from quadgen.presets import names as preset_names
 from quadgen.presets import table as preset_table
 from quadgen.userfiles import printable, read_toml, shown
@@ -66,7 +66,8 @@ def check_values(values, where: str = "p", rules=RULES) -> None:
         value = float(values[hit[1]])
         if not math.isfinite(value):
             raise ParamsError(f"{where}: {name} must be finite, got {value}")
-        raise ParamsError(f"{where}: {name} must be {BOUNDS[admits]} ({unit}), got {value}")
+        raise ParamsError(message("parameter", argument=where, admitted=admitted(name, unit, admits), value=value,
+                                  where=""))
 
 
 class Params:

@@ -9,6 +9,7 @@ import math
 from sympy.printing.precedence import precedence
 
 from quadgen.codegen.straight_line import StraightLine
+from quadgen.errors import admitted
 from quadgen.model import Model
 
 
@@ -83,4 +84,6 @@ def template_context(model: Model, printer, code: dict[str, StraightLine]) -> di
         "regularity": next((fn for fn in functions if fn["name"] == model.regularity), None),
         "groups": {g: [(v.name, v.unit, v.description) for v in vs] for g, vs in model.groups.items()},
         "parameter_rules": [(i, v.name, v.unit, v.admits) for i, v in enumerate(model.groups["p"])],
+        # each rule in the words of its error (quadgen.errors), which compiled code says too
+        "parameter_words": [admitted(v.name, v.unit, v.admits) for v in model.groups["p"]],
     }

@@ -26,10 +26,11 @@ import operator
 
 import numpy as np
 
-from quadgen.arrays import as_points, batch_size
+from quadgen.arrays import as_points, batch_size, type_name
 from quadgen.backends import ModelRules, singular_states, stop_at_singular
 from quadgen.control.discrete import positive_dt
 from quadgen.control.linear import LinearController, wrapped_error
+from quadgen.errors import message
 from quadgen.params import Params
 
 ON_SINGULAR = ("raise", "stop")
@@ -109,21 +110,24 @@ def flight(model, x0, controller, dt, p, steps, reference=None, bias=None, rotor
     if reference is not None:
         array, n = as_points("reference", reference, widths["x"], leading=2)
         if array.shape[-2] != steps:
-            raise ValueError(f"reference: expected {steps} states, one per step, got {array.shape[-2]}")
+            raise ValueError(message("per_step", name="reference", steps=steps, what="states", given=array.shape[-2]))
         taken.append(("reference", array, n))
     if feedforward is not None:
         array, n = as_points("feedforward", feedforward, widths["u"], leading=2)
         if array.shape[-2] != steps:
-            raise ValueError(f"feedforward: expected {steps} inputs, one per step, got {array.shape[-2]}")
+            raise ValueError(message("per_step", name="feedforward", steps=steps, what="inputs", given=array.shape[-2]))
         taken.append(("feedforward", array, n))
     vehicles = batch_size(taken)
     arrays = {name: array for name, array, _ in taken}
     for name in ("x0", "bias", "reference", "feedforward"):
         if name in arrays and not np.isfinite(arrays[name]).all():
             raise ValueError(f"{name}: has a value that is not finite")
-    low, high = arrays["rotor_limits"][..., 0], arrays["rotor_limits"][..., 1]
-    if not (np.all(low >= 0) and np.all(low < high)):  # NaN fails both
-        raise ValueError("rotor_limits: need 0 ≤ sigma_min < sigma_max (rad/s) for every vehicle")
+    limits = arrays["rotor_limits"].reshape(-1, 2)
+    bad = ~((limits[:, 0] >= 0) & (limits[:, 0] < limits[:, 1]))  # NaN fails both
+    if bad.any():
+        low, high = limits[np.argmax(bad)]
+        raise ValueError(message("rotor_limits", low=float(low), high=float(high),
+                                 where="" if arrays["rotor_limits"].ndim == 1 else " for a vehicle"))
     if mixer_params is not None:
         ModelRules(meta, None).check_parameters(arrays["mixer_params"], "mixer_params")
     return Flight(arrays["x0"], controller.K, controller.x_ref, controller.u_ref, arrays.get("reference"),
@@ -135,9 +139,9 @@ def _steps(value) -> int:
     try:
         steps = operator.index(value)
     except TypeError:
-        raise TypeError(f"steps: expected an int, got {type(value).__name__}") from None
+        raise TypeError(message("steps_not_int", type=type_name(value))) from None
     if steps < 0:
-        raise ValueError(f"steps: must be >= 0, got {steps}")
+        raise ValueError(message("steps_negative", value=steps))
     return steps
 
 

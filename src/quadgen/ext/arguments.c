@@ -6,6 +6,47 @@
 #include "arguments.h"
 
 #include <math.h>
+#include <stdarg.h>
+
+static PyObject *message_of;
+
+int qg_import_messages(void)
+{
+    PyObject *errors = PyImport_ImportModule("quadgen.errors");
+    if (errors == NULL) return 0;
+    message_of = PyObject_GetAttrString(errors, "message");
+    Py_DECREF(errors);
+    return message_of != NULL;
+}
+
+static PyObject *message_with(const char *rule, const char *fields, va_list values)
+{
+    PyObject *named = Py_VaBuildValue(fields, values);
+    PyObject *positional = named == NULL ? NULL : Py_BuildValue("(s)", rule);
+    PyObject *words = positional == NULL ? NULL : PyObject_Call(message_of, positional, named);
+    Py_XDECREF(named);
+    Py_XDECREF(positional);
+    return words;
+}
+
+PyObject *qg_message(const char *rule, const char *fields, ...)
+{
+    va_list values;
+    va_start(values, fields);
+    PyObject *words = message_with(rule, fields, values);
+    va_end(values);
+    return words;
+}
+
+void qg_raise(PyObject *type, const char *rule, const char *fields, ...)
+{
+    va_list values;
+    va_start(values, fields);
+    PyObject *words = message_with(rule, fields, values);
+    va_end(values);
+    if (words != NULL) PyErr_SetObject(type, words);
+    Py_XDECREF(words);
+}
 
 /* Prefix the pending exception's message with the argument's name, keeping its type (a plain
  * MemoryError for NumPy's, whose constructor takes other arguments). */
@@ -15,7 +56,7 @@ static void name_the_error(const char *name)
     PyErr_Fetch(&type, &value, &traceback);
     PyErr_NormalizeException(&type, &value, &traceback);
     PyObject *raised = PyErr_GivenExceptionMatches(type, PyExc_MemoryError) ? PyExc_MemoryError : type;
-    PyErr_Format(raised, "%s: cannot be converted to float64 values: %S", name, value);
+    qg_raise(raised, "not_float64", "{s:s,s:O}", "name", name, "error", value);
     Py_XDECREF(type);
     Py_XDECREF(value);
     Py_XDECREF(traceback);
@@ -48,8 +89,7 @@ static int exactly_converted(const qg_argument *a, PyArrayObject *given)
         PyObject *given_value = is_signed ? PyLong_FromLongLong(signed_values[i]) : PyLong_FromUnsignedLongLong(unsigned_values[i]);
         PyObject *nearest = PyFloat_FromDouble(values[i]);
         if (given_value != NULL && nearest != NULL) {
-            PyErr_Format(PyExc_ValueError, "%s: cannot be converted to float64 values without rounding: %S would become %R",
-                         a->name, given_value, nearest);
+            qg_raise(PyExc_ValueError, "rounded", "{s:s,s:O,s:O}", "name", a->name, "given", given_value, "nearest", nearest);
         }
         Py_XDECREF(given_value);
         Py_XDECREF(nearest);
@@ -74,8 +114,7 @@ int qg_take(qg_argument *a, PyObject *object, int leading)
     const int safe = float64 == NULL || PyArray_CanCastTypeTo(PyArray_DESCR(given), float64, NPY_SAFE_CASTING);
     Py_XDECREF(float64);
     if (!safe) {
-        PyErr_Format(PyExc_TypeError, "%s: cannot be converted to float64 values: Cannot cast array data from "
-                     "%R to dtype('float64') according to the rule 'safe'", a->name, (PyObject *)PyArray_DESCR(given));
+        qg_raise(PyExc_TypeError, "not_safely_float64", "{s:s,s:O}", "name", a->name, "dtype", (PyObject *)PyArray_DESCR(given));
         Py_DECREF(given);
         return 0;
     }
@@ -84,11 +123,11 @@ int qg_take(qg_argument *a, PyObject *object, int leading)
     if (ndim < leading || ndim > leading + 1 || shape[ndim - 1] != a->width) {
         PyObject *got = PyObject_GetAttrString((PyObject *)given, "shape");
         if (leading == 1) {
-            PyErr_Format(PyExc_ValueError, "%s: expected shape (%zd,) or (N, %zd), got %R",
-                         a->name, (Py_ssize_t)a->width, (Py_ssize_t)a->width, got);
+            qg_raise(PyExc_ValueError, "points_shape", "{s:s,s:n,s:O}", "name", a->name, "width", (Py_ssize_t)a->width,
+                     "shape", got);
         } else {
-            PyErr_Format(PyExc_ValueError, "%s: expected shape (T, %zd) or (N, T, %zd), got %R",
-                         a->name, (Py_ssize_t)a->width, (Py_ssize_t)a->width, got);
+            qg_raise(PyExc_ValueError, "paths_shape", "{s:s,s:n,s:O}", "name", a->name, "width", (Py_ssize_t)a->width,
+                     "shape", got);
         }
         Py_XDECREF(got);
         Py_DECREF(given);
@@ -121,10 +160,10 @@ static int take_real(const char *name, PyObject *object, double *value)
     if (*value == -1.0 && PyErr_Occurred()) {
         if (PyErr_ExceptionMatches(PyExc_TypeError)) {
             PyErr_Clear();
-            PyErr_Format(PyExc_TypeError, "%s: expected a real number, got %.100s", name, Py_TYPE(object)->tp_name);
+            qg_raise(PyExc_TypeError, "not_real", "{s:s,s:s}", "name", name, "type", Py_TYPE(object)->tp_name);
         } else if (PyErr_ExceptionMatches(PyExc_OverflowError)) {
             PyErr_Clear();
-            PyErr_Format(PyExc_OverflowError, "%s: too large for a float64, got %.100s", name, Py_TYPE(object)->tp_name);
+            qg_raise(PyExc_OverflowError, "real_too_large", "{s:s,s:s}", "name", name, "type", Py_TYPE(object)->tp_name);
         }
         return 0;
     }
@@ -139,8 +178,9 @@ static int take_real(const char *name, PyObject *object, double *value)
         const int same = rounded == NULL ? -1 : PyObject_RichCompareBool(given, rounded, Py_EQ);
         if (same == 0) {
             PyObject *nearest = PyFloat_FromDouble(*value);
-            PyErr_Format(PyExc_ValueError, "%s: cannot be converted to a float64 without rounding: %S would become %R",
-                         name, given, nearest);
+            if (nearest != NULL) {
+                qg_raise(PyExc_ValueError, "real_rounded", "{s:s,s:O,s:O}", "name", name, "given", given, "nearest", nearest);
+            }
             Py_XDECREF(nearest);
         }
         Py_DECREF(given);
@@ -154,7 +194,7 @@ int qg_take_dt(PyObject *object, double *dt)
 {
     if (!take_real("dt", object, dt)) return 0;
     if (!isfinite(*dt)) {
-        PyErr_Format(PyExc_ValueError, "dt: must be finite, got %R", object);
+        qg_raise(PyExc_ValueError, "dt_not_finite", "{s:O}", "value", object);
         return 0;
     }
     return 1;
@@ -164,7 +204,7 @@ int qg_take_min_regularity(PyObject *object, double *min_regularity)
 {
     if (!take_real("min_regularity", object, min_regularity)) return 0;
     if (!(*min_regularity >= 0.0)) {
-        PyErr_Format(PyExc_ValueError, "min_regularity: must be >= 0, got %R", object);
+        qg_raise(PyExc_ValueError, "min_regularity_negative", "{s:O}", "value", object);
         return 0;
     }
     return 1;
@@ -173,13 +213,13 @@ int qg_take_min_regularity(PyObject *object, double *min_regularity)
 int qg_take_steps(PyObject *object, size_t *steps)
 {
     if (!PyIndex_Check(object)) {
-        PyErr_Format(PyExc_TypeError, "steps: expected an int, got %.100s", Py_TYPE(object)->tp_name);
+        qg_raise(PyExc_TypeError, "steps_not_int", "{s:s}", "type", Py_TYPE(object)->tp_name);
         return 0;
     }
     const Py_ssize_t value = PyNumber_AsSsize_t(object, PyExc_OverflowError);
     if (value == -1 && PyErr_Occurred()) return 0;
     if (value < 0) {
-        PyErr_Format(PyExc_ValueError, "steps: must be >= 0, got %zd", value);
+        qg_raise(PyExc_ValueError, "steps_negative", "{s:n}", "value", value);
         return 0;
     }
     *steps = (size_t)value;
@@ -198,7 +238,7 @@ PyArrayObject *qg_new_output(const char *function, npy_intp n, int rank, const P
     if (out == NULL && PyErr_ExceptionMatches(PyExc_MemoryError)) {
         PyErr_Clear();
         PyObject *dims = PyArray_IntTupleFromIntp(ndim, shape);
-        PyErr_Format(PyExc_MemoryError, "%s: not enough memory for a result of shape %R", function, dims);
+        if (dims != NULL) qg_raise(PyExc_MemoryError, "no_memory", "{s:s,s:O}", "function", function, "shape", dims);
         Py_XDECREF(dims);
     }
     return out;
@@ -215,8 +255,7 @@ PyArrayObject *qg_take_out(const char *function, PyObject *given, npy_intp n, in
     for (int i = 0; i < rank; ++i) shape[ndim++] = tail[i];
     PyObject *expected = PyArray_IntTupleFromIntp(ndim, shape);
     if (!PyArray_Check(given)) {
-        PyErr_Format(PyExc_TypeError, "out: expected a float64 array of shape %R, got %.100s", expected,
-                     Py_TYPE(given)->tp_name);
+        qg_raise(PyExc_TypeError, "out_not_array", "{s:O,s:s}", "shape", expected, "type", Py_TYPE(given)->tp_name);
         Py_XDECREF(expected);
         return NULL;
     }
@@ -225,8 +264,8 @@ PyArrayObject *qg_take_out(const char *function, PyObject *given, npy_intp n, in
     for (int i = 0; same && i < ndim; ++i) same = PyArray_DIMS(out)[i] == shape[i];
     if (!same) {
         PyObject *got = PyObject_GetAttrString(given, "shape");
-        PyErr_Format(PyExc_ValueError, "out: expected a writable C-contiguous float64 array of shape %R, got %R %R",
-                     expected, (PyObject *)PyArray_DESCR(out), got);
+        qg_raise(PyExc_ValueError, "out_not_result", "{s:O,s:O,s:O}", "shape", expected, "dtype",
+                 (PyObject *)PyArray_DESCR(out), "got", got);
         Py_XDECREF(got);
         Py_XDECREF(expected);
         return NULL;

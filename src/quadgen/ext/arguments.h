@@ -33,6 +33,14 @@ typedef struct {
 
 /* Fill NumPy's C API table, once when the module loads; 0 with the exception set on failure. */
 int qg_import_numpy(void);
+/* quadgen.errors.message, taken when the module loads: the words of every argument rule. */
+int qg_import_messages(void);
+/* Raise `type` with the message of quadgen.errors.MESSAGES[rule], its fields a dict built as
+ * Py_BuildValue builds `fields` ("{s:s,s:n}", "name", name, "width", width): the words are the
+ * Python backends' own. */
+void qg_raise(PyObject *type, const char *rule, const char *fields, ...);
+/* The same words as a new str, or NULL with the error set. */
+PyObject *qg_message(const char *rule, const char *fields, ...);
 
 /* Take `object` as a->array, C-contiguous float64 of shape (w,) or (N, w) (`leading` = 1) or
  * (T, w) or (N, T, w) (`leading` = 2); 0 with an error naming the argument. */
@@ -63,8 +71,8 @@ static inline int qg_batch_size(const qg_argument *in, int count, npy_intp *n)
             first = i;
             *n = in[i].n;
         } else if (in[i].n != *n) {
-            PyErr_Format(PyExc_ValueError, "%s has %zd points but %s has %zd",
-                         in[first].name, (Py_ssize_t)*n, in[i].name, (Py_ssize_t)in[i].n);
+            qg_raise(PyExc_ValueError, "points_differ", "{s:s,s:n,s:s,s:n}", "first", in[first].name, "count",
+                     (Py_ssize_t)*n, "name", in[i].name, "n", (Py_ssize_t)in[i].n);
             return 0;
         }
     }
@@ -76,12 +84,11 @@ static inline int qg_batch_size(const qg_argument *in, int count, npy_intp *n)
 static inline int qg_check_count(const char *function, const char *signature, Py_ssize_t nargs, Py_ssize_t low, Py_ssize_t high)
 {
     if (nargs >= low && nargs <= high) return 1;
-    if (low == high) {
-        PyErr_Format(PyExc_TypeError, "%s%s takes %zd argument%s, got %zd", function, signature, low, low == 1 ? "" : "s",
-                     nargs);
-    } else {
-        PyErr_Format(PyExc_TypeError, "%s%s takes %zd %s %zd arguments, got %zd", function, signature, low,
-                     high == low + 1 ? "or" : "to", high, nargs);
+    PyObject *counts = low == high ? PyUnicode_FromFormat("%zd argument%s", low, low == 1 ? "" : "s")
+                                   : PyUnicode_FromFormat("%zd %s %zd arguments", low, high == low + 1 ? "or" : "to", high);
+    if (counts != NULL) {
+        qg_raise(PyExc_TypeError, "argument_count", "{s:s,s:s,s:N,s:n}", "function", function, "signature", signature,
+                 "counts", counts, "given", nargs);
     }
     return 0;
 }
@@ -99,11 +106,10 @@ static inline int qg_out_item(PyObject *given, int count, int r, PyObject **item
     if (count == 1 || given == NULL || given == Py_None) return 1;
     if (!PyTuple_Check(given) || PyTuple_GET_SIZE(given) != count) {
         if (PyTuple_Check(given)) {
-            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got a tuple of %zd", count,
-                         PyTuple_GET_SIZE(given));
+            PyObject *got = PyUnicode_FromFormat("a tuple of %zd", PyTuple_GET_SIZE(given));
+            if (got != NULL) qg_raise(PyExc_TypeError, "out_not_tuple", "{s:i,s:N}", "count", count, "got", got);
         } else {
-            PyErr_Format(PyExc_TypeError, "out: expected a tuple of %d float64 arrays, got %.100s", count,
-                         Py_TYPE(given)->tp_name);
+            qg_raise(PyExc_TypeError, "out_not_tuple", "{s:i,s:s}", "count", count, "got", Py_TYPE(given)->tp_name);
         }
         return 0;
     }

@@ -11,13 +11,13 @@ static PyObject *ParamsError, *SingularStateError;
 int qg_parameters_error(const qg_model *model, const qg_argument *p, npy_intp i, int bad)
 {
     PyObject *value = PyFloat_FromDouble(qg_data(p)[i * p->width + bad - 1]);
-    if (p->n < 0) {
-        PyErr_Format(ParamsError, "%s: %s, got %R", p->name, model->parameter_rules[bad - 1], value);
-    } else {
-        PyErr_Format(ParamsError, "%s: %s, got %R (point %zd)", p->name, model->parameter_rules[bad - 1], value,
-                     (Py_ssize_t)i);
+    PyObject *where = p->n < 0 ? PyUnicode_FromString("") : PyUnicode_FromFormat(" (point %zd)", (Py_ssize_t)i);
+    if (value != NULL && where != NULL) {
+        qg_raise(ParamsError, "parameter", "{s:s,s:s,s:O,s:O}", "argument", p->name, "admitted",
+                 model->parameter_rules[bad - 1], "value", value, "where", where);
     }
     Py_XDECREF(value);
+    Py_XDECREF(where);
     return 0;
 }
 
@@ -26,19 +26,21 @@ int qg_parameters_error(const qg_model *model, const qg_argument *p, npy_intp i,
 void qg_raise_singular(const qg_model *model, const char *function, npy_intp point, npy_intp step, double margin,
                        double min_regularity, int crossed, double previous, PyObject *states)
 {
-    /* Six significant digits: the backends' cosines may differ in the last bits. */
-    char *value_text = PyOS_double_to_string(margin, 'g', 6, 0, NULL);
-    char *limit_text = PyOS_double_to_string(min_regularity, 'g', 6, 0, NULL);
-    char *before_text = PyOS_double_to_string(previous, 'g', 6, 0, NULL);
     PyObject *value = PyFloat_FromDouble(margin);
     PyObject *where = point < 0 ? PyUnicode_FromString("") : PyUnicode_FromFormat(" point %zd:", (Py_ssize_t)point);
     PyObject *when = step < 0 ? PyUnicode_FromString("") : PyUnicode_FromFormat(" at step %zd", (Py_ssize_t)step);
-    /* The description goes in as UTF-8 text: a format string must be ASCII. */
-    PyObject *message = crossed
-        ? PyUnicode_FromFormat("%s:%U %s changed sign from %s to %s%U, crossing the singularity (%s)", function, where,
-                               model->regularity_output, before_text, value_text, when, model->regularity_doc)
-        : PyUnicode_FromFormat("%s:%U |%s| = %s is below min_regularity = %s%U (%s)", function, where,
-                               model->regularity_output, value_text, limit_text, when, model->regularity_doc);
+    /* The words are quadgen.errors' (six significant digits: the backends' cosines may differ in
+     * the last bits); the description goes in as UTF-8 text. */
+    PyObject *message = NULL;
+    if (value != NULL && where != NULL && when != NULL) {
+        message = crossed
+            ? qg_message("singular_crossed", "{s:s,s:O,s:s,s:d,s:O,s:O,s:s}", "function", function, "where", where,
+                         "output", model->regularity_output, "previous", previous, "value", value, "when", when,
+                         "doc", model->regularity_doc)
+            : qg_message("singular_near", "{s:s,s:O,s:s,s:O,s:d,s:O,s:s}", "function", function, "where", where,
+                         "output", model->regularity_output, "value", value, "limit", min_regularity, "when", when,
+                         "doc", model->regularity_doc);
+    }
     PyObject *point_object = point < 0 ? Py_NewRef(Py_None) : PyLong_FromSsize_t(point);
     PyObject *step_object = step < 0 ? Py_NewRef(Py_None) : PyLong_FromSsize_t(step);
     PyObject *error = message == NULL ? NULL : PyObject_CallFunctionObjArgs(
@@ -47,7 +49,6 @@ void qg_raise_singular(const qg_model *model, const char *function, npy_intp poi
         PyErr_SetObject(SingularStateError, error);
         Py_DECREF(error);
     }
-    PyMem_Free(value_text); PyMem_Free(limit_text); PyMem_Free(before_text);
     Py_XDECREF(value); Py_XDECREF(where); Py_XDECREF(when);
     Py_XDECREF(message); Py_XDECREF(point_object); Py_XDECREF(step_object);
 }
@@ -127,8 +128,10 @@ static int valid_limits(const qg_argument *limits)
         const double low = qg_data(limits)[2 * i], high = qg_data(limits)[2 * i + 1];
         if (low >= 0.0 && low < high) continue;
         PyObject *low_object = PyFloat_FromDouble(low), *high_object = PyFloat_FromDouble(high);
-        PyErr_Format(PyExc_ValueError, "rotor_limits: need 0 <= sigma_min < sigma_max (rad/s), got [%R, %R]%s",
-                     low_object, high_object, limits->n < 0 ? "" : " for a vehicle");
+        if (low_object != NULL && high_object != NULL) {
+            qg_raise(PyExc_ValueError, "rotor_limits", "{s:O,s:O,s:s}", "low", low_object, "high", high_object,
+                     "where", limits->n < 0 ? "" : " for a vehicle");
+        }
         Py_XDECREF(low_object);
         Py_XDECREF(high_object);
         return 0;
@@ -155,8 +158,8 @@ PyObject *qg_run_closed_loop(const qg_function *function, const qg_argument *in,
         if (per_step[s] == NULL || per_step[s]->array == NULL) continue;
         const npy_intp given = PyArray_DIMS(per_step[s]->array)[PyArray_NDIM(per_step[s]->array) - 2];
         if ((size_t)given != steps) {
-            PyErr_Format(PyExc_ValueError, "%s: expected %zu %s, one per step, got %zd", per_step[s]->name, steps,
-                         s == 0 ? "states" : "inputs", (Py_ssize_t)given);
+            qg_raise(PyExc_ValueError, "per_step", "{s:s,s:n,s:s,s:n}", "name", per_step[s]->name, "steps",
+                     (Py_ssize_t)steps, "what", s == 0 ? "states" : "inputs", "given", (Py_ssize_t)given);
             return NULL;
         }
     }
@@ -258,7 +261,7 @@ static PyObject *xla_handler_capsules(const qg_xla_handler *handlers)
 
 PyObject *qg_module_create(PyModuleDef *definition, const qg_model *model, const qg_xla_handler *handlers)
 {
-    if (!qg_import_numpy() || !qg_pool_init()) return NULL;
+    if (!qg_import_numpy() || !qg_import_messages() || !qg_pool_init()) return NULL;
     PyObject *errors = PyImport_ImportModule("quadgen.errors");
     if (errors == NULL) return NULL;
     ParamsError = PyObject_GetAttrString(errors, "ParamsError");
