@@ -121,6 +121,7 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
 
     A derivation that stops at a step, or code generation that fails, is reported through the
     check: the first result that differs from the notes, else the step that failed and why."""
+    from quadgen import explorer_tables
     from quadgen.check import require_partial
     from quadgen.codegen import explorer
     from quadgen.latex import read_ahead
@@ -152,7 +153,8 @@ def derive_and_check(model_spec: str, notes_spec: str, targets=(), identities_sp
         models.append(model)
     names = [model.name for model in models]
     if "explorer" in targets:
-        files.update(explorer.shared_files(sorted({*names, *tree_models}), models[0].names("p"), models[0].source))
+        files.update(explorer.shared_files(sorted({*names, *tree_models}), models[0].names("p"), models[0].source,
+                                           explorer_tables.preset_table(models[0].names("p")), explorer_tables.bryson_table()))
     return files, names
 
 

@@ -14,11 +14,8 @@ registry into a classic script and vendored under templates/explorer/vendor/ (ma
 from __future__ import annotations
 
 import json
-import math
 
-from quadgen import presets
 from quadgen.codegen import javascript
-from quadgen.control.weights import KINDS, Tolerances
 from quadgen.codegen.printing import source_header
 from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
@@ -29,32 +26,6 @@ RENDERED = ("index.html", "explorer-config.js")
 COPIED = (("static", "lqr.js"), ("static", "explorer.js"), ("vendor", "three.js"), ("vendor", "three.LICENSE"))
 
 
-def preset_table(parameter_names: tuple[str, ...]) -> dict:
-    """The shipped presets in name order, as the page takes them: p in the model's order, the
-    rotor-speed range [min, max] (max None where the preset sets none), the airframe and source."""
-    table = {}
-    for name in presets.names():
-        data = presets.table(name)
-        values, speeds = data["params"], data.get("rotor_speed", {})
-        missing = [n for n in parameter_names if n not in values]
-        if missing:
-            raise ValueError(f"preset {name}: no params.{missing[0]}, which the models take")
-        top = float(speeds.get("max", math.inf))
-        table[name] = {"p": [float(values[n]) for n in parameter_names],
-                       "sigma": [float(speeds.get("min", 0.0)), top if math.isfinite(top) else None],
-                       "airframe": data.get("airframe", ""), "source": data.get("source", "")}
-    return table
-
-
-def bryson_table() -> dict:
-    """What the page's LQR weighs by Bryson's rule, from quadgen.control's defaults (Tolerances()
-    and the kinds of state, by the first letters of their names): per kind [prefix, kind,
-    tolerance] in the order the prefixes are tried, and the fraction of each rotor's hover thrust."""
-    tolerances = Tolerances()
-    return {"tolerances": [[prefix, words, tolerances.state(prefix)] for prefix, words in KINDS],
-            "rotorThrust": tolerances.rotor_thrust}
-
-
 def files(model: Model, code: dict[str, StraightLine] | None = None) -> dict[str, str]:
     """The model's script beside the page."""
     if "sigma" not in model.groups:
@@ -62,19 +33,21 @@ def files(model: Model, code: dict[str, StraightLine] | None = None) -> dict[str
     return {f"explorer/{model.name}.js": javascript.script(model, code)}
 
 
-def shared_files(models: list[str], parameter_names: tuple[str, ...], source: str) -> dict[str, str]:
+def shared_files(models: list[str], parameter_names: tuple[str, ...], source: str, presets: dict,
+                 bryson: dict) -> dict[str, str]:
     """The page and its configuration for the models `models` (sorted names), whose scripts lie
     beside it; `parameter_names`: p in the models' order (the same for all); `source`: the
-    derivation that made them."""
+    derivation that made them; `presets` and `bryson`: the vehicle's tables the page reads, as
+    quadgen.explorer_tables makes them (codegen knows no vehicle)."""
     # Each name and value as JavaScript (JSON) text, for the template to lay out.
     table = {json.dumps(name): {key: json.dumps(value, ensure_ascii=True) for key, value in preset.items()}
-             for name, preset in preset_table(parameter_names).items()}
+             for name, preset in presets.items()}
     out = {}
     for name in RENDERED:
         template = f"explorer/{name}.jinja"
         out[f"explorer/{name}"] = render(template, header=source_header(source, f"templates/{template}"),
                                          models=models, parameter_names=parameter_names, presets=table,
-                                         bryson={key: json.dumps(value, ensure_ascii=False) for key, value in bryson_table().items()})
+                                         bryson={key: json.dumps(value, ensure_ascii=False) for key, value in bryson.items()})
     for folder, name in COPIED:
         out[f"explorer/{name}"] = (TEMPLATES / "explorer" / folder / name).read_text(encoding="utf-8")
     return out
