@@ -61,6 +61,12 @@ clean:
 
 # The vendored three.js bundle (templates/explorer/vendor/), rebuilt from the npm registry with the
 # versions pinned in web/package-lock.json. Needs the network; `make generate` only copies the result.
-.PHONY: three-bundle
+.PHONY: three-bundle explorer-bundle
 three-bundle:
 	cd web && npm ci --no-audit --no-fund && npm run bundle
+
+# The explorer's application (templates/explorer/static/explorer.js), bundled by esbuild from its
+# modules in templates/explorer/src/ (web/bundle-explorer.mjs; esbuild pinned in web/package-lock.json).
+# Run after editing the modules; `make generate` only copies the result.
+explorer-bundle:
+	cd web && { test -x node_modules/.bin/esbuild || npm ci --no-audit --no-fund; } && npm run explorer

@@ -1,11 +1,15 @@
-"""`quadgen explore` serves the explorer folder on 127.0.0.1 (the browser tests load the page from it too)."""
+"""`quadgen explore` serves the explorer folder and the scripts' folder beside it on 127.0.0.1 (the
+browser tests load the page from it too)."""
 
 import re
 import socket
 import subprocess
 import sys
+import urllib.error
 import urllib.request
 from pathlib import Path
+
+import pytest
 
 from quadgen.cli import main
 
@@ -16,10 +20,15 @@ def test_explore_serves_the_page_and_its_assets_on_localhost():
     server = subprocess.Popen([sys.executable, "-m", "quadgen.cli", "explore", "--port", "0", "--no-browser"],
                               cwd=ROOT, stdout=subprocess.PIPE, text=True)
     try:
-        url = re.search(r"http://127\.0\.0\.1:\d+/index\.html", server.stdout.readline()).group(0)
-        for name in ("index.html", "explorer-config.js", "lqr.js", "explorer.js", "plus.js", "three.js"):
+        url = re.search(r"http://127\.0\.0\.1:\d+/explorer/index\.html", server.stdout.readline()).group(0)
+        for name in ("index.html", "explorer-config.js", "explorer.js", "three.js", "../javascript/plus.js",
+                     "../javascript/algorithms.js"):
             with urllib.request.urlopen(url.replace("index.html", name), timeout=10) as response:
                 assert response.read() == (ROOT / "generated" / "explorer" / name).read_bytes(), name
+        # Nothing else of the folder above the page is served.
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(url.replace("explorer/index.html", "MANIFEST.sha256"), timeout=10)
+        assert refused.value.code == 404
     finally:
         server.terminate()
         server.wait(timeout=10)

@@ -24,7 +24,9 @@ ROOT = Path(__file__).resolve().parents[1]
 FOLDER = ROOT / "generated" / "explorer"
 PAGE = FOLDER / "index.html"
 STATIC = ROOT / "templates" / "explorer" / "static"
+SOURCES = ROOT / "templates" / "explorer" / "src"
 APPLICATION = STATIC / "explorer.js"
+SCRIPTS = ROOT / "generated" / "javascript"
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
         "--disable-sync", "--no-first-run"]
@@ -107,13 +109,16 @@ def fill_commands(page, values):
 
 @needs_node
 def test_the_application_is_an_ordinary_script_copied_as_it_is():
-    for name in ("explorer.js", "lqr.js"):
-        text = (STATIC / name).read_text(encoding="utf-8")
+    text = APPLICATION.read_text(encoding="utf-8")
+    assert (FOLDER / "explorer.js").read_bytes() == APPLICATION.read_bytes()
+    for source in [APPLICATION, *SOURCES.glob("*.js")]:
+        text = source.read_text(encoding="utf-8")
         assert "{{" not in text and "{%" not in text and "{#" not in text  # no template syntax
-        assert (FOLDER / name).read_bytes() == (STATIC / name).read_bytes()
         assert "innerHTML" not in text  # the page is built from text, never from HTML
-    models = [FOLDER / f"{name}.js" for name in quadgen.airframes()]
-    for script in (APPLICATION, STATIC / "lqr.js", FOLDER / "explorer-config.js", *models):
+    # The page loads the models' scripts from the javascript target's folder: each exists once.
+    assert not [name for name in quadgen.airframes() if (FOLDER / f"{name}.js").exists()]
+    models = [SCRIPTS / f"{name}.js" for name in quadgen.airframes()]
+    for script in (APPLICATION, SCRIPTS / "algorithms.js", FOLDER / "explorer-config.js", *models):
         done = subprocess.run([NODE, "--check", str(script)], capture_output=True, text=True, timeout=60)
         assert done.returncode == 0, f"{script.name}: {done.stderr}"
 

@@ -114,6 +114,7 @@ def test_the_singularity_and_rounding_are_the_models(tmp_path, model):
     looser = dataclasses.replace(model, min_regularity=0.25, rounding=1e-3)
     script = tmp_path / "looser.js"
     script.write_text(javascript.script(looser, straight_lines(looser)))
+    (tmp_path / javascript.ALGORITHMS).write_text(javascript.algorithms())  # which every model's script loads
     x0 = [0.0] * 12
     x0[7], x0[10] = 1.0, 2.0  # pitching up towards θ2 = 90°, cos θ2 from 0.54 down
     U = [[0, 0, 0, 0.26]] * 50

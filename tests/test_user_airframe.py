@@ -48,7 +48,7 @@ def tree(tmp_path_factory):
 
 def test_the_users_model_is_generated_beside_the_built_in_ones_which_stay_as_they_were(tree):
     for path in ("metadata/octo.py", "numpy/octo.py", "casadi/octo.py", "jax/octo.py", "c/octo.c", "c/octo.h",
-                 "extension/octo.c", "extension/octo.kernels.h", "javascript/octo.js", "explorer/octo.js", "report/octo.md"):
+                 "extension/octo.c", "extension/octo.kernels.h", "javascript/octo.js", "report/octo.md"):
         assert (tree / path).is_file(), path
     committed = files.read_tree(ROOT / "generated")
     now = files.read_tree(tree)

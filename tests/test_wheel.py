@@ -94,7 +94,8 @@ def test_wheel_installs_and_runs_with_numpy_alone(tmp_path):
                               stdout=subprocess.PIPE, text=True)
     try:
         url = re.search(r"http://\S+", server.stdout.readline()).group(0)
-        for name in ("index.html", "explorer-config.js", "explorer.js", "plus.js", "three.js"):
+        for name in ("index.html", "explorer-config.js", "explorer.js", "three.js", "../javascript/plus.js",
+                     "../javascript/algorithms.js"):
             with urllib.request.urlopen(url.replace("index.html", name), timeout=30) as page:
                 assert page.status == 200 and len(page.read()) > 1000
     finally:

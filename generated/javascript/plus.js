@@ -5,6 +5,8 @@
  * The plus model in JavaScript: a classic script (no modules, so that it loads from
  * file:// too). In a browser it adds itself to the global `quadgenModels` as
  * quadgenModels["plus"], beside any other model's script; in Node, require() returns it.
+ * What every model shares (RK4, step, rollout, the checks of p and σ², the closed loop, LQR) is
+ * algorithms.js beside it: loaded first in a browser (the global quadgenAlgorithms), require()d in Node.
  *
  * Vectors are arrays of numbers, matrices arrays of rows. Argument order, as in every target:
  *     x (12): q1, q2, q3, v1, v2, v3, theta1, theta2, theta3, w1, w2, w3
@@ -12,15 +14,16 @@
  *     p (8): m, g, l, k_f, k_m, J1, J2, J3
  *     sigma (4): sigma1, sigma2, sigma3, sigma4
  * f, A, B and step evaluate anywhere (NaN and infinities propagate); rollout stops near the
- * singularity like quadgen.load().rollout.
+ * singularity like quadgen.load().rollout (where cos_theta2 is within MIN_REGULARITY of 0).
  */
 (function (root, factory) {
     if (typeof module === "object" && module.exports) {
-        module.exports = factory();
+        module.exports = factory(require("./algorithms.js"));
     } else {
-        (root.quadgenModels = root.quadgenModels || {})["plus"] = factory();
+        if (!root.quadgenAlgorithms) throw new Error("plus.js: load algorithms.js before it (it sets quadgenAlgorithms)");
+        (root.quadgenModels = root.quadgenModels || {})["plus"] = factory(root.quadgenAlgorithms);
     }
-})(typeof globalThis !== "undefined" ? globalThis : this, function () {
+})(typeof globalThis !== "undefined" ? globalThis : this, function (algorithms) {
     "use strict";
 
     const NAMES = {
@@ -28,6 +31,13 @@
         u: ["u1", "u2", "u3", "u4"],
         p: ["m", "g", "l", "k_f", "k_m", "J1", "J2", "J3"],
         sigma: ["sigma1", "sigma2", "sigma3", "sigma4"],
+    };
+    // Each variable's name as text shows it (Greek letters as letters: theta1 as θ1).
+    const SYMBOLS = {
+        x: ["q1", "q2", "q3", "v1", "v2", "v3", "θ1", "θ2", "θ3", "w1", "w2", "w3"],
+        u: ["u1", "u2", "u3", "u4"],
+        p: ["m", "g", "l", "k_f", "k_m", "J1", "J2", "J3"],
+        sigma: ["σ1", "σ2", "σ3", "σ4"],
     };
     const UNITS = {
         x: ["m", "m", "m", "m/s", "m/s", "m/s", "rad", "rad", "rad", "rad/s", "rad/s", "rad/s"],
@@ -55,6 +65,10 @@
     // The states that are angles about an axis the vehicle turns all the way round: a controller
     // wraps their errors into (−π, π], as quadgen's closed loop does.
     const WRAPPED = ["theta1"];
+    // What the states, parameters and inputs are, by name: the states a flight's position and attitude
+    // are (the model's own), the velocity and rates (the states their derivatives depend on besides
+    // the attitude), the parameters by their units (null where p has none) and the inputs likewise.
+    const LAYOUT = {"position": ["q1", "q2", "q3"], "velocity": ["v1", "v2", "v3"], "attitude": ["theta1", "theta2", "theta3"], "rates": ["w1", "w2", "w3"], "parameters": {"mass": "m", "gravity": "g", "armLength": "l", "thrustCoefficient": "k_f"}, "inputs": {"torques": ["u1", "u2", "u3"], "thrust": ["u4"]}};
     // Nearer than this to the singularity a state is singular: the model's min_regularity, the
     // default of quadgen.load().rollout too.
     const MIN_REGULARITY = 1e-06;
@@ -338,84 +352,8 @@
         return out;
     }
 
-    /** One classical Runge-Kutta (RK4) step of size dt of the ODE y' = derivative(y). */
-    function rk4(derivative, y, dt) {
-        const k1 = derivative(y);
-        const k2 = derivative(y.map((yi, i) => yi + 0.5 * dt * k1[i]));
-        const k3 = derivative(y.map((yi, i) => yi + 0.5 * dt * k2[i]));
-        const k4 = derivative(y.map((yi, i) => yi + dt * k3[i]));
-        return y.map((yi, i) => yi + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
-    }
-
-    /** One RK4 step of size dt with u held constant: the next state. */
-    function step(x, u, dt, p) {
-        return rk4((state) => f(state, u, p), x, dt);
-    }
-
-    class SingularStateError extends Error {
-        constructor(message, step, states) {
-            super(message);
-            this.name = "SingularStateError";
-            this.step = step;
-            this.states = states;
-        }
-    }
-
-    /**
-     * Whether the state x is too near the singularity for its numbers to mean anything: an entry of
-     * its cos_theta2 within minRegularity of 0, or, after a step from the state `previous`,
-     * of the other sign than there (a step across it). minRegularity 0 turns the check off.
-     * The singularity: cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4.
-     * quadgen.load().rollout's rule; rollout and the explorer call this, the one place it is written.
-     */
-    function singular(x, previous = null, minRegularity = MIN_REGULARITY) {
-        if (!(minRegularity > 0)) return false;
-        const values = regularity(x);
-        if (values.some((margin) => Math.abs(margin) < minRegularity)) return true;
-        return previous !== null && regularity(previous).some((value, j) => value * values[j] < 0);
-    }
-
-    /**
-     * RK4 steps from x0 under the inputs U (an array of T inputs): the T + 1 states from x0 on.
-     * At a state within minRegularity of the singularity, or whose cos_theta2 changed sign
-     * since the previous state (a step across it), throws a SingularStateError carrying the states so
-     * far (NaN after) in `.states`; minRegularity 0 turns the guard off.
-     */
-    function rollout(x0, U, dt, p, minRegularity = MIN_REGULARITY) {
-        const states = [x0.slice()];
-        for (let t = 0; t <= U.length; ++t) {
-            if (singular(states[t], t > 0 ? states[t - 1] : null, minRegularity)) {
-                while (states.length < U.length + 1) states.push(new Array(x0.length).fill(NaN));
-                throw new SingularStateError("rollout: the state at step " + t + " is within " + minRegularity + " of the singularity (cos_theta2 = " + regularity(states[t]) + ")", t, states);
-            }
-            if (t === U.length) break;
-            states.push(step(states[t], U[t], dt, p));
-        }
-        return states;
-    }
-
-    /** The indices of the entries of `values` (each meant to be >= 0, like σ²) below zero by more
-     * than rounding: ROUNDING times the largest magnitude among them. */
-    function infeasible(values) {
-        const rounding = ROUNDING * Math.max(...values.map(Math.abs));
-        return values.flatMap((value, i) => (value < -rounding ? [i] : []));
-    }
-
-    /** Why p cannot describe a vehicle, in the words of quadgen's runtime, or null if it can. */
-    function invalidParameter(p) {
-        for (let i = 0; i < PARAMETER_RULES.length; ++i) {
-            const [name, unit, admits] = PARAMETER_RULES[i];
-            const value = p[i];
-            const bound = { positive: "> 0", nonnegative: ">= 0" }[admits] || "finite";
-            if (!Number.isFinite(value) || (admits === "positive" && !(value > 0)) || (admits === "nonnegative" && !(value >= 0))) {
-                return `p: ${name} must be ${bound} (${unit}), got ${value}`;
-            }
-        }
-        return null;
-    }
-
-    return {
-        NAME: "plus", AIRFRAME, NAMES, UNITS, PARAMETER_RULES, ROUNDING, WRAPPED, MIN_REGULARITY, REGULARITY, SingularStateError,
+    const model = {
+        NAME: "plus", AIRFRAME, NAMES, SYMBOLS, UNITS, LAYOUT, PARAMETER_RULES, ROUNDING, WRAPPED, MIN_REGULARITY, REGULARITY,
         f,
         A,
         B,
@@ -425,6 +363,7 @@
         hover_input,
         regularity,
         rotation,
-        rk4, step, singular, rollout, infeasible, invalidParameter,
     };
+    // step, singular, rollout, infeasible, invalidParameter, rk4 and SingularStateError, for this model.
+    return Object.assign(model, algorithms.forModel(model));
 });

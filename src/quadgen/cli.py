@@ -443,47 +443,14 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0
 
 
-def explorer_folder() -> Path:
-    """The explorer page: installed beside the package (a wheel), else this checkout's generated/."""
-    here = Path(__file__).resolve().parent
-    installed = here / "_explorer"
-    return installed if installed.is_dir() else here.parents[1] / "generated" / "explorer"
-
-
 def cmd_explore(args: argparse.Namespace) -> int:
     """Serve the explorer page on 127.0.0.1 and open it in the browser, until interrupted."""
-    import functools
-    import http.server
-    import threading
-    import webbrowser
-
-    folder = Path(args.dir) if args.dir else explorer_folder()
-    if not (folder / "index.html").is_file():
-        raise CommandError(f"no explorer page at {folder / 'index.html'} (run `make generate`)")
-
-    class Handler(http.server.SimpleHTTPRequestHandler):
-        def log_message(self, *args):  # a page and three scripts per load: not worth a line each
-            pass
+    from quadgen import explorer_server
 
     try:
-        server = http.server.ThreadingHTTPServer(("127.0.0.1", args.port), functools.partial(Handler, directory=str(folder)))
-    except OSError as error:
-        raise CommandError(f"cannot serve on 127.0.0.1:{args.port}: {error.strerror} "
-                           "(another server there? pass --port 0 for a free port)") from None
-    url = f"http://127.0.0.1:{server.server_address[1]}/index.html"
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    print(f"serving {folder} at {url} (Ctrl-C stops)", flush=True)
-    if not args.no_browser:
-        webbrowser.open(url)
-    try:
-        while thread.is_alive():
-            thread.join(0.5)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        server.shutdown()
-        server.server_close()
+        explorer_server.serve(args.dir, args.port, not args.no_browser)
+    except explorer_server.ServeError as error:
+        raise CommandError(str(error)) from None
     return 0
 
 

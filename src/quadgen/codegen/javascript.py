@@ -1,23 +1,32 @@
 """The JavaScript target: the model as one classic script, for browsers and Node alike.
 
 The same straight-line code as every target (one CSE pass per function), printed by SymPy's
-JavaScript printer; step is the same RK4 formula as the C library's, so that a browser and
-`quadgen.load()` agree to rounding.
+JavaScript printer, in <model>.js with the model's names, rules and layout; beside it
+algorithms.js, the same for every model (copied from templates/javascript/static/): RK4, step
+(the same formula as the C library's, so that a browser and `quadgen.load()` agree to rounding),
+rollout, the closed loop and the LQR.
 """
 
 from __future__ import annotations
 
 import json
+import re
 
 import sympy as sp
 from sympy.printing.jscode import JavascriptCodePrinter
+from sympy.printing.pretty.pretty_symbology import greek_unicode
 
 from quadgen.codegen.printing import ExactFloats, SmallPowers, header_lines, template_context
 from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
-from quadgen.render import render
+from quadgen.render import TEMPLATES, render
 
 TEMPLATE = "javascript/model.js.jinja"
+# The script every model's script loads (copied as it is).
+ALGORITHMS = "algorithms.js"
+# What the layout calls a parameter or an input of each unit.
+PARAMETER_UNITS = {"mass": "kg", "gravity": "m/s^2", "armLength": "m", "thrustCoefficient": "N/(rad/s)^2"}
+INPUT_UNITS = {"torques": "N*m", "thrust": "N"}
 
 
 class JavaScriptPrinter(SmallPowers, ExactFloats, JavascriptCodePrinter):
@@ -27,11 +36,40 @@ class JavaScriptPrinter(SmallPowers, ExactFloats, JavascriptCodePrinter):
 
 
 def script(model: Model, code: dict[str, StraightLine] | None = None) -> str:
-    """The model's script; the explorer carries a copy beside its page."""
+    """The model's script, which loads algorithms.js beside it (as the explorer's page does)."""
     printer = JavaScriptPrinter()
     return render(TEMPLATE, header=header_lines(model, f"templates/{TEMPLATE}"), **template_context(model, printer, code),
                   min_regularity=printer.doprint(sp.Float(model.min_regularity)), rounding=printer.doprint(sp.Float(model.rounding)),
-                  airframe=airframe_literal(model.airframe), wrapped=json.dumps(list(model.wrapped)))
+                  airframe=airframe_literal(model.airframe), wrapped=json.dumps(list(model.wrapped)),
+                  layout=json.dumps(layout(model), ensure_ascii=True),
+                  symbols={v.name: symbol(v.name) for variables in model.groups.values() for v in variables})
+
+
+def symbol(name: str) -> str:
+    """A variable's name as text shows it: a Greek letter's name as the letter (theta1: θ1)."""
+    letters, rest = re.fullmatch(r"([A-Za-z]*)(.*)", name).groups()
+    return greek_unicode.get(letters, letters) + rest
+
+
+def layout(model: Model) -> dict:
+    """What the model's states, parameters and inputs are, read off the model: its position and
+    attitude; the velocity and the rates, the states the derivatives of the position and of the
+    attitude depend on besides the attitude (q̇ = v, θ̇ = S(θ)⁻¹ w in notes 1.4); the first
+    parameter of each unit of PARAMETER_UNITS (None where p has none), the inputs of each of INPUT_UNITS."""
+    states = model.names("x")
+    by_symbol = dict(zip(model.symbols("x"), states))
+
+    def driving(rows: tuple[str, ...]) -> list[str]:
+        used = set().union(*(model.f[states.index(name)].free_symbols for name in rows))
+        return [name for s, name in by_symbol.items() if s in used and name not in rows and name not in model.attitude]
+
+    def named(group: str, unit: str) -> list[str]:
+        return [v.name for v in model.groups[group] if v.unit == unit]
+
+    return {"position": list(model.position), "velocity": driving(model.position), "attitude": list(model.attitude),
+            "rates": driving(model.attitude),
+            "parameters": {role: next(iter(named("p", unit)), None) for role, unit in PARAMETER_UNITS.items()},
+            "inputs": {role: named("u", unit) for role, unit in INPUT_UNITS.items()}}
 
 
 def airframe_literal(airframe) -> str:
@@ -44,5 +82,10 @@ def airframe_literal(airframe) -> str:
                        "spins": [int(r.spin) for r in airframe.rotors]}, ensure_ascii=True)
 
 
+def algorithms() -> str:
+    """algorithms.js, which every model's script loads."""
+    return (TEMPLATES / "javascript" / "static" / ALGORITHMS).read_text(encoding="utf-8")
+
+
 def files(model: Model, code: dict[str, StraightLine] | None = None) -> dict[str, str]:
-    return {f"javascript/{model.name}.js": script(model, code)}
+    return {f"javascript/{model.name}.js": script(model, code), f"javascript/{ALGORITHMS}": algorithms()}

@@ -1,21 +1,150 @@
 /*
- * The explorer's LQR about hover, computed in the page so that edited parameters and another dt get
- * their own gains: the same design as quadgen.control.lqr(model, p, dt=dt) (discrete LQR on the
- * exact zero-order hold of the linearization, Bryson's default weights), written for 12 × 12.
+ * The algorithms every model's script shares, once in JavaScript: RK4 and the step, the rollout and
+ * its singularity guard, the checks of p and of σ², the closed loop (the LQR hover controller's
+ * law, and flying it), and the LQR design about hover. The generated <model>.js holds what varies
+ * per model (its names, rules, functions) and hands itself to forModel, which adds the rest.
+ *
+ * A classic script (no modules, so that it loads from file:// too), copied as it is from
+ * templates/javascript/static/algorithms.js beside the models' scripts: in a browser it sets the
+ * global quadgenAlgorithms (load it before the models' scripts), in Node require() returns it.
+ *
+ * The LQR, the same design as quadgen.control.lqr(model, p, dt=dt) (discrete LQR on the exact
+ * zero-order hold of the linearization, Bryson's default weights), for any number of states:
  *
  *     (Ad, Bd)  = the top blocks of exp([[A, B], [0, 0]] dt)            (Van Loan)
- *     Q, R      = Bryson's rule from the tolerances in explorer-config.js (quadgen.control.Tolerances)
+ *     Q, R      = Bryson's rule from the tolerances given (quadgen.control.Tolerances)
  *     P         = Q + Adᵀ P Ad − Adᵀ P Bd (R + Bdᵀ P Bd)⁻¹ Bdᵀ P Ad     (the Riccati recursion, to its fixed point)
  *     K         = (R + Bdᵀ P Bd)⁻¹ Bdᵀ P Ad
- *
- * An ordinary script copied as it is beside the page: in a browser it sets the global explorerLqr,
- * in Node require() returns the same object (so it is checked outside the browser too).
  */
 (function (root, factory) {
     if (typeof module === "object" && module.exports) module.exports = factory();
-    else root.explorerLqr = factory();
+    else root.quadgenAlgorithms = factory();
 })(typeof globalThis !== "undefined" ? globalThis : this, function () {
     "use strict";
+
+    // ---- integrating the model: RK4, the step, the rollout (quadgen.load()'s rules) ----
+
+    /** One classical Runge-Kutta (RK4) step of size dt of the ODE y' = derivative(y). */
+    function rk4(derivative, y, dt) {
+        const k1 = derivative(y);
+        const k2 = derivative(y.map((yi, i) => yi + 0.5 * dt * k1[i]));
+        const k3 = derivative(y.map((yi, i) => yi + 0.5 * dt * k2[i]));
+        const k4 = derivative(y.map((yi, i) => yi + dt * k3[i]));
+        return y.map((yi, i) => yi + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+
+    class SingularStateError extends Error {
+        constructor(message, step, states) {
+            super(message);
+            this.name = "SingularStateError";
+            this.step = step;
+            this.states = states;
+        }
+    }
+
+    /** What a model's script gets besides its generated functions, for `model` (its NAMES,
+     * PARAMETER_RULES, ROUNDING, MIN_REGULARITY, REGULARITY and functions f and, where it has a
+     * singularity, the regularity function REGULARITY.name). */
+    function forModel(model) {
+        const regularity = model.REGULARITY ? model[model.REGULARITY.name] : null;
+
+        /** One RK4 step of size dt with u held constant: the next state. */
+        function step(x, u, dt, p) {
+            return rk4((state) => model.f(state, u, p), x, dt);
+        }
+
+        /**
+         * Whether the state x is too near the singularity for its numbers to mean anything: an entry
+         * of its regularity within minRegularity of 0, or, after a step from the state `previous`, of
+         * the other sign than there (a step across it); never for a model without a singularity.
+         * minRegularity 0 turns the check off. quadgen.load().rollout's rule; rollout and the
+         * explorer call this, the one place it is written.
+         */
+        function singular(x, previous = null, minRegularity = model.MIN_REGULARITY) {
+            if (regularity === null || !(minRegularity > 0)) return false;
+            const values = regularity(x);
+            if (values.some((margin) => Math.abs(margin) < minRegularity)) return true;
+            return previous !== null && regularity(previous).some((value, j) => value * values[j] < 0);
+        }
+
+        /**
+         * RK4 steps from x0 under the inputs U (an array of T inputs): the T + 1 states from x0 on.
+         * At a singular state (see singular) throws a SingularStateError carrying the states so far
+         * (NaN after) in `.states`; minRegularity 0 turns the guard off.
+         */
+        function rollout(x0, U, dt, p, minRegularity = model.MIN_REGULARITY) {
+            const states = [x0.slice()];
+            for (let t = 0; t <= U.length; ++t) {
+                if (singular(states[t], t > 0 ? states[t - 1] : null, minRegularity)) {
+                    while (states.length < U.length + 1) states.push(new Array(x0.length).fill(NaN));
+                    throw new SingularStateError(`rollout: the state at step ${t} is within ${minRegularity} of the singularity ` +
+                                                 `(${model.REGULARITY.output} = ${regularity(states[t])})`, t, states);
+                }
+                if (t === U.length) break;
+                states.push(step(states[t], U[t], dt, p));
+            }
+            return states;
+        }
+
+        /** The indices of the entries of `values` (each meant to be >= 0, like σ²) below zero by more
+         * than rounding: the model's ROUNDING times the largest magnitude among them. */
+        function infeasible(values) {
+            const rounding = model.ROUNDING * Math.max(...values.map(Math.abs));
+            return values.flatMap((value, i) => (value < -rounding ? [i] : []));
+        }
+
+        /** Why p cannot describe a vehicle, in the words of quadgen's runtime, or null if it can. */
+        function invalidParameter(p) {
+            for (let i = 0; i < model.PARAMETER_RULES.length; ++i) {
+                const [name, unit, admits] = model.PARAMETER_RULES[i];
+                const value = p[i];
+                const bound = { positive: "> 0", nonnegative: ">= 0" }[admits] || "finite";
+                if (!Number.isFinite(value) || (admits === "positive" && !(value > 0)) || (admits === "nonnegative" && !(value >= 0))) {
+                    return `p: ${name} must be ${bound} (${unit}), got ${value}`;
+                }
+            }
+            return null;
+        }
+
+        return { rk4, step, singular, rollout, infeasible, invalidParameter, SingularStateError };
+    }
+
+    // ---- the closed loop: the LQR hover controller's law, as quadgen's closed loop has it ----
+
+    /** `angle` into (−π, π]: angle − 2π ⌈(angle − π) / 2π⌉, quadgen's formula. */
+    function wrappedAngle(angle) {
+        return angle - 2 * Math.PI * Math.ceil((angle - Math.PI) / (2 * Math.PI));
+    }
+
+    const dot = (row, v) => row.reduce((sum, entry, j) => sum + entry * v[j], 0);
+
+    /** At x, quadgen's closed loop term for term: the command u = u_ref − K (x − x_ref) with the
+     * errors of the states at `wrapped` (indices) wrapped; σ² = W⁺u (W⁻¹u where W is square), each
+     * clipped into [σ_min², σ_max²] (`range`: [σ_min, σ_max]); the input the rotors make, W σ²; and
+     * which rotors were clipped (numbered from 1). `design`: {K, xRef, uRef}. */
+    function controlled(model, p, design, wrapped, range, x) {
+        const error = x.map((value, i) => value - design.xRef[i]);
+        for (const i of wrapped) error[i] = wrappedAngle(error[i]);
+        const command = design.uRef.map((value, i) => value - dot(design.K[i], error));
+        const wanted = model.rotor_speed_squares_from_inputs(command, p);
+        const [low, high] = range.map((s) => s * s);
+        const squares = wanted.map((square) => Math.min(Math.max(square, low), high));
+        const sigma = squares.map(Math.sqrt);
+        return { command, u: model.inputs_from_rotor_speeds(sigma, p), sigma, squares,
+                 saturated: squares.flatMap((square, i) => (square !== wanted[i] ? [i + 1] : [])) };
+    }
+
+    /** `steps` RK4 steps of the closed loop from x0, the controller's input (see controlled) held
+     * over each: the steps + 1 states and the steps inputs. */
+    function closedLoop(model, p, design, wrapped, range, x0, steps, dt) {
+        const states = [x0.slice()], inputs = [];
+        for (let t = 0; t < steps; ++t) {
+            const { u } = controlled(model, p, design, wrapped, range, states[t]);
+            inputs.push(u);
+            states.push(model.step(states[t], u, dt, p));
+        }
+        return { states, inputs };
+    }
 
     // ---- small dense linear algebra: matrices as arrays of rows ----
 
@@ -108,7 +237,7 @@
     /** (Q, R) = (diag(1/x_tol²), diag(1/u_tol²)). A state's tolerance is its kind's (`tolerances`:
      * [prefix of its name, kind, tolerance], the first matching prefix wins, as quadgen.control's
      * weights read them); input i's is the most a change of ±rotorThrust in every rotor's hover
-     * thrust makes of it: rotorThrust Σ_j |W_ij| σ*_j² (W: 4 × n rows, σ*²: the hover squares). */
+     * thrust makes of it: rotorThrust Σ_j |W_ij| σ*_j² (W: inputs × rotors, rows, σ*²: the hover squares). */
     function bryson(stateNames, tolerances, rotorThrust, W, hoverSquares) {
         const Q = identity(stateNames.length).map((row, i) => {
             const match = tolerances.find(([prefix]) => stateNames[i].startsWith(prefix));
@@ -154,7 +283,7 @@
         return largest(equation);
     }
 
-    /** The gains K (4 × 12) of the discrete LQR for (Ad, Bd, Q, R), with P and how it was found. */
+    /** The gains K (inputs × states) of the discrete LQR for (Ad, Bd, Q, R), with P and how it was found. */
     function gains(A, B, dt, weights) {
         const { Ad, Bd } = discretize(A, B, dt);
         const { P, doublings } = riccati(Ad, Bd, weights.Q, weights.R);
@@ -163,5 +292,6 @@
         return { K, P, Ad, Bd, doublings, residual: residual(Ad, Bd, weights.Q, weights.R, P) };
     }
 
-    return { expm, discretize, bryson, riccati, residual, gains, multiply, solve };
+    return { rk4, forModel, SingularStateError, wrappedAngle, controlled, closedLoop,
+             expm, discretize, bryson, riccati, residual, gains, multiply, solve };
 });

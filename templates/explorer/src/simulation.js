@@ -1,0 +1,440 @@
+// The simulation, with no page: the vehicle (the generated model, one RK4 step at a time), its
+// ghost (the model linearized about hover), the command (rotor speeds or inputs), the closed loop
+// (an LQR hover controller flying to a setpoint), the parameters and the airframe flown. Every
+// setter checks what it is given and, refused, leaves everything as it was; each returns what the
+// page's `changed` hook returns.
+
+import { History, MOST_ROTORS, rowLayout } from "./history.js";
+import { layoutOf } from "./layout.js";
+import { dot, matvec, parseNumber, vector } from "./numbers.js";
+
+// Within these of the setpoint (m, m/s, rad, rad/s) the closed loop counts as settled.
+export const SETTLED = { position: 0.01, velocity: 0.01, angle: Math.PI / 180, rate: Math.PI / 180 };
+
+/** The simulation of the models `models` (by name, each a model's script) of which `config` (the
+ * generated explorer-config.js) names those to fly, with the shared `algorithms` (algorithms.js:
+ * the LQR and the closed loop's law). `hooks`: what the page does on a change (`changed()`, whose
+ * value each setter returns), whether it is playing (`playing()`), and `pause()`, `resetClock()`,
+ * `resetView()`. */
+export function createSimulation({ models, config, algorithms, hooks }) {
+    // The shipped parameter presets (src/quadgen/presets/): p in the models' order, the rotor-speed
+    // range, the airframe each belongs to ("" for any).
+    const PRESETS = config.presets;
+    const missing = config.models.filter((name) => !(name in models));
+    if (missing.length > 0 || config.models.length === 0) {
+        throw new Error(`explorer: explorer-config.js names the models ${JSON.stringify(config.models)}, and the page ` +
+                        `loaded no script for ${missing.join(", ") || "any"} (each <model>.js adds quadgenModels[model])`);
+    }
+
+    // The airframe flown, its model and layout: set by setAirframe, read by everything below.
+    let model = null, NAMES = null, layout = null;
+
+    // The parameters before any airframe is chosen: the first preset's numbers, which an airframe
+    // with no preset of its own starts from.
+    const FIRST_PRESET = Object.keys(PRESETS)[0];
+    const sim = {
+        airframe: null, preset: FIRST_PRESET, p: PRESETS[FIRST_PRESET].p.slice(), sigmaRange: PRESETS[FIRST_PRESET].sigma.slice(),
+        dt: 0.01, mode: "sigma", loop: "open", sigma: [], u: [], squares: [], infeasible: [], saturated: [],
+        x0: [], x: [], t: 0, steps: 0, singular: null, settledSince: null,
+        xStar: null, uStar: null, A: null, B: null, dx: [], history: null,
+        setpoint: { q: [], yaw: 0 }, controller: null, pushes: 0,
+    };
+
+    function rotorCount() {
+        return NAMES.sigma.length;
+    }
+
+    /** How σ² follows from u: W⁻¹u where W is square (as many rotors as inputs), else the pseudo-inverse's W⁺u. */
+    function allocation() {
+        const pseudo = rotorCount() !== NAMES.u.length;
+        return { pseudo, formula: pseudo ? "W⁺u" : "W⁻¹u" };
+    }
+
+    /** Rotor i (from 0) as the page names it: its number, and the airframe's label where it has one. */
+    function rotorName(i) {
+        const label = model.AIRFRAME.labels[i];
+        return label ? `${i + 1} (${label})` : String(i + 1);
+    }
+
+    /** The tag drawn beside rotor i: the airframe's label where it is short enough to sit there
+     * ("M1"), else the rotor's number (the long labels are in the tables and the legend). */
+    function rotorTag(i) {
+        const label = model.AIRFRAME.labels[i];
+        return label && label.length <= 3 ? label : String(i + 1);
+    }
+
+    /** The presets the airframe flies with: its own, then those for any airframe, each by name. */
+    function presetsOf(airframe) {
+        const names = Object.keys(PRESETS);
+        return [...names.filter((name) => PRESETS[name].airframe === airframe),
+                ...names.filter((name) => PRESETS[name].airframe === "")];
+    }
+
+    /** W (inputs × rotors, rows) of u = W σ², read off the model: column j is u with rotor j alone at 1 rad/s. */
+    function mixer() {
+        const columns = NAMES.sigma.map((_, j) => model.inputs_from_rotor_speeds(NAMES.sigma.map((__, k) => (k === j ? 1 : 0)), sim.p));
+        return NAMES.u.map((_, i) => columns.map((column) => column[i]));
+    }
+
+    /** Hover at the start's position and yaw: the point the ghost is linearized about (notes 1.5). */
+    function linearize() {
+        const x = new Array(NAMES.x.length).fill(0);
+        for (const i of [...layout.position, layout.yaw]) x[i] = sim.x0[i];
+        sim.xStar = x;
+        sim.uStar = model.hover_input(sim.p);
+        sim.A = model.A(sim.xStar, sim.uStar, sim.p);
+        sim.B = model.B(sim.xStar, sim.uStar, sim.p);
+    }
+
+    function ghost() {
+        return sim.xStar.map((value, i) => value + sim.dx[i]);
+    }
+
+    /** δẋ = A δx + B δu, one step of the same RK4 as the vehicle's; δu the open loop's command, or,
+     * closed loop, the controller's at the ghost (unsaturated: the linear model knows no limits). */
+    function ghostStep() {
+        const u = sim.loop === "closed" ? controlled(ghost()).command : sim.u;
+        const push = matvec(sim.B, u.map((value, i) => value - sim.uStar[i]));
+        sim.dx = model.rk4((dx) => matvec(sim.A, dx).map((value, i) => value + push[i]), sim.dx, sim.dt);
+    }
+
+    function record() {
+        sim.history.push(sim.t, sim.x, ghost(), sim.sigma);
+    }
+
+    /** What the singularity's function says at x, as the messages write it ("cos θ2 = 0.5"). */
+    function regularityText(x) {
+        const symbol = model.REGULARITY.doc.split(" = ")[0];
+        return `${symbol} = ${model[model.REGULARITY.name](x)[0].toPrecision(3)}`;
+    }
+
+    function reset(x0) {
+        if (x0 !== undefined) {
+            const start = vector(x0, NAMES.x.length, "reset: x0");
+            if (model.singular(start)) {
+                throw new RangeError(`reset: x0 is at gimbal lock (${regularityText(start)}); the Euler angles are singular there (notes 1.4)`);
+            }
+            sim.x0 = start;
+        }
+        sim.x = sim.x0.slice();
+        linearize();
+        sim.dx = sim.x0.map((value, i) => value - sim.xStar[i]);
+        sim.t = 0; sim.steps = 0; sim.singular = null; sim.settledSince = null; sim.history = new History(rowLayout(NAMES.x.length, NAMES.u.length));
+        sim.pushes = 0;
+        if (sim.loop === "closed") useControlled();
+        record();
+        hooks.resetClock();
+        hooks.resetView();
+        return hooks.changed();
+    }
+
+    function stepCount(n) {
+        const count = Number(n);
+        if (!(Number.isInteger(count) && count >= 0)) throw new RangeError(`step: n must be a whole number >= 0, got ${n}`);
+        return count;
+    }
+
+    function step(n = 1) {
+        const count = stepCount(n);
+        for (let k = 0; k < count && !sim.singular; ++k) {
+            if (sim.loop === "closed") useControlled();
+            const next = model.step(sim.x, sim.u, sim.dt, sim.p);
+            if (model.singular(next, sim.x)) {
+                sim.singular = `gimbal lock: ${regularityText(next)} after step ${sim.steps + 1}; the Euler angles are singular there (notes 1.4). Reset to go on.`;
+                hooks.pause();
+                break;
+            }
+            sim.history.held(sim.u, sim.saturated.length > 0);
+            ghostStep();
+            sim.x = next;
+            sim.t += sim.dt; sim.steps += 1;
+            noteSettled();
+            record();
+        }
+        if (sim.loop === "closed" && !sim.singular) useControlled();  // what the rotors do now, shown
+        return hooks.changed();
+    }
+
+    // ---- the command: rotor speeds or inputs (open loop) ----
+
+    function setRotorSpeeds(sigma) {
+        const speeds = vector(sigma, rotorCount(), "setRotorSpeeds");
+        const negative = speeds.findIndex((s) => s < 0);
+        if (negative >= 0) throw new RangeError(`setRotorSpeeds: rotor ${rotorName(negative)}'s speed must be >= 0 rad/s, got ${speeds[negative]}`);
+        sim.mode = "sigma";
+        sim.sigma = speeds;
+        sim.u = model.inputs_from_rotor_speeds(speeds, sim.p);
+        sim.squares = speeds.map((s) => s * s);
+        sim.infeasible = []; sim.saturated = [];
+        return hooks.changed();
+    }
+
+    /** u as commanded drives the model; where the allocation (W⁻¹u or W⁺u) needs σ² < 0, it is flagged. */
+    function setInputs(u) {
+        const inputs = vector(u, NAMES.u.length, "setInputs");
+        sim.mode = "u";
+        sim.u = inputs;
+        sim.squares = model.rotor_speed_squares_from_inputs(sim.u, sim.p);
+        sim.infeasible = model.infeasible(sim.squares).map((i) => i + 1);
+        sim.sigma = sim.squares.map((square) => Math.sqrt(Math.max(square, 0)));
+        sim.saturated = [];
+        return hooks.changed();
+    }
+
+    function hoverSigma() {
+        return model.rotor_speeds_from_inputs(model.hover_input(sim.p), sim.p);
+    }
+
+    function hoverCommand() {
+        return sim.mode === "sigma" ? setRotorSpeeds(hoverSigma()) : setInputs(model.hover_input(sim.p));
+    }
+
+    // ---- the closed loop: LQR about the setpoint's hover, the rotors saturated at their range ----
+
+    /** The hover state the controller holds: the setpoint's position and yaw, at rest and level. */
+    function referenceState() {
+        const x = new Array(NAMES.x.length).fill(0);
+        sim.setpoint.q.forEach((value, k) => { x[layout.position[k]] = value; });
+        x[layout.yaw] = sim.setpoint.yaw;
+        return x;
+    }
+
+    /** The gains for the page's parameters and dt at the setpoint (A and B depend on its yaw): the
+     * discrete LQR of quadgen.control.lqr with its default weights, designed again only when one of
+     * those changed. */
+    function controller() {
+        const xRef = referenceState();
+        const key = JSON.stringify([sim.airframe, sim.p, sim.dt, sim.setpoint.yaw]);
+        if (sim.controller === null || sim.controller.key !== key) {
+            const uRef = model.hover_input(sim.p);
+            const A = model.A(xRef, uRef, sim.p), B = model.B(xRef, uRef, sim.p);
+            const hover = model.rotor_speed_squares_from_inputs(uRef, sim.p);
+            const weights = algorithms.bryson(NAMES.x, config.bryson.tolerances, config.bryson.rotorThrust, mixer(), hover);
+            const design = algorithms.gains(A, B, sim.dt, weights);
+            sim.controller = { key, uRef, K: design.K, Q: weights.Q, R: weights.R, doublings: design.doublings, residual: design.residual };
+        }
+        sim.controller.xRef = xRef;
+        return sim.controller;
+    }
+
+    /** At x, the closed loop's law (algorithms.js: quadgen's, term for term) with the page's gains,
+     * the model's wrapped states and the rotor-speed range. */
+    function controlled(x) {
+        return algorithms.controlled(model, sim.p, controller(), layout.wrapped, sim.sigmaRange, x);
+    }
+
+    /** The controller's input at the vehicle's state, as the command the next step holds. */
+    function useControlled() {
+        const made = controlled(sim.x);
+        sim.u = made.u; sim.sigma = made.sigma; sim.squares = made.squares; sim.saturated = made.saturated;
+        sim.infeasible = [];
+    }
+
+    /** Whether x is within SETTLED of the setpoint: where, how fast, which way up, how fast it turns. */
+    function settled(x) {
+        const r = referenceState(), wrapped = new Set(layout.wrapped);
+        const error = (i) => (wrapped.has(i) ? algorithms.wrappedAngle(x[i] - r[i]) : x[i] - r[i]);
+        const apart = (indices) => Math.hypot(...indices.map(error));
+        return apart(layout.position) <= SETTLED.position && apart(layout.velocity) <= SETTLED.velocity &&
+            Math.max(...layout.attitude.map((i) => Math.abs(error(i)))) <= SETTLED.angle && apart(layout.rates) <= SETTLED.rate;
+    }
+
+    /** Since when the vehicle has stayed settled (closed loop), or null. */
+    function noteSettled() {
+        if (sim.loop !== "closed" || !settled(sim.x)) sim.settledSince = null;
+        else if (sim.settledSince === null) sim.settledSince = sim.t;
+    }
+
+    /** Fly open loop (the command as typed) or closed loop (the LQR to the setpoint). */
+    function setLoop(loop) {
+        if (loop !== "open" && loop !== "closed") throw new RangeError(`mode: "open" or "closed", got ${JSON.stringify(loop)}`);
+        if (loop === sim.loop) return hooks.changed();
+        if (loop === "closed") {
+            controller();  // throws, leaving the page open loop, where no gains exist (g = 0)
+            sim.loop = "closed";
+            useControlled();
+        } else {
+            sim.loop = "open";
+            // The open loop goes on from what the rotors did last, in the command's terms.
+            if (sim.mode === "sigma") setRotorSpeeds(sim.sigma); else setInputs(sim.u);
+        }
+        sim.settledSince = null;
+        noteSettled();
+        return hooks.changed();
+    }
+
+    /** Where the closed loop flies to: {q: the position, yaw} (either may be left out). */
+    function setSetpoint(setpoint) {
+        const names = layout.position.map((i) => NAMES.x[i]).join(", ");
+        if (setpoint === null || typeof setpoint !== "object") throw new TypeError(`setSetpoint: expected {q: [${names}], yaw}`);
+        const q = setpoint.q === undefined ? sim.setpoint.q : vector(setpoint.q, layout.position.length, "setSetpoint: q");
+        const yaw = setpoint.yaw === undefined ? sim.setpoint.yaw : Number(setpoint.yaw);
+        if (!Number.isFinite(yaw)) throw new RangeError(`setSetpoint: yaw must be a finite number (rad), got ${setpoint.yaw}`);
+        const before = sim.setpoint;
+        sim.setpoint = { q, yaw };
+        if (sim.loop === "closed") {
+            try { useControlled(); } catch (error) { sim.setpoint = before; throw error; }
+        }
+        sim.settledSince = null;
+        noteSettled();
+        return hooks.changed();
+    }
+
+    /** A push in the body rates (rad/s), to the vehicle and its ghost alike: by default one of the
+     * rate tolerance the LQR weighs, about an axis turned by the golden angle from the last push's. */
+    function disturb(push) {
+        let dw = push;
+        if (dw === undefined) {
+            const size = config.bryson.tolerances.find(([, kind]) => kind === "angular rate")[2];
+            const angle = sim.pushes * Math.PI * (3 - Math.sqrt(5));
+            dw = layout.rates.map((_, k) => (k === 0 ? size * Math.cos(angle) : k === 1 ? size * Math.sin(angle) : 0));
+        }
+        dw = vector(dw, layout.rates.length, "disturb");
+        if (sim.singular) return hooks.changed();
+        layout.rates.forEach((i, k) => { sim.x[i] += dw[k]; sim.dx[i] += dw[k]; });
+        sim.pushes += 1;
+        // The push happens at this instant: the history's state now is the one after it.
+        sim.history.replaceLast(sim.x, ghost());
+        if (sim.loop === "closed") useControlled();
+        sim.settledSince = null;
+        return hooks.changed();
+    }
+
+    // ---- the parameters ----
+
+    /** p, its name and its rotor-speed range from a preset's name, the model's numbers in its order,
+     * or an object of them by name (the rest kept); numbers are "custom" and keep the range. */
+    function readParams(p) {
+        if (typeof p === "string") {
+            if (!(p in PRESETS)) throw new RangeError(`setParams: no preset ${JSON.stringify(p)}; presets: ${Object.keys(PRESETS).join(", ")}`);
+            return { values: PRESETS[p].p.slice(), name: p, range: PRESETS[p].sigma.slice() };
+        }
+        if (p === null || typeof p !== "object") {
+            throw new TypeError(`setParams: expected a preset's name, ${NAMES.p.length} numbers or {${NAMES.p[0]}: …}, got ${p}`);
+        }
+        const values = Array.isArray(p) || ArrayBuffer.isView(p) ? vector(p, NAMES.p.length, "setParams")
+            : NAMES.p.map((key) => (key in p ? Number(p[key]) : sim.p[NAMES.p.indexOf(key)]));
+        return { values, name: "custom", range: sim.sigmaRange.slice() };
+    }
+
+    /** The parameters and range in use, as Params checks them (the model's rules for p; 0 ≤ σ_min <
+     * σ_max); closed loop, the gains must exist for them too. Refused, everything stays as it was. */
+    function useParams(p) {
+        const { values, name, range } = readParams(p);
+        const problem = model.invalidParameter(values);
+        if (problem) throw new RangeError(`setParams: ${problem}`);
+        if (range[1] === null) range[1] = Infinity;
+        checkRange(range, "setParams");
+        const before = { p: sim.p, preset: sim.preset, sigmaRange: sim.sigmaRange };
+        sim.p = values; sim.preset = name; sim.sigmaRange = range;
+        try {
+            if (sim.loop === "closed") controller();
+        } catch (error) {
+            Object.assign(sim, before);
+            throw new RangeError(`setParams: closed loop, ${error.message}`);
+        }
+        linearize();
+    }
+
+    function checkRange([low, high], where) {
+        if (!(low >= 0 && low < high)) throw new RangeError(`${where}: need 0 ≤ sigma_min < sigma_max, got [${low}, ${high}]`);
+    }
+
+    /** A preset belongs to its airframe, as quadgen.Params does: another airframe's preset switches
+     * the page to that airframe (and resets it); numbers fly on any airframe. */
+    function setParams(p) {
+        const owner = typeof p === "string" && p in PRESETS ? PRESETS[p].airframe : "";
+        if (owner !== "" && owner !== sim.airframe) {
+            if (!config.models.includes(owner)) {
+                throw new RangeError(`setParams: preset ${JSON.stringify(p)} belongs to the airframe ${JSON.stringify(owner)}, which this page has no model of (models: ${config.models.join(", ")})`);
+            }
+            return setAirframe(owner, p);
+        }
+        useParams(p);
+        return refreshCommand();
+    }
+
+    /** The rotor-speed range [σ_min, σ_max] (rad/s) the closed loop saturates at: the parameters become custom. */
+    function setRotorLimits(limits) {
+        const range = vector(limits, 2, "setRotorLimits");
+        checkRange(range, "setRotorLimits");
+        const before = { preset: sim.preset, sigmaRange: sim.sigmaRange };
+        sim.sigmaRange = range; sim.preset = "custom";
+        if (sim.loop === "closed") {
+            try { useControlled(); } catch (error) { Object.assign(sim, before); throw error; }
+        }
+        return hooks.changed();
+    }
+
+    /** The command again for the parameters now (u from σ, or σ from u), or the controller's. */
+    function refreshCommand() {
+        if (sim.loop === "closed") { useControlled(); return hooks.changed(); }
+        return sim.mode === "sigma" ? setRotorSpeeds(sim.sigma) : setInputs(sim.u);
+    }
+
+    /** Fly another airframe's model: with the preset named, else the airframe's first, else (it has
+     * none) the parameters as they are, as custom; the command the hover one, the vehicle reset to
+     * its start. */
+    function setAirframe(name, preset) {
+        if (!config.models.includes(name)) {
+            throw new RangeError(`setAirframe: no airframe ${JSON.stringify(name)}; airframes: ${config.models.join(", ")}`);
+        }
+        if (preset !== undefined && !presetsOf(name).includes(preset)) {
+            throw new RangeError(`setAirframe: preset ${JSON.stringify(preset)} is not one of the ${name} airframe's (${presetsOf(name).join(", ") || "none"})`);
+        }
+        if (hooks.playing()) hooks.pause();
+        if (models[name].NAMES.sigma.length > MOST_ROTORS) throw new RangeError(`setAirframe: the page draws up to ${MOST_ROTORS} rotors`);
+        const switched = model === null || model.NAMES.x.length !== models[name].NAMES.x.length;
+        model = models[name]; NAMES = model.NAMES; layout = layoutOf(model);
+        if (switched) {
+            // A model of another size: the start at rest at the origin, the setpoint there too.
+            sim.x0 = new Array(NAMES.x.length).fill(0);
+            sim.setpoint = { q: layout.position.map(() => 0), yaw: 0 };
+        }
+        sim.airframe = name; sim.controller = null;
+        const chosen = preset !== undefined ? preset : presetsOf(name)[0];
+        const loop = sim.loop;
+        sim.loop = "open";  // the hover command first; the loop closed again below, with this airframe's gains
+        useParams(chosen !== undefined ? chosen : sim.p.slice());
+        hoverCommand();
+        if (loop === "closed") sim.loop = "closed";
+        return reset();
+    }
+
+    function setDt(dt) {
+        const value = typeof dt === "string" ? parseNumber(dt, "dt") : Number(dt);
+        if (!(Number.isFinite(value) && value > 0)) throw new RangeError(`dt: must be a finite number > 0, got ${dt}`);
+        const before = sim.dt;
+        sim.dt = value;
+        if (sim.loop === "closed") {
+            try { useControlled(); } catch (error) { sim.dt = before; throw error; }
+        }
+        hooks.resetClock();
+        return hooks.changed();
+    }
+
+    /** The vehicle's part of the page's state: where it is, what drives it, with what. */
+    function state() {
+        return {
+            t: sim.t, steps: sim.steps, x: sim.x.slice(), ghost: ghost(), xdot: model.f(sim.x, sim.u, sim.p), u: sim.u.slice(),
+            sigma: sim.sigma.slice(), sigmaSquared: sim.squares.slice(), infeasible: sim.infeasible.slice(), mode: sim.mode,
+            loop: sim.loop, setpoint: { q: sim.setpoint.q.slice(), yaw: sim.setpoint.yaw }, saturated: sim.saturated.slice(),
+            settledSince: sim.settledSince, rotorLimits: sim.sigmaRange.slice(), x0: sim.x0.slice(),
+            dt: sim.dt, airframe: sim.airframe, params: sim.p.slice(), preset: sim.preset, singular: sim.singular,
+        };
+    }
+
+    /** The closed loop's design: K (inputs × states), x_ref, u_ref, Q, R, and how the Riccati recursion went. */
+    function gains() {
+        const c = controller();
+        return { K: c.K.map((row) => row.slice()), xRef: c.xRef.slice(), uRef: c.uRef.slice(), Q: c.Q, R: c.R,
+                 dt: sim.dt, doublings: c.doublings, residual: c.residual };
+    }
+
+    return {
+        sim, models, PRESETS, config, model: () => model, layout: () => layout,
+        rotorCount, allocation, rotorName, rotorTag, presetsOf, mixer, ghost, hoverSigma, hoverCommand, controller,
+        reset, step, setRotorSpeeds, setInputs, setLoop, setSetpoint, disturb, useParams, setParams, setRotorLimits,
+        refreshCommand, setAirframe, setDt, state, gains,
+    };
+}
