@@ -438,7 +438,7 @@ def test_the_page_works_served_by_quadgen_explore(browser, model):
                               cwd=ROOT, stdout=subprocess.PIPE, text=True)
     try:
         line = server.stdout.readline()
-        url = re.search(r"http://127\.0\.0\.1:\d+/index\.html", line).group(0)
+        url = re.search(r"http://127\.0\.0\.1:\d+/explorer/index\.html", line).group(0)
         page = open_page(browser, url)
         page.click("#step")
         state = page.evaluate("explorer.state()")
