@@ -90,3 +90,20 @@ def test_the_committed_bundle_is_made_from_the_modules_as_they_are(tmp_path):
     done = subprocess.run([NODE, str(ROOT / "web" / "bundle-explorer.mjs"), str(out)], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert out.read_bytes() == BUNDLE.read_bytes(), "templates/explorer/static/explorer.js is stale: run `make explorer-bundle`"
+
+
+def test_the_explorers_code_names_no_variable_of_the_model():
+    """The layout is read from the model's script: no state, input or parameter name is written in
+    the explorer's modules or in algorithms.js (as a string, or as a word for names longer than one
+    letter), so that a model with other variables needs no edit there."""
+    models = [quadgen.load(airframe=airframe) for airframe in quadgen.airframes()]
+    names = {name for model in models
+             for name in (*model.state_names, *model.input_names, *model.param_names, *model.rotor_speed_names)}
+    sources = [*sorted((ROOT / "templates" / "explorer" / "src").glob("*.js")), ROOT / "templates" / "javascript" / "static" / "algorithms.js"]
+    for source in sources:
+        code = "\n".join(line.split("//")[0] for line in source.read_text(encoding="utf-8").splitlines()
+                         if not line.lstrip().startswith(("*", "/*")))
+        for name in names:
+            assert not re.search(rf"[\"'`]{re.escape(name)}[\"'`]", code), f"{source.name}: {name!r}"
+            if len(name) > 1:
+                assert not re.search(rf"\b{re.escape(name)}\b", code), f"{source.name}: {name}"

@@ -1554,8 +1554,8 @@
       grid.position.set(Math.round(centre[0] / spacing) * spacing, 0, Math.round(centre[1] / spacing) * spacing);
     }
     function place(group, x) {
-      const R = simulation2.model().rotation(x), [q1, q2, q3] = simulation2.layout().position.map((i) => x[i]);
-      group.matrix.set(R[0][0], R[0][1], R[0][2], q1, R[1][0], R[1][1], R[1][2], q2, R[2][0], R[2][1], R[2][2], q3, 0, 0, 0, 1);
+      const R = simulation2.model().rotation(x), [px, py, pz] = simulation2.layout().position.map((i) => x[i]);
+      group.matrix.set(R[0][0], R[0][1], R[0][2], px, R[1][0], R[1][1], R[1][2], py, R[2][0], R[2][1], R[2][2], pz, 0, 0, 0, 1);
       group.matrixWorldNeedsUpdate = true;
     }
     function draw() {

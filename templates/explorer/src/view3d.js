@@ -193,8 +193,8 @@ export function View3D(container, simulation) {
 
     /** The body frame at x: R01 from the model's own `rotation`, the position q. */
     function place(group, x) {
-        const R = simulation.model().rotation(x), [q1, q2, q3] = simulation.layout().position.map((i) => x[i]);
-        group.matrix.set(R[0][0], R[0][1], R[0][2], q1, R[1][0], R[1][1], R[1][2], q2, R[2][0], R[2][1], R[2][2], q3, 0, 0, 0, 1);
+        const R = simulation.model().rotation(x), [px, py, pz] = simulation.layout().position.map((i) => x[i]);
+        group.matrix.set(R[0][0], R[0][1], R[0][2], px, R[1][0], R[1][1], R[1][2], py, R[2][0], R[2][1], R[2][2], pz, 0, 0, 0, 1);
         group.matrixWorldNeedsUpdate = true;
     }
 
