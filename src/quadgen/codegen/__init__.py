@@ -66,8 +66,9 @@ TABLE = (
     Target("javascript", "the model as one script for browsers and Node", "javascript",
            _words("zeros rk4 derivative y yi infeasible invalidParameter rounding name unit admits bound value "
                   "states crossed state minRegularity root factory module exports globalThis Math Number Array "
-                  "Error SingularStateError")),
-    Target("explorer", "the dynamics explorer page of notes 1.6", "explorer", _words("explorer explorerConfig explorerLqr")),
+                  # the script's own names, and algorithms.js beside it (a model named so would overwrite it)
+                  "Error SingularStateError SYMBOLS LAYOUT model algorithms forModel quadgenAlgorithms require")),
+    Target("explorer", "the dynamics explorer page of notes 1.6", "explorer", _words("explorer explorerConfig")),
     Target("report", "the derivation report beside the notes", None),
 )
 TARGETS = tuple(target.name for target in TABLE if target.module is not None)
