@@ -23,7 +23,7 @@ import { createLink } from "./link.js";
 import { $, element } from "./page.js";
 import { createPlots } from "./plots.js";
 import { createSimulation } from "./simulation.js";
-import { makeView } from "./view2d.js";
+import { makeView } from "./view.js";
 
 const DEFAULT_AIRFRAME = "plus";  // the notes' layout, when the page has its model
 

@@ -2,7 +2,6 @@
 
 import { CAMERAS, COLORS, DISC_HEIGHT, DISC_RADIUS, SPIN_ARROW_COLORS, SPIN_COLORS, airframeDrawing, framing, gridSpacing, scaleText, spinArrow, thrustLengths } from "./geometry.js";
 import { $ } from "./page.js";
-import { View3D } from "./view3d.js";
 
 /** The vehicle drawn in an oblique projection on `canvas`, for `simulation`. */
 export function View2D(canvas, simulation) {
@@ -79,18 +78,4 @@ export function View2D(canvas, simulation) {
         mode = chosen;
     };
     return { kind: "2d", draw, drawn: () => last, canvas, resetView: () => {}, setCamera, camera: () => mode, eye: () => null };
-}
-
-/** The 3D view where the browser has WebGL (and ?view=2d does not ask for 2D), else the 2D one. */
-export function makeView(simulation) {
-    const forced = new URLSearchParams(window.location.search).get("view") === "2d";
-    const probe = document.createElement("canvas");
-    const webgl = !forced && typeof THREE !== "undefined" && !!(probe.getContext("webgl2") || probe.getContext("webgl"));
-    if (webgl) {
-        try { return View3D($("view3d"), simulation); } catch (error) { console.warn("WebGL view failed:", error); }
-    }
-    $("view-message").hidden = false;
-    $("view-message").textContent = forced ? "2D view (asked for with ?view=2d)."
-        : "This browser offers no WebGL: the vehicle is drawn in a 2D projection instead.";
-    return View2D($("view2d"), simulation);
 }

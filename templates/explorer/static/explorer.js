@@ -1381,6 +1381,89 @@
     };
   }
 
+  // ../templates/explorer/src/view2d.js
+  function View2D(canvas, simulation2) {
+    const { sim: sim2 } = simulation2;
+    const armLength = () => sim2.p[simulation2.layout().armLength];
+    canvas.hidden = false;
+    const azimuth = 225 * Math.PI / 180, elevation = 25 * Math.PI / 180;
+    const toCamera = [Math.cos(elevation) * Math.cos(azimuth), Math.cos(elevation) * Math.sin(azimuth), -Math.sin(elevation)];
+    const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    const right = cross([0, 0, -1], toCamera).map((v) => v / Math.cos(elevation));
+    const up = cross(toCamera, right);
+    const dot2 = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let last = { arms: 0, rotors: [] }, mode = "fit";
+    function draw() {
+      const ratio = window.devicePixelRatio || 1, w = canvas.clientWidth, h = canvas.clientHeight;
+      canvas.width = w * ratio;
+      canvas.height = h * ratio;
+      const c = canvas.getContext("2d");
+      c.setTransform(ratio, 0, 0, ratio, 0, 0);
+      c.fillStyle = "#eef1f5";
+      c.fillRect(0, 0, w, h);
+      const l = armLength(), x = sim2.x, g = simulation2.ghost(), { centre, radius } = framing(mode, x, g, simulation2.layout().position, l);
+      const scale = Math.min(w, h) / (2.3 * Math.max(radius, 3.5 * l));
+      const screen = (point) => {
+        const d = [point[0] - centre[0], point[1] - centre[1], point[2] - centre[2]];
+        return [w / 2 + scale * dot2(d, right), h / 2 - scale * dot2(d, up)];
+      };
+      const line = (points, color, width = 1, dash = []) => {
+        c.beginPath();
+        c.strokeStyle = color;
+        c.lineWidth = width;
+        c.setLineDash(dash);
+        points.forEach((point, n) => (n === 0 ? c.moveTo : c.lineTo).apply(c, screen(point)));
+        c.stroke();
+        c.setLineDash([]);
+      };
+      const step = gridSpacing(radius, l), reach = 24 * step, gx = Math.round(centre[0] / step) * step, gy = Math.round(centre[1] / step) * step;
+      $("scale").textContent = scaleText(step);
+      for (let k = -24; k <= 24; ++k) {
+        line([[gx + k * step, gy - reach, 0], [gx + k * step, gy + reach, 0]], "#d6dae0");
+        line([[gx - reach, gy + k * step, 0], [gx + reach, gy + k * step, 0]], "#d6dae0");
+      }
+      [[1, 0, 0], [0, 1, 0], [0, 0, 1]].forEach((axis, i) => line([[0, 0, 0], axis], COLORS[i], 2));
+      const position = simulation2.layout().position;
+      const path = (key) => Array.from({ length: sim2.history.length }, (_, n) => position.map((i) => sim2.history.data[n * sim2.history.row.width + sim2.history.row[key] + i]));
+      line(path("ghost"), "#9aa3ad", 1, [4, 3]);
+      line(path("x"), "#39424e", 1);
+      const rotors = airframeDrawing(simulation2.model().AIRFRAME, simulation2.rotorTag), thrusts = thrustLengths(sim2.p, simulation2.layout(), sim2.squares);
+      for (const [state2, ghostly] of [[g, true], [x, false]]) {
+        const R = simulation2.model().rotation(state2);
+        const at = (b) => position.map((q, i) => state2[q] + l * (R[i][0] * b[0] + R[i][1] * b[1] + R[i][2] * b[2]));
+        for (const rotor of rotors) line([at([0, 0, 0]), at(rotor.position)], ghostly ? "#b8c0cc" : "#39424e", 3);
+        rotors.forEach((rotor, i) => {
+          const around = (d) => at(rotor.position.map((v, k) => v + d[k]));
+          const ring = Array.from({ length: 25 }, (_, n) => around([DISC_RADIUS * Math.cos(n * Math.PI / 12), DISC_RADIUS * Math.sin(n * Math.PI / 12), DISC_HEIGHT]));
+          line(ring, ghostly ? "#b8c0cc" : SPIN_COLORS[rotor.spin], 2);
+          if (ghostly) return;
+          for (const points of spinArrow(rotor.spin)) line(points.map(around), SPIN_ARROW_COLORS[rotor.spin], 1.5);
+          const length = thrusts[i];
+          if (length !== 0 && Number.isFinite(length)) line([around([0, 0, DISC_HEIGHT]), around([0, 0, DISC_HEIGHT - length])], length > 0 ? "#7b3fb0" : "#b3261e", 2);
+          const [sx, sy] = screen(at(rotor.tagAt));
+          c.fillStyle = "#1d232b";
+          c.font = "bold 14px system-ui, sans-serif";
+          c.textAlign = "center";
+          c.textBaseline = "middle";
+          c.fillText(rotor.tag, sx, sy);
+        });
+        if (!ghostly) {
+          [[1, 0, 0], [0, 1, 0], [0, 0, 1]].forEach((axis, i) => line([at([0, 0, 0]), at(axis.map((v) => 2 * v))], COLORS[i], 2));
+        }
+      }
+      last = {
+        arms: rotors.length,
+        rotors: rotors.map(({ number: number2, tag, label, spin, position: position2 }) => ({ rotor: number2, tag, label, spin, position: position2 }))
+      };
+    }
+    const setCamera = (chosen) => {
+      if (!CAMERAS.includes(chosen)) throw new RangeError(`camera: one of ${CAMERAS.join(", ")}, got ${JSON.stringify(chosen)}`);
+      mode = chosen;
+    };
+    return { kind: "2d", draw, drawn: () => last, canvas, resetView: () => {
+    }, setCamera, camera: () => mode, eye: () => null };
+  }
+
   // ../templates/explorer/src/view3d.js
   function View3D(container, simulation2) {
     const { sim: sim2 } = simulation2;
@@ -1608,88 +1691,7 @@
     return { kind: "webgl", draw, drawn, canvas: renderer.domElement, resetView, setCamera, camera: () => mode, eye };
   }
 
-  // ../templates/explorer/src/view2d.js
-  function View2D(canvas, simulation2) {
-    const { sim: sim2 } = simulation2;
-    const armLength = () => sim2.p[simulation2.layout().armLength];
-    canvas.hidden = false;
-    const azimuth = 225 * Math.PI / 180, elevation = 25 * Math.PI / 180;
-    const toCamera = [Math.cos(elevation) * Math.cos(azimuth), Math.cos(elevation) * Math.sin(azimuth), -Math.sin(elevation)];
-    const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-    const right = cross([0, 0, -1], toCamera).map((v) => v / Math.cos(elevation));
-    const up = cross(toCamera, right);
-    const dot2 = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let last = { arms: 0, rotors: [] }, mode = "fit";
-    function draw() {
-      const ratio = window.devicePixelRatio || 1, w = canvas.clientWidth, h = canvas.clientHeight;
-      canvas.width = w * ratio;
-      canvas.height = h * ratio;
-      const c = canvas.getContext("2d");
-      c.setTransform(ratio, 0, 0, ratio, 0, 0);
-      c.fillStyle = "#eef1f5";
-      c.fillRect(0, 0, w, h);
-      const l = armLength(), x = sim2.x, g = simulation2.ghost(), { centre, radius } = framing(mode, x, g, simulation2.layout().position, l);
-      const scale = Math.min(w, h) / (2.3 * Math.max(radius, 3.5 * l));
-      const screen = (point) => {
-        const d = [point[0] - centre[0], point[1] - centre[1], point[2] - centre[2]];
-        return [w / 2 + scale * dot2(d, right), h / 2 - scale * dot2(d, up)];
-      };
-      const line = (points, color, width = 1, dash = []) => {
-        c.beginPath();
-        c.strokeStyle = color;
-        c.lineWidth = width;
-        c.setLineDash(dash);
-        points.forEach((point, n) => (n === 0 ? c.moveTo : c.lineTo).apply(c, screen(point)));
-        c.stroke();
-        c.setLineDash([]);
-      };
-      const step = gridSpacing(radius, l), reach = 24 * step, gx = Math.round(centre[0] / step) * step, gy = Math.round(centre[1] / step) * step;
-      $("scale").textContent = scaleText(step);
-      for (let k = -24; k <= 24; ++k) {
-        line([[gx + k * step, gy - reach, 0], [gx + k * step, gy + reach, 0]], "#d6dae0");
-        line([[gx - reach, gy + k * step, 0], [gx + reach, gy + k * step, 0]], "#d6dae0");
-      }
-      [[1, 0, 0], [0, 1, 0], [0, 0, 1]].forEach((axis, i) => line([[0, 0, 0], axis], COLORS[i], 2));
-      const position = simulation2.layout().position;
-      const path = (key) => Array.from({ length: sim2.history.length }, (_, n) => position.map((i) => sim2.history.data[n * sim2.history.row.width + sim2.history.row[key] + i]));
-      line(path("ghost"), "#9aa3ad", 1, [4, 3]);
-      line(path("x"), "#39424e", 1);
-      const rotors = airframeDrawing(simulation2.model().AIRFRAME, simulation2.rotorTag), thrusts = thrustLengths(sim2.p, simulation2.layout(), sim2.squares);
-      for (const [state2, ghostly] of [[g, true], [x, false]]) {
-        const R = simulation2.model().rotation(state2);
-        const at = (b) => position.map((q, i) => state2[q] + l * (R[i][0] * b[0] + R[i][1] * b[1] + R[i][2] * b[2]));
-        for (const rotor of rotors) line([at([0, 0, 0]), at(rotor.position)], ghostly ? "#b8c0cc" : "#39424e", 3);
-        rotors.forEach((rotor, i) => {
-          const around = (d) => at(rotor.position.map((v, k) => v + d[k]));
-          const ring = Array.from({ length: 25 }, (_, n) => around([DISC_RADIUS * Math.cos(n * Math.PI / 12), DISC_RADIUS * Math.sin(n * Math.PI / 12), DISC_HEIGHT]));
-          line(ring, ghostly ? "#b8c0cc" : SPIN_COLORS[rotor.spin], 2);
-          if (ghostly) return;
-          for (const points of spinArrow(rotor.spin)) line(points.map(around), SPIN_ARROW_COLORS[rotor.spin], 1.5);
-          const length = thrusts[i];
-          if (length !== 0 && Number.isFinite(length)) line([around([0, 0, DISC_HEIGHT]), around([0, 0, DISC_HEIGHT - length])], length > 0 ? "#7b3fb0" : "#b3261e", 2);
-          const [sx, sy] = screen(at(rotor.tagAt));
-          c.fillStyle = "#1d232b";
-          c.font = "bold 14px system-ui, sans-serif";
-          c.textAlign = "center";
-          c.textBaseline = "middle";
-          c.fillText(rotor.tag, sx, sy);
-        });
-        if (!ghostly) {
-          [[1, 0, 0], [0, 1, 0], [0, 0, 1]].forEach((axis, i) => line([at([0, 0, 0]), at(axis.map((v) => 2 * v))], COLORS[i], 2));
-        }
-      }
-      last = {
-        arms: rotors.length,
-        rotors: rotors.map(({ number: number2, tag, label, spin, position: position2 }) => ({ rotor: number2, tag, label, spin, position: position2 }))
-      };
-    }
-    const setCamera = (chosen) => {
-      if (!CAMERAS.includes(chosen)) throw new RangeError(`camera: one of ${CAMERAS.join(", ")}, got ${JSON.stringify(chosen)}`);
-      mode = chosen;
-    };
-    return { kind: "2d", draw, drawn: () => last, canvas, resetView: () => {
-    }, setCamera, camera: () => mode, eye: () => null };
-  }
+  // ../templates/explorer/src/view.js
   function makeView(simulation2) {
     const forced = new URLSearchParams(window.location.search).get("view") === "2d";
     const probe = document.createElement("canvas");
