@@ -222,7 +222,7 @@ def files(checked: Checked, targets: Sequence[str] = (*TARGETS, "report"), tree_
           progress: Progress = None) -> dict[str, str]:
     """Every file of `targets` for the checked models, in memory: {path under generated/: text}.
     `tree_models`: the models already in the tree, which the explorer's page lists too."""
-    from quadgen import codegen
+    from quadgen import codegen, explorer_tables
     from quadgen.codegen import explorer
     from quadgen.report import report
 
@@ -240,8 +240,9 @@ def files(checked: Checked, targets: Sequence[str] = (*TARGETS, "report"), tree_
                 out[f"report/{model.name}.md"] = report(model, checked.verdicts[model.name], checked.errata)
     if "explorer" in targets and checked.models:
         first = checked.models[0]
-        out.update(explorer.shared_files(sorted({*checked.names, *tree_models}), first.names("p"), first.kinds,
-                                         first.source))
+        out.update(explorer.shared_files(sorted({*checked.names, *tree_models}), first.names("p"), first.source,
+                                         explorer_tables.preset_table(first.names("p")),
+                                         explorer_tables.bryson_table(first.kinds)))
     return out
 
 
