@@ -96,11 +96,10 @@
         /** Why p cannot describe a vehicle, in the words of quadgen's runtime, or null if it can. */
         function invalidParameter(p) {
             for (let i = 0; i < model.PARAMETER_RULES.length; ++i) {
-                const [name, unit, admits] = model.PARAMETER_RULES[i];
+                const [, , admits, words] = model.PARAMETER_RULES[i];
                 const value = p[i];
-                const bound = { positive: "> 0", nonnegative: ">= 0" }[admits] || "finite";
                 if (!Number.isFinite(value) || (admits === "positive" && !(value > 0)) || (admits === "nonnegative" && !(value >= 0))) {
-                    return `p: ${name} must be ${bound} (${unit}), got ${value}`;
+                    return `p: ${words}, got ${value}`;  // the words of quadgen.errors' rule
                 }
             }
             return null;

@@ -45,16 +45,17 @@
         p: ["kg", "m/s^2", "m", "N/(rad/s)^2", "N*m/(rad/s)^2", "kg*m^2", "kg*m^2", "kg*m^2"],
         sigma: ["rad/s", "rad/s", "rad/s", "rad/s"],
     };
-    // What each parameter admits at run time: [name, unit, "real" | "positive" | "nonnegative"].
+    // What each parameter admits at run time: [name, unit, "real" | "positive" | "nonnegative", its
+    // error's words (quadgen.errors.admitted)].
     const PARAMETER_RULES = [
-        ["m", "kg", "positive"],
-        ["g", "m/s^2", "nonnegative"],
-        ["l", "m", "positive"],
-        ["k_f", "N/(rad/s)^2", "positive"],
-        ["k_m", "N*m/(rad/s)^2", "positive"],
-        ["J1", "kg*m^2", "positive"],
-        ["J2", "kg*m^2", "positive"],
-        ["J3", "kg*m^2", "positive"],
+        ["m", "kg", "positive", "m must be > 0 (kg)"],
+        ["g", "m/s^2", "nonnegative", "g must be >= 0 (m/s^2)"],
+        ["l", "m", "positive", "l must be > 0 (m)"],
+        ["k_f", "N/(rad/s)^2", "positive", "k_f must be > 0 (N/(rad/s)^2)"],
+        ["k_m", "N*m/(rad/s)^2", "positive", "k_m must be > 0 (N*m/(rad/s)^2)"],
+        ["J1", "kg*m^2", "positive", "J1 must be > 0 (kg*m^2)"],
+        ["J2", "kg*m^2", "positive", "J2 must be > 0 (kg*m^2)"],
+        ["J3", "kg*m^2", "positive", "J3 must be > 0 (kg*m^2)"],
     ];
     // A negative entry of a vector that should be >= 0 (a rotor's σ²) within this fraction of the
     // vector's largest magnitude is rounding, taken as 0: the model's rounding, as quadgen's runtime's.
