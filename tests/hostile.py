@@ -29,13 +29,14 @@ HOSTILE_TEXT = {
 
 def _with_first_state(model, **changes):
     """The model with its first state changed, and renamed where the model names it (the states
-    its metrics measure, its wrapped ones)."""
+    its metrics measure, its wrapped ones, the free ones and the kinds of each)."""
     first, *rest = model.groups["x"]
     changed = dataclasses.replace(first, **changes)
     groups = {**model.groups, "x": (changed, *rest)}
     renamed = {kind: tuple(changed.name if name == first.name else name for name in getattr(model, kind))
-               for kind in ("wrapped", "position", "attitude")}
-    return dataclasses.replace(model, groups=groups, **renamed)
+               for kind in ("wrapped", "position", "attitude", "free")}
+    kinds = {changed.name if name == first.name else name: kind for name, kind in model.kinds.items()}
+    return dataclasses.replace(model, groups=groups, kinds=kinds, **renamed)
 
 
 def derive_with_name(kind):

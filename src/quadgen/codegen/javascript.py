@@ -53,21 +53,17 @@ def symbol(name: str) -> str:
 
 def layout(model: Model) -> dict:
     """What the model's states, parameters and inputs are, read off the model: its position and
-    attitude; the velocity and the rates, the states the derivatives of the position and of the
-    attitude depend on besides the attitude (q̇ = v, θ̇ = S(θ)⁻¹ w in notes 1.4); the first
-    parameter of each unit of PARAMETER_UNITS (None where p has none), the inputs of each of INPUT_UNITS."""
-    states = model.names("x")
-    by_symbol = dict(zip(model.symbols("x"), states))
-
-    def driving(rows: tuple[str, ...]) -> list[str]:
-        used = set().union(*(model.f[states.index(name)].free_symbols for name in rows))
-        return [name for s, name in by_symbol.items() if s in used and name not in rows and name not in model.attitude]
+    attitude, its velocity and angular rates (the states of those kinds, `Model.kinds`); the first
+    parameter of each unit of PARAMETER_UNITS (None where p has none), the inputs of each of
+    INPUT_UNITS."""
+    def of_kind(kind: str) -> list[str]:
+        return [name for name in model.names("x") if model.kinds.get(name) == kind]
 
     def named(group: str, unit: str) -> list[str]:
         return [v.name for v in model.groups[group] if v.unit == unit]
 
-    return {"position": list(model.position), "velocity": driving(model.position), "attitude": list(model.attitude),
-            "rates": driving(model.attitude),
+    return {"position": list(model.position), "velocity": of_kind("velocity"), "attitude": list(model.attitude),
+            "rates": of_kind("angular rate"),
             "parameters": {role: next(iter(named("p", unit)), None) for role, unit in PARAMETER_UNITS.items()},
             "inputs": {role: named("u", unit) for role, unit in INPUT_UNITS.items()}}
 
