@@ -1,5 +1,6 @@
 """The compiled extensions, one per generated model, `quadgen._ext_<model>`, built from the
-generated C in generated/ (see README): the model's C library (generated/c/<model>.c), its module
+generated C in generated/ (see README): the model's C library (generated/c/<model>.c, which includes
+the RK4 algorithms the same for every model, generated/c/quadgen_rk4.h), its module
 and kernels (generated/extension/<model>.c, <model>.kernels.h), and the extension's code that is
 the same for every model (src/quadgen/ext/). No -march flag: the kernels carry clones for
 x86-64-v4, v3 and the baseline, chosen at run time, so the wheel runs on any x86-64.
@@ -44,7 +45,8 @@ def extension_sources(model: str) -> list[str]:
 
 
 def extension_headers(model: str) -> list[str]:
-    return [f"generated/extension/{model}.kernels.h", *sorted(glob("src/quadgen/ext/*.h")), f"generated/c/{model}.h"]
+    return [f"generated/extension/{model}.kernels.h", *sorted(glob("src/quadgen/ext/*.h")), f"generated/c/{model}.h",
+            "generated/c/quadgen_rk4.h"]
 
 
 if __name__ == "__main__":

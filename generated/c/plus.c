@@ -501,89 +501,6 @@ void quadgen_plus_rotation_batch(size_t n, const double *x, size_t x_stride, dou
     }
 }
 
-void quadgen_plus_step(const double x[12], const double u[4], double dt, const double p[8], double out[12])
-{
-    double k1[12], k2[12], k3[12], k4[12], stage[12];
-    quadgen_plus_f(x, u, p, k1);
-    for (int i = 0; i < 12; ++i) stage[i] = x[i] + 0.5 * dt * k1[i];
-    quadgen_plus_f(stage, u, p, k2);
-    for (int i = 0; i < 12; ++i) stage[i] = x[i] + 0.5 * dt * k2[i];
-    quadgen_plus_f(stage, u, p, k3);
-    for (int i = 0; i < 12; ++i) stage[i] = x[i] + dt * k3[i];
-    quadgen_plus_f(stage, u, p, k4);
-    for (int i = 0; i < 12; ++i) out[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-}
-
-void quadgen_plus_step_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride, double dt,
-    const double *p, size_t p_stride, double *out)
-{
-    for (size_t i = 0; i < n; ++i) {
-        quadgen_plus_step(x + i * x_stride, u + i * u_stride, dt, p + i * p_stride, out + i * 12);
-    }
-}
-
-/*
- * One stage's Jacobians for quadgen_plus_step_jacobians: the stage evaluates slope = f(stage, u) at
- * stage = x + stage_dt * (the previous stage's slope), so by the chain rule its slope's derivatives are
- * A(stage) (I + stage_dt jacobian_x) and A(stage) (stage_dt jacobian_u) + B(stage), where
- * jacobian_x and jacobian_u hold the previous stage's on entry and this stage's on return. The
- * products run over A's 29 nonzero entries, row by row in column order.
- */
-static void stage_jacobians(const double stage[12], const double u[4], const double p[8], double stage_dt,
-    double jacobian_x[144], double jacobian_u[48])
-{
-    static const int nonzero_row[29] = {0, 1, 2, 3, 3, 3, 4, 4, 4, 5, 5, 6, 6, 6, 6, 7, 7, 7, 8, 8, 8, 8, 8, 9, 9, 10, 10, 11, 11};
-    static const int nonzero_column[29] = {3, 4, 5, 6, 7, 8, 6, 7, 8, 7, 8, 7, 8, 10, 11, 8, 10, 11, 7, 8, 9, 10, 11, 10, 11, 9, 11, 9, 10};
-    double A_stage[144], B_stage[48], ahead_x[144], ahead_u[48];
-    quadgen_plus_A(stage, u, p, A_stage);
-    quadgen_plus_B(stage, u, p, B_stage);
-    for (int i = 0; i < 12; ++i) {
-        for (int j = 0; j < 12; ++j) ahead_x[i * 12 + j] = (i == j ? 1.0 : 0.0) + stage_dt * jacobian_x[i * 12 + j];
-    }
-    for (int i = 0; i < 48; ++i) ahead_u[i] = stage_dt * jacobian_u[i];
-    for (int i = 0; i < 144; ++i) jacobian_x[i] = 0.0;
-    for (int i = 0; i < 48; ++i) jacobian_u[i] = 0.0;
-    for (int i = 0; i < 29; ++i) {
-        const double entry = A_stage[nonzero_row[i] * 12 + nonzero_column[i]];
-        for (int j = 0; j < 12; ++j) jacobian_x[nonzero_row[i] * 12 + j] += entry * ahead_x[nonzero_column[i] * 12 + j];
-        for (int j = 0; j < 4; ++j) jacobian_u[nonzero_row[i] * 4 + j] += entry * ahead_u[nonzero_column[i] * 4 + j];
-    }
-    for (int i = 0; i < 48; ++i) jacobian_u[i] += B_stage[i];
-}
-
-void quadgen_plus_step_jacobians(const double x[12], const double u[4], double dt, const double p[8], double dx[144],
-    double du[48])
-{
-    /* stages 2, 3 and 4: stage = x + fraction dt (the previous stage's slope), weighted as in the step */
-    const double fraction[3] = {0.5, 0.5, 1.0}, weight[3] = {2.0, 2.0, 1.0};
-    double slope[12], stage[12], jacobian_x[144], jacobian_u[48], sum_x[144], sum_u[48];
-    quadgen_plus_A(x, u, p, jacobian_x);  /* stage 1, at x: A and B themselves */
-    quadgen_plus_B(x, u, p, jacobian_u);
-    for (int i = 0; i < 12; ++i) stage[i] = x[i];
-    for (int i = 0; i < 144; ++i) sum_x[i] = jacobian_x[i];
-    for (int i = 0; i < 48; ++i) sum_u[i] = jacobian_u[i];
-    for (int stage_index = 0; stage_index < 3; ++stage_index) {
-        const double stage_dt = fraction[stage_index] * dt;
-        quadgen_plus_f(stage, u, p, slope);
-        for (int i = 0; i < 12; ++i) stage[i] = x[i] + stage_dt * slope[i];
-        stage_jacobians(stage, u, p, stage_dt, jacobian_x, jacobian_u);
-        for (int i = 0; i < 144; ++i) sum_x[i] += weight[stage_index] * jacobian_x[i];
-        for (int i = 0; i < 48; ++i) sum_u[i] += weight[stage_index] * jacobian_u[i];
-    }
-    for (int i = 0; i < 12; ++i) {
-        for (int j = 0; j < 12; ++j) dx[i * 12 + j] = (i == j ? 1.0 : 0.0) + dt / 6.0 * sum_x[i * 12 + j];
-    }
-    for (int i = 0; i < 48; ++i) du[i] = dt / 6.0 * sum_u[i];
-}
-
-void quadgen_plus_step_jacobians_batch(size_t n, const double *x, size_t x_stride, const double *u, size_t u_stride,
-    double dt, const double *p, size_t p_stride, double *dx, double *du)
-{
-    for (size_t i = 0; i < n; ++i) {
-        quadgen_plus_step_jacobians(x + i * x_stride, u + i * u_stride, dt, p + i * p_stride, dx + i * 144, du + i * 48);
-    }
-}
-
 int quadgen_plus_invalid_parameter(const double p[8])
 {
     if (!isfinite(p[0]) || !(p[0] > 0.0)) return 1;  /* m */
@@ -597,43 +514,14 @@ int quadgen_plus_invalid_parameter(const double p[8])
     return 0;
 }
 
-/* Whether no entry of x's regularity is singular by quadgen_plus_singular, against `previous`, the
- * margins of the state before (none when `first`). Updates `previous`. */
-static int regular(const double x[12], double min_regularity, double previous[1], int first)
-{
-    double margin[1];
-    quadgen_plus_regularity(x, margin);
-    for (int j = 0; j < 1; ++j) {
-        if (quadgen_plus_singular(margin[j], min_regularity, !first, previous[j])) return 0;
-    }
-    for (int j = 0; j < 1; ++j) previous[j] = margin[j];
-    return 1;
-}
-
-size_t quadgen_plus_rollout(size_t steps, const double x0[12], const double *u, double dt, const double p[8],
-    double min_regularity, double *x)
-{
-    for (int i = 0; i < 12; ++i) x[i] = x0[i];
-    double previous[1] = {0};  /* read from the second state on */
-    for (size_t t = 0;; ++t) {
-        if (min_regularity > 0.0 && !regular(x + t * 12, min_regularity, previous, t == 0)) {
-            for (size_t i = (t + 1) * 12; i < (steps + 1) * 12; ++i) x[i] = NAN;
-            return t;
-        }
-        if (t == steps) return steps + 1;
-        quadgen_plus_step(x + t * 12, u + t * 4, dt, p, x + (t + 1) * 12);
-    }
-}
-
-size_t quadgen_plus_rollout_batch(size_t n, size_t steps, const double *x0, size_t x0_stride, const double *u, size_t u_stride,
-    double dt, const double *p, size_t p_stride, double min_regularity, double *x, size_t *regular_states)
-{
-    size_t singular = 0;
-    for (size_t i = 0; i < n; ++i) {
-        const size_t count = quadgen_plus_rollout(steps, x0 + i * x0_stride, u + i * u_stride, dt, p + i * p_stride,
-            min_regularity, x + i * (steps + 1) * 12);
-        if (regular_states != NULL) regular_states[i] = count;
-        singular += count <= steps;
-    }
-    return singular;
-}
+/* The RK4 step, its Jacobians and the rollout, the same for every model (quadgen_rk4.h), over this model. */
+#define QG_MODEL(name) quadgen_plus_##name
+#define QG_NX QUADGEN_PLUS_NX
+#define QG_NU QUADGEN_PLUS_NU
+#define QG_NP QUADGEN_PLUS_NP
+#define QG_A_NONZEROS 29
+static const int qg_A_nonzero_row[QG_A_NONZEROS] = {0, 1, 2, 3, 3, 3, 4, 4, 4, 5, 5, 6, 6, 6, 6, 7, 7, 7, 8, 8, 8, 8, 8, 9, 9, 10, 10, 11, 11};
+static const int qg_A_nonzero_column[QG_A_NONZEROS] = {3, 4, 5, 6, 7, 8, 6, 7, 8, 7, 8, 7, 8, 10, 11, 8, 10, 11, 7, 8, 9, 10, 11, 10, 11, 9, 11, 9, 10};
+#define QG_REGULARITY quadgen_plus_regularity
+#define QG_NMARGINS 1
+#include "quadgen_rk4.h"

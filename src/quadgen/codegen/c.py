@@ -2,6 +2,10 @@
 
 Single-point functions take fixed-size arrays; batched ones take n points stored row-major as
 the Python API stores them, (n, width), with a stride per argument (0 broadcasts one point).
+What varies per model is rendered (`<model>.h`, `<model>.c`: the straight-line functions); what
+is the same for every model, the RK4 step, its Jacobians and the rollout, is ordinary C written
+once, templates/c/static/quadgen_rk4.h, copied as it is beside them and included by each model's
+.c with macros naming its functions: a C user still compiles a model's one .c.
 """
 
 from __future__ import annotations
@@ -12,7 +16,10 @@ from sympy.printing.c import C99CodePrinter
 from quadgen.codegen.printing import ExactFloats, SmallPowers, header_lines, template_context
 from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
-from quadgen.render import render
+from quadgen.render import TEMPLATES, render
+
+# Copied as it is into generated/c/, the same for every model.
+SHARED = "quadgen_rk4.h"
 
 
 class CPrinter(SmallPowers, ExactFloats, C99CodePrinter):
@@ -51,4 +58,5 @@ def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
     out = {}
     for template, path in (("c/model.h.jinja", f"c/{shared['header_file']}"), ("c/model.c.jinja", f"c/{model.name}.c")):
         out[path] = render(template, header=header_lines(model, f"templates/{template}"), **shared)
+    out[f"c/{SHARED}"] = (TEMPLATES / "c" / "static" / SHARED).read_text(encoding="utf-8")
     return out
