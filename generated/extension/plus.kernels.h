@@ -381,8 +381,10 @@ QG_INLINE int qg_large_angles(double x[][TILE], int lanes)
     return qg_large(x[6], lanes) | qg_large(x[7], lanes) | qg_large(x[8], lanes);
 }
 
-/* Record the batch's first point (from `first`) that is singular by quadgen_plus_singular, from the
- * tile's margin rows (a kernel computes them with its own outputs). */
+/* The singularity rule (quadgen_plus_singular) on a batch and on a path: qg_check_margins records the
+ * batch's first point (from `first`) that is singular, from a tile's margin rows (a kernel computes
+ * them with its own outputs); qg_mark_singular makes regular[k] the first state t of lane k's path
+ * that is too near the singularity, or across it since the state before (`previous`, its margins). */
 QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first, size_t count)
 {
     for (size_t k = 0; k < count; ++k) {
@@ -395,381 +397,57 @@ QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first
     }
 }
 
-
-QG_INLINE void qg_f_run(qg_batch *b, size_t begin, size_t end, const int lanes)
+QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, size_t regular[TILE], double previous[][TILE],
+                                int lanes)
 {
-    double x[12][TILE], u[4][TILE], p[8][TILE], out[13][TILE];
-    if (begin >= end) return;  /* an empty batch has no point to read */
-    /* A point shared by the whole batch (stride 0) is put in its tile once, here; a batch of
-     * points overwrites this tile by tile. */
-    qg_gather(4, b->u, 0, 1, u, lanes);
-    qg_gather(8, b->p, 0, 1, p, lanes);
-    size_t work = 0;
-    for (size_t i = begin; i < end; i += TILE) {
-        if (qg_stop(b, &work)) return;
-        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
-        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
-        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
-        qg_f_tile(x, u, p, out, qg_large_angles(x, lanes), lanes);
-        if (b->min_regularity > 0.0) qg_check_margins(b, out + 12, i, count);
-        qg_scatter(12, out, count, b->out[0] + i * 12, 12);
-    }
-}
-
-QG_WORK(f)
-
-QG_INLINE void qg_AB_run(qg_batch *b, size_t begin, size_t end, const int lanes)
-{
-    double x[12][TILE], u[4][TILE], p[8][TILE], out[36][TILE];
-    if (begin >= end) return;  /* an empty batch has no point to read */
-    /* A point shared by the whole batch (stride 0) is put in its tile once, here; a batch of
-     * points overwrites this tile by tile. */
-    qg_gather(4, b->u, 0, 1, u, lanes);
-    qg_gather(8, b->p, 0, 1, p, lanes);
-    size_t work = 0;
-    for (size_t i = begin; i < end; i += TILE) {
-        if (qg_stop(b, &work)) return;
-        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
-        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
-        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
-        qg_AB_tile(x, u, p, out, qg_large_angles(x, lanes), lanes);
-        if (b->min_regularity > 0.0) qg_check_margins(b, out + 35, i, count);
-        if (b->out[0] != NULL) {
-            qg_put(out + 0, 29, qg_A_nonzero, 144, b->dense, count,
-                   b->out[0] + i * (b->dense ? 144 : 29));
-        }
-        if (b->out[1] != NULL) {
-            qg_put(out + 29, 6, qg_B_nonzero, 48, b->dense, count,
-                   b->out[1] + i * (b->dense ? 48 : 6));
+    double margin[1][TILE];
+    if (!(b->min_regularity > 0.0)) return;
+    qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
+    for (int k = 0; k < lanes; ++k) {
+        for (int j = 0; j < 1; ++j) {
+            const int singular = quadgen_plus_singular(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
+            if (regular[k] > b->steps && singular) regular[k] = t;
+            previous[j][k] = margin[j][k];
         }
     }
 }
 
-QG_WORK(AB)
-
-/* RK4 on a tile, the C library's formula lane by lane: x + dt/6 (k1 + 2 k2 + 2 k3 + k4). k1, the
- * caller's, also holds the margins of x. */
-QG_INLINE void qg_step_tile(double x[][TILE], double u[][TILE], double p[][TILE], double dt, double next[][TILE],
-                            double k1[][TILE], int lanes)
+/* The closed loop's feedback error of theta1 taken the short way round, into (-pi, pi]. */
+QG_INLINE void qg_wrap_errors(double error[][TILE], int lanes)
 {
-    double k2[13][TILE], k3[13][TILE], k4[13][TILE], stage[12][TILE];
-    qg_f_tile(x, u, p, k1, qg_large_angles(x, lanes), lanes);
-    for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + 0.5 * dt * k1[j][k];
-    qg_f_tile(stage, u, p, k2, qg_large_angles(stage, lanes), lanes);
-    for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + 0.5 * dt * k2[j][k];
-    qg_f_tile(stage, u, p, k3, qg_large_angles(stage, lanes), lanes);
-    for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + dt * k3[j][k];
-    qg_f_tile(stage, u, p, k4, qg_large_angles(stage, lanes), lanes);
-    for (int j = 0; j < 12; ++j) {
-        for (int k = 0; k < lanes; ++k) next[j][k] = x[j][k] + dt / 6.0 * (k1[j][k] + 2.0 * k2[j][k] + 2.0 * k3[j][k] + k4[j][k]);
-    }
+    for (int k = 0; k < lanes; ++k) error[6][k] = qg_wrap_angle(error[6][k]);
 }
 
-QG_INLINE void qg_step_run(qg_batch *b, size_t begin, size_t end, const int lanes)
+/* The metrics' position error of lane k, |(q1, q2, q3)|, and its attitude error, the largest |error| of
+ * theta1, theta2, theta3 (NaN where one is NaN). */
+QG_INLINE double qg_position_error(double error[][TILE], int k)
 {
-    double x[12][TILE], u[4][TILE], p[8][TILE], next[12][TILE];
-    double k1[13][TILE];
-    if (begin >= end) return;  /* an empty batch has no point to read */
-    /* A point shared by the whole batch (stride 0) is put in its tile once, here; a batch of
-     * points overwrites this tile by tile. */
-    qg_gather(4, b->u, 0, 1, u, lanes);
-    qg_gather(8, b->p, 0, 1, p, lanes);
-    size_t work = 0;
-    for (size_t i = begin; i < end; i += TILE) {
-        if (qg_stop(b, &work)) return;
-        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
-        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
-        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
-        qg_step_tile(x, u, p, b->dt, next, k1, lanes);
-        if (b->min_regularity > 0.0) qg_check_margins(b, k1 + 12, i, count);
-        qg_scatter(12, next, count, b->out[0] + i * 12, 12);
-    }
+    return sqrt(error[0][k] * error[0][k] + error[1][k] * error[1][k] + error[2][k] * error[2][k]);
 }
 
-QG_WORK(step)
-
-/* The derivatives of qg_step_tile's next state with respect to x (dx, 12 x 12) and u (du, 12 x 4),
- * quadgen_plus_step_jacobians's arithmetic lane by lane: the chain rule through the four stages,
- * each stage's slope derivatives A (I + stage_dt jacobian_x) and A (stage_dt jacobian_u) + B from the
- * previous stage's, A and B from the AB tile at the stage's state, the products over A's
- * 29 nonzeros. The stages are one loop, so that the AB and f tiles are each compiled in
- * once. `ab`, the caller's, keeps stage 1's AB tile: the margins of x are among it. */
-QG_INLINE void qg_step_jacobians_tile(double x[][TILE], double u[][TILE], double p[][TILE], double dt, double dx[][TILE],
-                                      double du[][TILE], double ab[][TILE], int lanes)
+QG_INLINE double qg_attitude_error(double error[][TILE], int k)
 {
-    /* stage s at x + fraction[s] dt (the previous stage's slope), weighted as in the step */
-    const double fraction[4] = {0.0, 0.5, 0.5, 1.0}, weight[4] = {1.0, 2.0, 2.0, 1.0};
-    double slope[13][TILE], stage[12][TILE], later_ab[36][TILE];
-    double jacobian_x[144][TILE], jacobian_u[48][TILE], ahead_x[144][TILE], ahead_u[48][TILE];
-    for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k];
-    for (int stage_index = 0; stage_index < 4; ++stage_index) {
-        const double stage_dt = fraction[stage_index] * dt;
-        double (*const at)[TILE] = stage_index == 0 ? ab : later_ab;
-        if (stage_index > 0) {
-            qg_f_tile(stage, u, p, slope, qg_large_angles(stage, lanes), lanes);
-            for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) stage[j][k] = x[j][k] + stage_dt * slope[j][k];
-        }
-        qg_AB_tile(stage, u, p, at, qg_large_angles(stage, lanes), lanes);
-        if (stage_index == 0) { /* at x: A and B themselves; dx and du hold the weighted sums until the end */
-            for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) jacobian_x[j][k] = 0.0;
-            for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) jacobian_u[j][k] = 0.0;
-            for (int e = 0; e < 29; ++e) {
-                for (int k = 0; k < lanes; ++k) jacobian_x[qg_A_nonzero[e]][k] = at[0 + e][k];
-            }
-            for (int e = 0; e < 6; ++e) {
-                for (int k = 0; k < lanes; ++k) jacobian_u[qg_B_nonzero[e]][k] = at[29 + e][k];
-            }
-            for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) dx[j][k] = jacobian_x[j][k];
-            for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] = jacobian_u[j][k];
-            continue;
-        }
-        for (int i = 0; i < 12; ++i) {
-            for (int j = 0; j < 12; ++j) {
-                for (int k = 0; k < lanes; ++k) {
-                    ahead_x[i * 12 + j][k] = (i == j ? 1.0 : 0.0) + stage_dt * jacobian_x[i * 12 + j][k];
-                    jacobian_x[i * 12 + j][k] = 0.0;
-                }
-            }
-        }
-        for (int j = 0; j < 48; ++j) {
-            for (int k = 0; k < lanes; ++k) {
-                ahead_u[j][k] = stage_dt * jacobian_u[j][k];
-                jacobian_u[j][k] = 0.0;
-            }
-        }
-        for (int e = 0; e < 29; ++e) {
-            const size_t row = qg_A_nonzero[e] / 12, column = qg_A_nonzero[e] % 12;
-            for (size_t j = 0; j < 12; ++j) {
-                for (int k = 0; k < lanes; ++k) jacobian_x[row * 12 + j][k] += at[0 + e][k] * ahead_x[column * 12 + j][k];
-            }
-            for (size_t j = 0; j < 4; ++j) {
-                for (int k = 0; k < lanes; ++k) jacobian_u[row * 4 + j][k] += at[0 + e][k] * ahead_u[column * 4 + j][k];
-            }
-        }
-        for (int e = 0; e < 6; ++e) {
-            for (int k = 0; k < lanes; ++k) jacobian_u[qg_B_nonzero[e]][k] += at[29 + e][k];
-        }
-        for (int j = 0; j < 144; ++j) for (int k = 0; k < lanes; ++k) dx[j][k] += weight[stage_index] * jacobian_x[j][k];
-        for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] += weight[stage_index] * jacobian_u[j][k];
-    }
-    for (int i = 0; i < 12; ++i) {
-        for (int j = 0; j < 12; ++j) {
-            for (int k = 0; k < lanes; ++k) dx[i * 12 + j][k] = (i == j ? 1.0 : 0.0) + dt / 6.0 * dx[i * 12 + j][k];
-        }
-    }
-    for (int j = 0; j < 48; ++j) for (int k = 0; k < lanes; ++k) du[j][k] = dt / 6.0 * du[j][k];
+    double attitude = 0.0;
+    attitude = fabs(error[6][k]) > attitude || isnan(error[6][k]) ? fabs(error[6][k]) : attitude;
+    attitude = fabs(error[7][k]) > attitude || isnan(error[7][k]) ? fabs(error[7][k]) : attitude;
+    attitude = fabs(error[8][k]) > attitude || isnan(error[8][k]) ? fabs(error[8][k]) : attitude;
+    return attitude;
 }
 
-QG_INLINE void qg_step_jacobians_run(qg_batch *b, size_t begin, size_t end, const int lanes)
-{
-    double x[12][TILE], u[4][TILE], p[8][TILE];
-    double dx[144][TILE], du[48][TILE], ab[36][TILE];
-    if (begin >= end) return;  /* an empty batch has no point to read */
-    /* A point shared by the whole batch (stride 0) is put in its tile once, here; a batch of
-     * points overwrites this tile by tile. */
-    qg_gather(4, b->u, 0, 1, u, lanes);
-    qg_gather(8, b->p, 0, 1, p, lanes);
-    size_t work = 0;
-    for (size_t i = begin; i < end; i += TILE) {
-        if (qg_stop(b, &work)) return;
-        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
-        if (b->u_stride) qg_gather(4, b->u + i * b->u_stride, b->u_stride, count, u, lanes);
-        if (b->p_stride) qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
-        qg_step_jacobians_tile(x, u, p, b->dt, dx, du, ab, lanes);
-        if (b->min_regularity > 0.0) qg_check_margins(b, ab + 35, i, count);
-        qg_scatter(144, dx, count, b->out[0] + i * 144, 144);
-        qg_scatter(48, du, count, b->out[1] + i * 48, 48);
-    }
-}
-
-QG_WORK(step_jacobians)
-
-/* `steps` RK4 steps of the vehicles [begin, end): states to out (vehicle, step, entry), and per
- * vehicle how many leading states are regular, as quadgen_plus_rollout does it: the first state
- * too near the singularity (or whose regularity changed sign) is kept, those after it are NaN. */
-QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int lanes)
-{
-    const size_t steps = b->steps, per_vehicle = (steps + 1) * 12;
-    double x[12][TILE], u[4][TILE], p[8][TILE], next[12][TILE];
-    double k1[13][TILE];
-    /* previous is read from the second state on; zeroed so that no compiler has to prove it */
-    double margin[1][TILE], previous[1][TILE] = { {0.0} };
-    size_t work = 0;
-    for (size_t i = begin; i < end; i += TILE) {
-        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
-        size_t regular[TILE];
-        for (int k = 0; k < TILE; ++k) regular[k] = steps + 1;
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
-        qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
-        qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
-        for (size_t t = 0;; ++t) {
-            if (qg_stop(b, &work)) return;  /* the caller discards a stopped rollout */
-            if (b->min_regularity > 0.0) {
-                qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
-                for (int k = 0; k < lanes; ++k) {
-                    for (int j = 0; j < 1; ++j) {
-                        const int singular = quadgen_plus_singular(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
-                        if (regular[k] > steps && singular) regular[k] = t;
-                        previous[j][k] = margin[j][k];
-                    }
-                }
-            }
-            if (t == steps) break;
-            qg_gather(4, b->u + i * b->u_stride + t * 4, b->u_stride, count, u, lanes);
-            qg_step_tile(x, u, p, b->dt, next, k1, lanes);
-            for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) x[j][k] = next[j][k];
-            qg_scatter(12, x, count, b->out[0] + i * per_vehicle + (t + 1) * 12, per_vehicle);
-        }
-        for (size_t k = 0; k < count; ++k) {
-            b->regular_states[i + k] = regular[k];
-            for (size_t e = (regular[k] + 1) * 12; e < per_vehicle; ++e) b->out[0][(i + k) * per_vehicle + e] = NAN;
-        }
-    }
-}
-
-QG_WORK(rollout)
-
-/* `steps` steps of the closed loop of the vehicles [begin, end), as quadgen.control's closed loop
- * computes it: u = u_ref - K (x - r) (theta1's error taken into (-pi, pi]; u_ref the step's
- * feedforward when there is one), each rotor's sigma^2 = W+ u (W+ of the mixer's parameters)
- * clipped into [sigma_min^2, sigma_max^2], the rotors' input W sigma^2 (W of the vehicle's own) plus
- * the bias held over an RK4 step. Each vehicle stops at its first singular state as qg_rollout_run
- * stops it. What is kept, each only where its pointer is not NULL: the states in out[0] (vehicle,
- * step, entry; NaN after the stop), the inputs applied and the saturation flags in the control's u
- * and saturated (NaN and 0 from the stop), and each vehicle's QG_METRICS in its metrics, reduced
- * here step by step over the states it kept (quadgen.control.metrics says what each is). */
-QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const int lanes)
-{
-    const qg_control *c = b->control;
-    const size_t steps = b->steps, per_vehicle = (steps + 1) * 12;
-    double x[12][TILE], p[8][TILE], mixer_p[8][TILE], next[12][TILE], k1[13][TILE];
-    double K[48][TILE], reference[12][TILE], u_ref[4][TILE], bias[4][TILE], limits[2][TILE];
-    double error[12][TILE], command[4][TILE], squares[4][TILE], sigma[4][TILE], applied[4][TILE];
-    double saturated[TILE], settle_band[1][TILE] = { {0.0} };  /* read only with metrics; zeroed for the compiler */
-    /* the metrics' running values: the largest errors, the last state outside the settling band
-     * (+ 1; 0 for none) and the saturated steps, per lane */
-    double largest_position[TILE], largest_attitude[TILE], final_position[TILE], outside_until[TILE], saturated_steps[TILE];
-    double margin[1][TILE], previous[1][TILE] = { {0.0} };
-    size_t work = 0;
-    for (size_t i = begin; i < end; i += TILE) {
-        const size_t count = lanes == 1 ? 1 : QG_COUNT(i, end);
-        size_t regular[TILE];
-        for (int k = 0; k < TILE; ++k) {
-            regular[k] = steps + 1;
-            largest_position[k] = largest_attitude[k] = final_position[k] = outside_until[k] = saturated_steps[k] = 0.0;
-        }
-        qg_gather(12, b->x + i * b->x_stride, b->x_stride, count, x, lanes);
-        qg_gather(8, b->p + i * b->p_stride, b->p_stride, count, p, lanes);
-        qg_gather(8, c->mixer_p + i * c->mixer_p_stride, c->mixer_p_stride, count, mixer_p, lanes);
-        qg_gather(48, c->K + i * c->K_stride, c->K_stride, count, K, lanes);
-        qg_gather(12, c->x_ref + i * c->x_ref_stride, c->x_ref_stride, count, reference, lanes);
-        qg_gather(4, c->u_ref + i * c->u_ref_stride, c->u_ref_stride, count, u_ref, lanes);
-        qg_gather(4, c->bias + i * c->bias_stride, c->bias_stride, count, bias, lanes);
-        qg_gather(2, c->limits + i * c->limits_stride, c->limits_stride, count, limits, lanes);
-        if (c->metrics != NULL) qg_gather(1, c->settle_band + i * c->settle_band_stride, c->settle_band_stride, count, settle_band, lanes);
-        for (int k = 0; k < lanes; ++k) {  /* the limits of sigma^2 */
-            limits[0][k] *= limits[0][k];
-            limits[1][k] *= limits[1][k];
-        }
-        if (b->out[0] != NULL) qg_scatter(12, x, count, b->out[0] + i * per_vehicle, per_vehicle);
-        for (size_t t = 0;; ++t) {
-            if (qg_stop(b, &work)) return;  /* the caller discards a stopped closed loop */
-            if (b->min_regularity > 0.0) {
-                qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
-                for (int k = 0; k < lanes; ++k) {
-                    for (int j = 0; j < 1; ++j) {
-                        const int singular = quadgen_plus_singular(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
-                        if (regular[k] > steps && singular) regular[k] = t;
-                        previous[j][k] = margin[j][k];
-                    }
-                }
-            }
-            if (c->reference != NULL && t < steps) {
-                qg_gather(12, c->reference + i * c->reference_stride + t * 12, c->reference_stride, count,
-                          reference, lanes);
-            }
-            for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) error[j][k] = x[j][k] - reference[j][k];
-            for (int k = 0; k < lanes; ++k) {
-                const double angle = error[6][k];
-                error[6][k] = angle - 2.0 * QG_PI * ceil((angle - QG_PI) / (2.0 * QG_PI));
-            }
-            if (c->metrics != NULL) {
-                for (int k = 0; k < lanes; ++k) {
-                    if (regular[k] < t) continue;  /* past the state it stopped at */
-                    const double position = sqrt(error[0][k] * error[0][k] + error[1][k] * error[1][k] + error[2][k] * error[2][k]);
-                    double attitude = 0.0;
-                    attitude = fabs(error[6][k]) > attitude || isnan(error[6][k]) ? fabs(error[6][k]) : attitude;
-                    attitude = fabs(error[7][k]) > attitude || isnan(error[7][k]) ? fabs(error[7][k]) : attitude;
-                    attitude = fabs(error[8][k]) > attitude || isnan(error[8][k]) ? fabs(error[8][k]) : attitude;
-                    /* NaN, once met, stays: NaN > m and m > NaN are both false */
-                    largest_position[k] = position > largest_position[k] || isnan(position) ? position : largest_position[k];
-                    largest_attitude[k] = attitude > largest_attitude[k] || isnan(attitude) ? attitude : largest_attitude[k];
-                    final_position[k] = position;
-                    if (!(position <= settle_band[0][k])) outside_until[k] = (double)(t + 1);
-                }
-            }
-            if (t == steps) break;
-            if (c->feedforward != NULL) {
-                qg_gather(4, c->feedforward + i * c->feedforward_stride + t * 4, c->feedforward_stride, count,
-                          u_ref, lanes);
-            }
-            for (int r = 0; r < 4; ++r) {
-                double feedback[TILE] = {0.0};
-                for (int j = 0; j < 12; ++j) {
-                    for (int k = 0; k < lanes; ++k) feedback[k] += K[r * 12 + j][k] * error[j][k];
-                }
-                for (int k = 0; k < lanes; ++k) command[r][k] = u_ref[r][k] - feedback[k];
-            }
-            qg_rotor_speed_squares_from_inputs_tile(command, mixer_p, squares, 0, lanes);
-            for (int k = 0; k < lanes; ++k) saturated[k] = 0.0;
-            for (int r = 0; r < 4; ++r) {
-                for (int k = 0; k < lanes; ++k) {
-                    const double square = squares[r][k];
-                    /* NaN stays NaN (and counts as saturated), as NumPy's minimum(maximum()) */
-                    const double clipped = square < limits[0][k] ? limits[0][k] : (square > limits[1][k] ? limits[1][k] : square);
-                    saturated[k] = clipped == square ? saturated[k] : 1.0;
-                    sigma[r][k] = sqrt(clipped);
-                }
-            }
-            for (int k = 0; k < lanes; ++k) saturated_steps[k] += regular[k] > t ? saturated[k] : 0.0;
-            qg_inputs_from_rotor_speeds_tile(sigma, p, applied, 0, lanes);
-            for (int r = 0; r < 4; ++r) for (int k = 0; k < lanes; ++k) applied[r][k] += bias[r][k];
-            qg_step_tile(x, applied, p, b->dt, next, k1, lanes);
-            for (int j = 0; j < 12; ++j) for (int k = 0; k < lanes; ++k) x[j][k] = next[j][k];
-            if (b->out[0] != NULL) qg_scatter(12, x, count, b->out[0] + i * per_vehicle + (t + 1) * 12, per_vehicle);
-            if (c->u != NULL) {
-                qg_scatter(4, applied, count, c->u + (i * steps + t) * 4, steps * 4);
-                for (size_t k = 0; k < count; ++k) c->saturated[(i + k) * steps + t] = saturated[k] != 0.0;
-            }
-        }
-        for (size_t k = 0; k < count; ++k) {
-            b->regular_states[i + k] = regular[k];
-            if (c->metrics != NULL) {
-                double *metrics = c->metrics + (i + k) * QG_METRICS;
-                const size_t last = regular[k] > steps ? steps : regular[k];  /* the last state kept */
-                metrics[0] = largest_position[k];
-                metrics[1] = largest_attitude[k];
-                metrics[2] = final_position[k];
-                /* never settled: outside the band at the last state kept, or stopped before the end */
-                metrics[3] = (outside_until[k] > (double)last || regular[k] <= steps) ? INFINITY : outside_until[k] * b->dt;
-                metrics[4] = saturated_steps[k] * b->dt;
-            }
-            if (regular[k] > steps) continue;
-            if (b->out[0] != NULL) {
-                for (size_t e = (regular[k] + 1) * 12; e < per_vehicle; ++e) b->out[0][(i + k) * per_vehicle + e] = NAN;
-            }
-            if (c->u != NULL) {
-                for (size_t e = regular[k] * 4; e < steps * 4; ++e) c->u[(i + k) * steps * 4 + e] = NAN;
-                for (size_t e = regular[k]; e < steps; ++e) c->saturated[(i + k) * steps + e] = 0;
-            }
-        }
-    }
-}
-
-QG_WORK(closed_loop)
+/* The model's sizes and rows, for the runs the same for every model (src/quadgen/ext/runs.h). */
+#define QG_NX QUADGEN_PLUS_NX
+#define QG_NU QUADGEN_PLUS_NU
+#define QG_NP QUADGEN_PLUS_NP
+#define QG_NSIGMA QUADGEN_PLUS_NSIGMA
+#define QG_F_ROWS 13
+#define QG_F_MARGIN_ROW 12
+#define QG_AB_ROWS 36
+#define QG_AB_MARGIN_ROW 35
+#define QG_A_ROW 0
+#define QG_A_NONZEROS 29
+#define QG_B_ROW 29
+#define QG_B_NONZEROS 6
+#define QG_MARGINS 1
+#include "runs.h"
 
 #endif /* QUADGEN_PLUS_KERNELS_H */

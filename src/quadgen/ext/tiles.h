@@ -29,6 +29,12 @@
 /* π as the nearest double (Python's math.pi), for angles wrapped into (-π, π]. */
 #define QG_PI 3.141592653589793
 
+/* An angle into (-π, π], as quadgen.control wraps a feedback error: the short way round. */
+QG_INLINE double qg_wrap_angle(double angle)
+{
+    return angle - 2.0 * QG_PI * ceil((angle - QG_PI) / (2.0 * QG_PI));
+}
+
 /* A lane with an angle beyond this uses libm: the reduction below is exact only while
  * |a| / (π/2) < 2^20. */
 #define QG_SINCOS_LIMIT 1.0e6
