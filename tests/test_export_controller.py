@@ -35,7 +35,7 @@ def test_the_exported_controller_flies_the_design_in_single_precision(tmp_path, 
     assert main(["export-controller", "crazyflie", "--out", str(out), "--dt", "0.002", "--setpoint", "q3=-1",
                  "--tolerance", "position=0.3"]) == 0
     assert [line.split()[-1] for line in capsys.readouterr().out.splitlines()[1:]] == [
-        str(out / name) for name in ("x.h", "x.c", "x_gains.h")]
+        str(out / name) for name in ("x.h", "x.c", "quadgen_control.h", "x_gains.h")]
     (tmp_path / "program.c").write_text(PROGRAM)
     build = subprocess.run(["gcc", *STRICT, "-O2", f"-I{out}", str(tmp_path / "program.c"), str(out / "x.c"), "-lm",
                             "-o", str(tmp_path / "program")], capture_output=True, text=True)

@@ -387,12 +387,13 @@ def test_every_constant_is_a_float_and_every_name_of_the_code_is_reserved():
     literal = re.compile(r"(?<![\w.])(\d+\.\d*(?:e[-+]?\d+)?|\d+e[-+]?\d+)(f?)")
     for model in MODELS:
         model_names = {v.name for vs in derived(model).groups.values() for v in vs} | set(derived(model).groups)
-        for suffix in ("c", "h"):
-            text = re.sub(r"/\*.*?\*/", "", (ROOT / f"generated/firmware/{model}.{suffix}").read_text(), flags=re.S)
+        for name in (f"{model}.c", f"{model}.h", "quadgen_control.h"):
+            text = re.sub(r"/\*.*?\*/", "", (ROOT / f"generated/firmware/{name}").read_text(), flags=re.S)
             unsuffixed = [m.group(0) for m in literal.finditer(text) if not m.group(2)]
-            assert not unsuffixed, (model, suffix, unsuffixed[:5])
+            assert not unsuffixed, (model, name, unsuffixed[:5])
             code = re.sub(r'^#.*$|"[^"]*"', "", text, flags=re.M)  # directives, extern "C"
+            code = re.sub(r"\bQG_MODEL\((\w+)\)", rf"quadgen_{model}_f32_\1", code)  # the model's function `name`
             names = set(re.findall(r"\b[A-Za-z_]\w*\b", code)) - model_names
-            names -= {n for n in names if re.fullmatch(rf"t\d+|(sin|cos)_\w+|quadgen_{model}_f32_\w+|QUADGEN_\w+", n)}
+            names -= {n for n in names if re.fullmatch(rf"t\d+|(sin|cos)_\w+|quadgen_{model}_f32_\w+|QUADGEN_\w+|QG_\w+", n)}
             names -= {"const", "float", "void", "unsigned", "int", "for", "if", "else", "return", "static", "extern"}
-            assert names <= codegen.RESERVED, (model, suffix, sorted(names - codegen.RESERVED))
+            assert names <= codegen.RESERVED, (model, name, sorted(names - codegen.RESERVED))

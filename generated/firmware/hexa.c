@@ -105,9 +105,8 @@ void quadgen_hexa_f32_inputs_from_rotor_speeds(const float sigma[6], const float
     u[3] = t1 + t10 + t13 + t15 + t3 + t7;
 }
 
-/* σ² = W⁺ u, notes 1.3, clipped. 31 operations after common-subexpression elimination. */
-unsigned quadgen_hexa_f32_rotor_speeds_from_inputs(const float u[4], const float p[8], float sigma_min, float sigma_max,
-    float sigma[6])
+/* σ² = W⁺ u, notes 1.3. 31 operations after common-subexpression elimination. */
+static void quadgen_hexa_f32_rotor_speed_squares(const float u[4], const float p[8], float out[6])
 {
     const float u1 = u[0];
     const float u2 = u[1];
@@ -129,58 +128,12 @@ unsigned quadgen_hexa_f32_rotor_speeds_from_inputs(const float u[4], const float
     const float t10 = (1.0f/3.0f)*t1*t4;
     const float t11 = -t3;
     const float t12 = -1.0f/6.0f*t1*u4 + t5 + t7;
-    const float squares[6] = {
-        t3 + t9,
-        t10 + t6 - t7,
-        t11 + t9,
-        -t12 - t3,
-        -t10 + t8,
-        -t11 - t12
-    };
-    const float low = sigma_min * sigma_min, high = sigma_max * sigma_max;
-    unsigned saturated = 0u;
-    for (int i = 0; i < 6; ++i) {
-        float sigma_sq = squares[i];
-        if (!(sigma_sq >= low)) {  /* below the range, or NaN */
-            sigma_sq = low;
-            saturated |= 1u << i;
-        } else if (sigma_sq > high) {
-            sigma_sq = high;
-            saturated |= 1u << i;
-        }
-        sigma[i] = sqrtf(sigma_sq);
-    }
-    return saturated;
-}
-
-/* An angle into (-pi, pi], pi as a float rounds it: remainderf is exact, so the result differs
- * from the angle by a whole number of turns of 2 pi as a float (1.7e-7 rad more than 2 pi). */
-static float wrap_angle(float angle)
-{
-    const float turn = 6.2831855f;
-    const float wrapped = remainderf(angle, turn);  /* in [-turn / 2, turn / 2] */
-    return wrapped <= -0.5f * turn ? wrapped + turn : wrapped;
-}
-
-void quadgen_hexa_f32_controller(const float x[12], const float x_ref[12], const float u_ref[4], const float K[48],
-    float u[4])
-{
-    float error[12];
-    for (int j = 0; j < 12; ++j) error[j] = x[j] - x_ref[j];
-    error[6] = wrap_angle(error[6]);  /* theta1: the short way round */
-    for (int i = 0; i < 4; ++i) {
-        float feedback = 0.0f;
-        for (int j = 0; j < 12; ++j) feedback += K[i * 12 + j] * error[j];
-        u[i] = u_ref[i] - feedback;
-    }
-}
-
-unsigned quadgen_hexa_f32_control_rotor_speeds(const float x[12], const float x_ref[12], const float u_ref[4],
-    const float K[48], const float p[8], float sigma_min, float sigma_max, float sigma[6])
-{
-    float u[4];
-    quadgen_hexa_f32_controller(x, x_ref, u_ref, K, u);
-    return quadgen_hexa_f32_rotor_speeds_from_inputs(u, p, sigma_min, sigma_max, sigma);
+    out[0] = t3 + t9;
+    out[1] = t10 + t6 - t7;
+    out[2] = t11 + t9;
+    out[3] = -t12 - t3;
+    out[4] = -t10 + t8;
+    out[5] = -t11 - t12;
 }
 
 /* cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4. */
@@ -190,12 +143,15 @@ void quadgen_hexa_f32_regularity(const float x[12], float out[1])
     out[0] = cosf(theta2);
 }
 
-int quadgen_hexa_f32_singular(const float x[12], float min_regularity)
-{
-    float margin[1];
-    quadgen_hexa_f32_regularity(x, margin);
-    for (int j = 0; j < 1; ++j) {
-        if (fabsf(margin[j]) < min_regularity) return 1;
-    }
-    return 0;
-}
+/* The clipped rotor speeds, the controller and the singularity test, the same for every model
+ * (quadgen_control.h), over this model. */
+#define QG_MODEL(name) quadgen_hexa_f32_##name
+#define QG_NX QUADGEN_HEXA_F32_NX
+#define QG_NU QUADGEN_HEXA_F32_NU
+#define QG_NP QUADGEN_HEXA_F32_NP
+#define QG_NSIGMA QUADGEN_HEXA_F32_NSIGMA
+#define QG_NWRAPPED 1
+#define QG_WRAPPED {6}  /* theta1 */
+#define QG_REGULARITY quadgen_hexa_f32_regularity
+#define QG_NMARGINS 1
+#include "quadgen_control.h"

@@ -97,9 +97,8 @@ void quadgen_x_f32_inputs_from_rotor_speeds(const float sigma[4], const float p[
     u[3] = t1 + t11 + t7 + t9;
 }
 
-/* σ² = W⁻¹ u, notes 1.3, clipped. 23 operations after common-subexpression elimination. */
-unsigned quadgen_x_f32_rotor_speeds_from_inputs(const float u[4], const float p[8], float sigma_min, float sigma_max,
-    float sigma[4])
+/* σ² = W⁻¹ u, notes 1.3. 23 operations after common-subexpression elimination. */
+static void quadgen_x_f32_rotor_speed_squares(const float u[4], const float p[8], float out[4])
 {
     const float u1 = u[0];
     const float u2 = u[1];
@@ -117,56 +116,10 @@ unsigned quadgen_x_f32_rotor_speeds_from_inputs(const float u[4], const float p[
     const float t6 = t3*u2;
     const float t7 = t5 + t6;
     const float t8 = t2 + t4;
-    const float squares[4] = {
-        t2 - t4 + t7,
-        (1.0f/4.0f)*t0*u4 - t4 - t7,
-        t5 - t6 + t8,
-        -t5 + t6 + t8
-    };
-    const float low = sigma_min * sigma_min, high = sigma_max * sigma_max;
-    unsigned saturated = 0u;
-    for (int i = 0; i < 4; ++i) {
-        float sigma_sq = squares[i];
-        if (!(sigma_sq >= low)) {  /* below the range, or NaN */
-            sigma_sq = low;
-            saturated |= 1u << i;
-        } else if (sigma_sq > high) {
-            sigma_sq = high;
-            saturated |= 1u << i;
-        }
-        sigma[i] = sqrtf(sigma_sq);
-    }
-    return saturated;
-}
-
-/* An angle into (-pi, pi], pi as a float rounds it: remainderf is exact, so the result differs
- * from the angle by a whole number of turns of 2 pi as a float (1.7e-7 rad more than 2 pi). */
-static float wrap_angle(float angle)
-{
-    const float turn = 6.2831855f;
-    const float wrapped = remainderf(angle, turn);  /* in [-turn / 2, turn / 2] */
-    return wrapped <= -0.5f * turn ? wrapped + turn : wrapped;
-}
-
-void quadgen_x_f32_controller(const float x[12], const float x_ref[12], const float u_ref[4], const float K[48],
-    float u[4])
-{
-    float error[12];
-    for (int j = 0; j < 12; ++j) error[j] = x[j] - x_ref[j];
-    error[6] = wrap_angle(error[6]);  /* theta1: the short way round */
-    for (int i = 0; i < 4; ++i) {
-        float feedback = 0.0f;
-        for (int j = 0; j < 12; ++j) feedback += K[i * 12 + j] * error[j];
-        u[i] = u_ref[i] - feedback;
-    }
-}
-
-unsigned quadgen_x_f32_control_rotor_speeds(const float x[12], const float x_ref[12], const float u_ref[4],
-    const float K[48], const float p[8], float sigma_min, float sigma_max, float sigma[4])
-{
-    float u[4];
-    quadgen_x_f32_controller(x, x_ref, u_ref, K, u);
-    return quadgen_x_f32_rotor_speeds_from_inputs(u, p, sigma_min, sigma_max, sigma);
+    out[0] = t2 - t4 + t7;
+    out[1] = (1.0f/4.0f)*t0*u4 - t4 - t7;
+    out[2] = t5 - t6 + t8;
+    out[3] = -t5 + t6 + t8;
 }
 
 /* cos θ2 = −det E: the Euler-rate map S is singular where it vanishes (gimbal lock), notes 1.4. */
@@ -176,12 +129,15 @@ void quadgen_x_f32_regularity(const float x[12], float out[1])
     out[0] = cosf(theta2);
 }
 
-int quadgen_x_f32_singular(const float x[12], float min_regularity)
-{
-    float margin[1];
-    quadgen_x_f32_regularity(x, margin);
-    for (int j = 0; j < 1; ++j) {
-        if (fabsf(margin[j]) < min_regularity) return 1;
-    }
-    return 0;
-}
+/* The clipped rotor speeds, the controller and the singularity test, the same for every model
+ * (quadgen_control.h), over this model. */
+#define QG_MODEL(name) quadgen_x_f32_##name
+#define QG_NX QUADGEN_X_F32_NX
+#define QG_NU QUADGEN_X_F32_NU
+#define QG_NP QUADGEN_X_F32_NP
+#define QG_NSIGMA QUADGEN_X_F32_NSIGMA
+#define QG_NWRAPPED 1
+#define QG_WRAPPED {6}  /* theta1 */
+#define QG_REGULARITY quadgen_x_f32_regularity
+#define QG_NMARGINS 1
+#include "quadgen_control.h"

@@ -6,7 +6,10 @@ prefix, `quadgen_<model>_f32_`, so that both link into one firmware: f, the hove
 mixer and its inverse with the rotor speeds clipped into a range (a mask of the rotors clipped),
 the linear state feedback u = u_ref − K (x − x_ref) with the yaw error the short way round (the
 model's `wrapped` states), and the singularity test. The straight lines are the shared CSE pass's,
-printed by the C target's printer in float.
+printed by the C target's printer in float; what is the same for every model (the clipping, the
+feedback, the singularity test) is ordinary C written once, templates/firmware/static/
+quadgen_control.h, copied beside them and included by each model's .c with macros naming its
+functions, so that a firmware build still compiles a model's one .c.
 """
 
 from __future__ import annotations
@@ -19,12 +22,14 @@ from quadgen.codegen.c import CPrinter
 from quadgen.codegen.printing import function_context, header_lines
 from quadgen.codegen.straight_line import StraightLine
 from quadgen.model import Model
-from quadgen.render import render
+from quadgen.render import TEMPLATES, render
 
 # What the templates print, by the model's function names; the regularity is the model's own.
 NEEDED = ("f", "hover_input", "inputs_from_rotor_speeds", "rotor_speed_squares_from_inputs")
 # The saturation mask is an unsigned, which C99 promises 16 bits of.
 MAX_ROTORS = 16
+# Copied as it is into generated/firmware/, the same for every model.
+SHARED = "quadgen_control.h"
 
 
 class FloatPrinter(CPrinter):
@@ -91,7 +96,6 @@ def context(model: Model, code: dict[str, StraightLine]) -> dict:
         # The states whose feedback error is taken into (−π, π] (a quadrotor's yaw), by index.
         "wrapped": [model.names("x").index(name) for name in model.wrapped],
         "min_regularity": float_literal(model.min_regularity),
-        "turn": float_literal((2 * sp.pi).evalf(40)),
         "regularity": printed.get(model.regularity),
         **printed,
     }
@@ -103,4 +107,5 @@ def files(model: Model, code: dict[str, StraightLine]) -> dict[str, str]:
     for template, path in (("firmware/model.h.jinja", f"firmware/{shared['header_file']}"),
                            ("firmware/model.c.jinja", f"firmware/{model.name}.c")):
         out[path] = render(template, header=header_lines(model, f"templates/{template}"), **shared)
+    out[f"firmware/{SHARED}"] = (TEMPLATES / "firmware" / "static" / SHARED).read_text(encoding="utf-8")
     return out

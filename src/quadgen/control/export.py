@@ -1,5 +1,6 @@
 """`quadgen export-controller`: the files a firmware build includes to fly a design — the
-single-precision model of its airframe (generated/firmware/<model>.h and .c) and a header with the
+single-precision model of its airframe (generated/firmware/<model>.h and .c, and quadgen_control.h,
+the control the same for every model, which the .c includes) and a header with the
 design's gains, reference, parameters and rotor limits baked in as float constants.
 
     #include "x_gains.h"                    /* includes x.h, the firmware model */
@@ -94,11 +95,11 @@ def _slowest(design: LinearController) -> str:
 
 
 def export(out: Path, model: str, design: LinearController, params: Params, source: str) -> list[Path]:
-    """Write <model>.h, <model>.c and <model>_gains.h into `out`, each replaced whole (written
+    """Write <model>.h, <model>.c, quadgen_control.h and <model>_gains.h into `out`, each replaced whole (written
     beside it, then renamed): a failure leaves every file as it was. Returns the paths written."""
     folder = firmware_folder()
-    texts = {f"{model}.h": (folder / f"{model}.h").read_text(), f"{model}.c": (folder / f"{model}.c").read_text(),
-             f"{model}_gains.h": gains_header(model, design, params, source)}
+    texts = {name: (folder / name).read_text() for name in (f"{model}.h", f"{model}.c", "quadgen_control.h")}
+    texts[f"{model}_gains.h"] = gains_header(model, design, params, source)
     out.mkdir(parents=True, exist_ok=True)
     staged = []
     try:
