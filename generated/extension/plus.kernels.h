@@ -7,11 +7,13 @@
  * The tile kernels of quadgen._ext_plus for the quadgen_plus model. A kernel takes TILE points at a
  * time, transposed to structure-of-arrays tiles (tile[j][k]: entry j of lane k), and loops over
  * the lanes with straight-line code and no calls, so that the compiler vectorizes across points;
- * each angle's sine and cosine come from one branch-free qg_sincos. The building blocks (tiles,
- * qg_sincos, gather and scatter, QG_WORK) are the same for every model: src/quadgen/ext/tiles.h.
- * Kernels are compiled for x86-64-v4 (AVX-512), x86-64-v3 (AVX2, FMA) and the baseline, and the
- * loader picks one at run time. The C library in generated/c stays scalar and portable; these are
- * for batches.
+ * each angle's sine and cosine come from one branch-free qg_sincos. Here is what varies per model:
+ * its tiles, where their entries are, and its sizes. What is the same for every model is ordinary C:
+ * the building blocks (tiles, qg_sincos, gather and scatter, QG_WORK) in src/quadgen/ext/tiles.h,
+ * and the runs over these tiles (the RK4 step, its Jacobians, the rollout, the closed loop) in
+ * src/quadgen/ext/runs.h, included at the end. Kernels are compiled for x86-64-v4 (AVX-512),
+ * x86-64-v3 (AVX2, FMA) and the baseline, and the loader picks one at run time. The C library in
+ * generated/c stays scalar and portable; these are for batches.
  */
 #ifndef QUADGEN_PLUS_KERNELS_H
 #define QUADGEN_PLUS_KERNELS_H
@@ -381,36 +383,6 @@ QG_INLINE int qg_large_angles(double x[][TILE], int lanes)
     return qg_large(x[6], lanes) | qg_large(x[7], lanes) | qg_large(x[8], lanes);
 }
 
-/* The singularity rule (quadgen_plus_singular) on a batch and on a path: qg_check_margins records the
- * batch's first point (from `first`) that is singular, from a tile's margin rows (a kernel computes
- * them with its own outputs); qg_mark_singular makes regular[k] the first state t of lane k's path
- * that is too near the singularity, or across it since the state before (`previous`, its margins). */
-QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first, size_t count)
-{
-    for (size_t k = 0; k < count; ++k) {
-        for (int j = 0; j < 1; ++j) {
-            if (quadgen_plus_singular(margin[j][k], b->min_regularity, 0, 0.0) && first + k < b->singular) {
-                b->singular = first + k;
-                b->margin = margin[j][k];
-            }
-        }
-    }
-}
-
-QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, size_t regular[TILE], double previous[][TILE],
-                                int lanes)
-{
-    double margin[1][TILE];
-    if (!(b->min_regularity > 0.0)) return;
-    qg_regularity_tile(x, margin, qg_large_angles(x, lanes), lanes);
-    for (int k = 0; k < lanes; ++k) {
-        for (int j = 0; j < 1; ++j) {
-            const int singular = quadgen_plus_singular(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
-            if (regular[k] > b->steps && singular) regular[k] = t;
-            previous[j][k] = margin[j][k];
-        }
-    }
-}
 
 /* The closed loop's feedback error of theta1 taken the short way round, into (-pi, pi]. */
 QG_INLINE void qg_wrap_errors(double error[][TILE], int lanes)
@@ -447,6 +419,8 @@ QG_INLINE double qg_attitude_error(double error[][TILE], int k)
 #define QG_A_NONZEROS 29
 #define QG_B_ROW 29
 #define QG_B_NONZEROS 6
+#define QG_REGULARITY_TILE qg_regularity_tile
+#define QG_SINGULAR quadgen_plus_singular
 #define QG_MARGINS 1
 #include "runs.h"
 

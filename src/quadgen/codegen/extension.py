@@ -2,10 +2,11 @@
 
 Two generated files per model, what differs per model: `<model>.c`, a descriptor of the model
 and of each function of the module (its arguments, results, and the library function or kernel
-that computes it), and `<model>.kernels.h`, the batched kernels the speed lives in. What is the
-same for every model is ordinary C in src/quadgen/ext/ (setup.py's `extension_sources`): one
-entry point that takes the arguments and runs any descriptor, the thread pool, and the kernels'
-building blocks. A kernel works on tiles of TILE points transposed to structure-of-arrays, so
+that computes it), and `<model>.kernels.h`, the model's tile kernels the speed lives in and its
+sizes as macros. What is the same for every model is ordinary C in src/quadgen/ext/ (setup.py's
+`extension_sources`): one entry point that takes the arguments and runs any descriptor, the
+thread pool, the kernels' building blocks, and their runs over the model's tiles (`runs.h`: the
+RK4 step, its Jacobians, the rollout, the closed loop). A kernel works on tiles of TILE points transposed to structure-of-arrays, so
 that the compiler vectorizes across points; each angle's sine and cosine come from one
 branch-free `qg_sincos` that vectorizes too; the kernels are compiled for several instruction
 sets and picked at run time (GCC's target_clones).

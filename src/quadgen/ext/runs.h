@@ -12,10 +12,11 @@
  *   QG_A_ROW, QG_A_NONZEROS           QG_A_NONZEROS nonzero entries (qg_A_nonzero: their flat
  *   QG_B_ROW, QG_B_NONZEROS           indices) and from QG_B_ROW B's (qg_B_nonzero)
  *   QG_MARGINS                        the regularity's size (1 for a model without one)
+ *   QG_REGULARITY_TILE, QG_SINGULAR   its regularity's tile and its singularity rule (the C
+ *                                     library's <prefix>_singular), if it has one
  *
  * and its tile functions: qg_f_tile, qg_AB_tile, qg_rotor_speed_squares_from_inputs_tile,
- * qg_inputs_from_rotor_speeds_tile, qg_large_angles; qg_check_margins and qg_mark_singular (the
- * singularity rule on a batch and on a path's state); qg_wrap_errors, qg_position_error and
+ * qg_inputs_from_rotor_speeds_tile, qg_large_angles; qg_wrap_errors, qg_position_error and
  * qg_attitude_error (the closed loop's wrapped states and its metrics' errors). Every function here
  * is inlined into the model's QG_WORK functions, so that each is compiled for the model's sizes.
  */
@@ -23,6 +24,50 @@
 #define QG_RUNS_H
 
 #include "tiles.h"
+
+/* The singularity rule on a batch and on a path: qg_check_margins records the batch's first point
+ * (from `first`) that is singular, from a tile's margin rows (a kernel computes them with its own
+ * outputs); qg_mark_singular makes regular[k] the first state t of lane k's path that is too near
+ * the singularity, or across it since the state before (`previous`, its margins). */
+#ifdef QG_REGULARITY_TILE
+QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first, size_t count)
+{
+    for (size_t k = 0; k < count; ++k) {
+        for (int j = 0; j < QG_MARGINS; ++j) {
+            if (QG_SINGULAR(margin[j][k], b->min_regularity, 0, 0.0) && first + k < b->singular) {
+                b->singular = first + k;
+                b->margin = margin[j][k];
+            }
+        }
+    }
+}
+
+QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, size_t regular[TILE], double previous[][TILE],
+                                int lanes)
+{
+    double margin[QG_MARGINS][TILE];
+    if (!(b->min_regularity > 0.0)) return;
+    QG_REGULARITY_TILE(x, margin, qg_large_angles(x, lanes), lanes);
+    for (int k = 0; k < lanes; ++k) {
+        for (int j = 0; j < QG_MARGINS; ++j) {
+            const int singular = QG_SINGULAR(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
+            if (regular[k] > b->steps && singular) regular[k] = t;
+            previous[j][k] = margin[j][k];
+        }
+    }
+}
+#else
+QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first, size_t count)
+{
+    (void)b, (void)margin, (void)first, (void)count;  /* no state of this model is singular */
+}
+
+QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, size_t regular[TILE], double previous[][TILE],
+                                int lanes)
+{
+    (void)b, (void)x, (void)t, (void)regular, (void)previous, (void)lanes;
+}
+#endif
 
 /* The first tile's shared inputs: a point shared by the whole batch (stride 0) is put in its tile
  * once, here; a batch of points overwrites this tile by tile (qg_gather_points). */
