@@ -52,7 +52,7 @@ asan-test: $(STAMP)
 	        tests/test_closed_loop.py tests/test_jax_kernels.py
 
 # The benchmark (bench/run.py): a Markdown table of ns per state, every competitor side by side;
-# BENCH_ARGS="--previous OLD/quadgen/_ext*.so" times the plus model against an earlier build too.
+# BENCH_ARGS="--previous OLD/quadgen/_ext_plus*.so" times the plus model against an earlier build too.
 bench: $(STAMP) extension
 	$(BIN)/python bench/run.py $(BENCH_ARGS)
 

@@ -501,19 +501,39 @@ def airframe_rows(n: int, budget: float, rounds: int, previous: str | None) -> t
                  {f"quadgen {name}": t / n for name, t in times.items()}))
     if previous:
         old, new = previous_extension(previous), import_module("quadgen._ext_plus")  # the modules' own functions, both
-        for work, mine, theirs in (("f", lambda: new.f(X, U, P.array), lambda: old.f(X, U, P.array)),
-                                   ("step", lambda: new.step(X, U, DT, P.array), lambda: old.step(X, U, DT, P.array))):
-            times, ratio = in_turn({"quadgen plus": mine, "previous build": theirs}, budget, rounds)
-            rows.append((f"{work}, plus against the previous build", n, {k: v / n for k, v in times.items()}))
+        for work, count, call in previous_works(X, U):
+            times, ratio = in_turn({"quadgen plus": lambda: call(new), "previous build": lambda: call(old)}, budget, rounds)
+            rows.append((f"{work}, plus against the previous build", count, {k: v / count for k, v in times.items()}))
             ratios[f"{work} previous"] = ratio
     return rows, ratios
 
 
+def previous_works(X, U) -> list:
+    """What the plus model's extension is timed at against an earlier build's, each (work, states
+    computed per call, call of a module): f and a step of the n points, the step Jacobians of a
+    tenth of them, and a rollout and the default LQR's closed loop of 1,000 vehicles over 100 steps."""
+    from quadgen import control
+
+    p = P.array
+    design = control.lqr(quadgen.load(airframe="plus"), P)
+    vehicles, steps = 1000, 100
+    X0 = X[:vehicles] * 0.1
+    schedule = np.tile(design.u_ref, (vehicles, steps, 1))
+    limits, bias = np.array([P.sigma_min, P.sigma_max]), np.zeros(len(design.u_ref))
+    few = len(X) // 10
+    return [("f", len(X), lambda ext: ext.f(X, U, p)),
+            ("step", len(X), lambda ext: ext.step(X, U, DT, p)),
+            ("step_jacobians", few, lambda ext: ext.step_jacobians(X[:few], U[:few], DT, p)),
+            ("rollout", vehicles * steps, lambda ext: ext.rollout(X0, schedule, DT, p)),
+            ("closed loop", vehicles * steps,
+             lambda ext: ext.closed_loop(X0, design.K.ravel(), design.x_ref, design.u_ref, bias, limits, p, p, DT, steps))]
+
+
 def previous_extension(path: str):
-    """An earlier build's extension module `quadgen._ext` (one model), loaded from its file."""
+    """An earlier build's extension module (quadgen._ext_plus), loaded from its file."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("quadgen._ext", path)
+    spec = importlib.util.spec_from_file_location(f"quadgen.{Path(path).name.split('.')[0]}", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -523,8 +543,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tiny", action="store_true", help="every path once at tiny sizes (for the tests)")
     parser.add_argument("--jax", action="store_true", help="the JAX table alone (beside the extension, as in the full run)")
-    parser.add_argument("--previous", metavar="SO", help="an earlier build's extension module file (quadgen/_ext*.so): "
-                                                         "the plus model's f and step timed in turn against it")
+    parser.add_argument("--previous", metavar="SO", help="an earlier build's extension module file (quadgen/_ext_plus*.so): "
+                                                         "the plus model's f, step, step_jacobians, rollout and "
+                                                         "closed loop timed in turn against it")
     args = parser.parse_args()
     sizes = [1, 10] if args.tiny else [1, 1_000, 100_000, 1_000_000]
     budget, repeats = (0.001, 1) if args.tiny else (0.2, 5)
@@ -645,7 +666,7 @@ def main() -> None:
                                  "previous build"]))
     compared = "; ".join(f"{work}: x {r['x']:.2f}×, hexa {r['hexa']:.2f}× plus's" for work, r in airframe_ratios.items()
                          if "previous" not in work)
-    previous = "".join(f"; {work.split()[0]}: the previous build {r['previous build']:.2f}× this plus's"
+    previous = "".join(f"; {work.removesuffix(' previous')}: the previous build {r['previous build']:.2f}× this plus's"
                        for work, r in airframe_ratios.items() if "previous" in work)
     print(f"\nEach row timed in turn (medians of the ratios of calls made in turn): {compared}{previous}. Rotor "
           f"speeds: √(W⁻¹u) for four rotors, W⁺u for the hexa near hover, and its least-norm allocation for "
