@@ -54,6 +54,8 @@ extern "C" {
  * Matrices are stored row-major. A batched function evaluates n points: argument `a` of width w
  * holds point i at a + i * a_stride, so a_stride = w for (n, w) row-major arrays and 0 to use one
  * point for all; `out` holds n results back to back. No function allocates, and none keeps state.
+ * A program compiles hexa.c, which includes quadgen_rk4.h from beside it (the RK4
+ * step, its Jacobians and the rollout, the same for every model).
  */
 #define QUADGEN_HEXA_NX 12
 #define QUADGEN_HEXA_NU 4

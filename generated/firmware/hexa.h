@@ -16,6 +16,8 @@ extern "C" {
  * nothing promoted to double. C99 that needs math.h alone; no allocation, no state, no globals.
  * Beside the double library (generated/c, quadgen_hexa_...) in one program: every name
  * here is quadgen_hexa_f32_... or QUADGEN_HEXA_F32_...
+ * A firmware compiles hexa.c, which includes quadgen_control.h from beside it (the
+ * clipping, the feedback and the singularity test, the same for every model).
  *
  * x[12]:
  *   x[0] q1 (m): position, world x
