@@ -1,7 +1,7 @@
 /*
- * One batch of quadgen._ext's work: what the entry point (functions.c) hands a tile kernel
- * (generated/extension/kernels.h) and the thread pool (pool.c) splits between threads. The same
- * for every model: a kernel reads the widths of x, u and p from its own code.
+ * One batch of quadgen._ext's work: what the entry point (functions.c) hands a kernel's run
+ * (runs.h, over generated/extension/<model>.kernels.h) and the thread pool (pool.c) splits between
+ * threads. The same for every model: a run reads the widths of x, u and p from the model's macros.
  */
 #ifndef QG_BATCH_H
 #define QG_BATCH_H

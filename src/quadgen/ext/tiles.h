@@ -3,8 +3,8 @@
  * (structure of arrays: tile[j][k] is entry j of lane k), gathering points into tiles and
  * scattering results out of them, a branch-free sincos that vectorizes, and the one way a kernel's
  * work is split into runs. The kernels themselves, straight-line code over the lanes, are
- * generated (generated/extension/kernels.h). Without FP contraction (-std=c99,
- * -ffp-contract=off) every instruction-set clone gives the same bits.
+ * generated (generated/extension/<model>.kernels.h); their runs are in runs.h. Without FP
+ * contraction (-std=c99, -ffp-contract=off) every instruction-set clone gives the same bits.
  */
 #ifndef QG_TILES_H
 #define QG_TILES_H
