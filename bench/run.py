@@ -500,7 +500,8 @@ def airframe_rows(n: int, budget: float, rounds: int, previous: str | None) -> t
     rows.append(("rotor speeds from u, near hover (hexa beyond W⁺u: rolled hard)", n,
                  {f"quadgen {name}": t / n for name, t in times.items()}))
     if previous:
-        old, new = previous_extension(previous), import_module("quadgen._ext_plus")  # the modules' own functions, both
+        new = import_module("quadgen._ext_plus")  # the modules' own functions, both
+        old = previous_extension(previous)
         for work, count, call in previous_works(X, U):
             times, ratio = in_turn({"quadgen plus": lambda: call(new), "previous build": lambda: call(old)}, budget, rounds)
             rows.append((f"{work}, plus against the previous build", count, {k: v / count for k, v in times.items()}))
@@ -530,12 +531,18 @@ def previous_works(X, U) -> list:
 
 
 def previous_extension(path: str):
-    """An earlier build's extension module (quadgen._ext_plus), loaded from its file."""
+    """An earlier build's extension module (quadgen._ext_plus), loaded from its file. Loading it
+    puts it in sys.modules under the module's name (CPython does so for a module initialized in
+    one phase): this build's, imported before, is put back."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location(f"quadgen.{Path(path).name.split('.')[0]}", path)
+    name = f"quadgen.{Path(path).name.split('.')[0]}"
+    current = sys.modules.get(name)
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    if current is not None:
+        sys.modules[name] = current
     return module
 
 
