@@ -98,11 +98,10 @@ void QG_MODEL(step_jacobians_batch)(size_t n, const double *x, size_t x_stride, 
     }
 }
 
+#ifdef QG_REGULARITY
 /* Whether the state x may be kept by a rollout with the guard min_regularity (> 0): no entry of the
  * model's regularity is singular by its singularity rule against `previous`, the margins of the
- * state before (none when `first`). Updates `previous`. A model without a singularity keeps every
- * state. */
-#ifdef QG_REGULARITY
+ * state before (none when `first`). Updates `previous`. */
 static int regular(const double x[QG_NX], double min_regularity, double previous[QG_NMARGINS], int first)
 {
     double margin[QG_NMARGINS];
@@ -130,7 +129,7 @@ size_t QG_MODEL(rollout)(size_t steps, const double x0[QG_NX], const double *u, 
         QG_MODEL(step)(x + t * QG_NX, u + t * QG_NU, dt, p, x + (t + 1) * QG_NX);
     }
 #else
-    (void)min_regularity;
+    (void)min_regularity;  /* a model without a singularity keeps every state */
     for (size_t t = 0; t < steps; ++t) QG_MODEL(step)(x + t * QG_NX, u + t * QG_NU, dt, p, x + (t + 1) * QG_NX);
     return steps + 1;
 #endif
