@@ -182,3 +182,25 @@ def test_every_name_a_tile_declares_beside_the_models_variables_is_reserved():
             names = set(re.findall(r"\b[A-Za-z_]\w*\b", arguments + body)) - model_names - set(c_words.split())
             names = {n for n in names if not re.fullmatch(r"t\d+(_B)?|(sin|cos)_\w+|qg_\w+|[A-Z_0-9]+", n)}
             assert names <= codegen.RESERVED, (model, sorted(names - codegen.RESERVED))
+
+
+def test_the_c_templates_hold_what_varies_per_model_and_no_copy_of_the_algorithms():
+    """The C library's, the firmware's and the extension's templates keep what varies per model:
+    the RK4 step and its stages, the chain rule of its Jacobians, the rollout's stop, the closed
+    loop's feedback and metrics and the firmware's controller are each written once, in the shared
+    sources (templates/c/static, templates/firmware/static, src/quadgen/ext/runs.h); each template
+    at most 200 lines or a quarter of its lines template syntax."""
+    templates = [path for target in ("c", "firmware", "extension") for path in sorted((ROOT / "templates" / target).glob("*.jinja"))]
+    assert len(templates) == 6
+    for path in templates:
+        lines = path.read_text().splitlines()
+        code = re.sub(r"/\*.*?\*/", "", path.read_text(), flags=re.S)  # the headers document the functions
+        for copy in ("k1", "0.5 * dt", "dt / 6", "stage_dt", "NAN", "feedback", "settle_band", "remainderf", "ceil("):
+            assert copy not in code, (path.name, copy)
+        templated = sum(1 for line in lines if "{{" in line or "{%" in line)
+        assert len(lines) <= 200 or templated >= len(lines) / 4, (path, len(lines), templated)
+    shared = [ROOT / "templates/c/static/quadgen_rk4.h", ROOT / "templates/firmware/static/quadgen_control.h",
+              ROOT / "src/quadgen/ext/runs.h"]
+    for path in shared:  # ordinary C: nothing a template would fill in
+        text = path.read_text()
+        assert "{{" not in text and "{%" not in text, path
