@@ -27,8 +27,8 @@
 
 /* The singularity rule on a batch and on a path: qg_check_margins records the batch's first point
  * (from `first`) that is singular, from a tile's margin rows (a kernel computes them with its own
- * outputs); qg_mark_singular makes regular[k] the first state t of lane k's path that is too near
- * the singularity, or across it since the state before (`previous`, its margins). */
+ * outputs); qg_mark_singular makes regular[k] the first state t of lane k's path of `steps` steps
+ * that is too near the singularity, or across it since the state before (`previous`, its margins). */
 #ifdef QG_REGULARITY_TILE
 QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first, size_t count)
 {
@@ -42,8 +42,8 @@ QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first
     }
 }
 
-QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, size_t regular[TILE], double previous[][TILE],
-                                int lanes)
+QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, size_t steps, size_t regular[TILE],
+                                double previous[][TILE], int lanes)
 {
     double margin[QG_MARGINS][TILE];
     if (!(b->min_regularity > 0.0)) return;
@@ -51,7 +51,7 @@ QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, s
     for (int k = 0; k < lanes; ++k) {
         for (int j = 0; j < QG_MARGINS; ++j) {
             const int singular = QG_SINGULAR(margin[j][k], b->min_regularity, t > 0, previous[j][k]);
-            if (regular[k] > b->steps && singular) regular[k] = t;
+            if (regular[k] > steps && singular) regular[k] = t;
             previous[j][k] = margin[j][k];
         }
     }
@@ -62,10 +62,10 @@ QG_INLINE void qg_check_margins(qg_batch *b, double margin[][TILE], size_t first
     (void)b, (void)margin, (void)first, (void)count;  /* no state of this model is singular */
 }
 
-QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, size_t regular[TILE], double previous[][TILE],
-                                int lanes)
+QG_INLINE void qg_mark_singular(const qg_batch *b, double x[][TILE], size_t t, size_t steps, size_t regular[TILE],
+                                double previous[][TILE], int lanes)
 {
-    (void)b, (void)x, (void)t, (void)regular, (void)previous, (void)lanes;
+    (void)b, (void)x, (void)t, (void)steps, (void)regular, (void)previous, (void)lanes;
 }
 #endif
 
@@ -280,7 +280,7 @@ QG_INLINE void qg_rollout_run(qg_batch *b, size_t begin, size_t end, const int l
         qg_scatter(QG_NX, x, count, b->out[0] + i * per_vehicle, per_vehicle);
         for (size_t t = 0;; ++t) {
             if (qg_stop(b, &work)) return;  /* the caller discards a stopped rollout */
-            qg_mark_singular(b, x, t, regular, previous, lanes);
+            qg_mark_singular(b, x, t, steps, regular, previous, lanes);
             if (t == steps) break;
             qg_gather(QG_NU, b->u + i * b->u_stride + t * QG_NU, b->u_stride, count, u, lanes);
             qg_step_tile(x, u, p, b->dt, next, k1, lanes);
@@ -342,7 +342,7 @@ QG_INLINE void qg_closed_loop_run(qg_batch *b, size_t begin, size_t end, const i
         if (b->out[0] != NULL) qg_scatter(QG_NX, x, count, b->out[0] + i * per_vehicle, per_vehicle);
         for (size_t t = 0;; ++t) {
             if (qg_stop(b, &work)) return;  /* the caller discards a stopped closed loop */
-            qg_mark_singular(b, x, t, regular, previous, lanes);
+            qg_mark_singular(b, x, t, steps, regular, previous, lanes);
             if (c->reference != NULL && t < steps) {
                 qg_gather(QG_NX, c->reference + i * c->reference_stride + t * QG_NX, c->reference_stride, count,
                           reference, lanes);
