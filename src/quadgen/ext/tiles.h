@@ -3,8 +3,8 @@
  * (structure of arrays: tile[j][k] is entry j of lane k), gathering points into tiles and
  * scattering results out of them, a branch-free sincos that vectorizes, and the one way a kernel's
  * work is split into runs. The kernels themselves, straight-line code over the lanes, are
- * generated (generated/extension/kernels.h). Without FP contraction (-std=c99,
- * -ffp-contract=off) every instruction-set clone gives the same bits.
+ * generated (generated/extension/<model>.kernels.h); their runs are in runs.h. Without FP
+ * contraction (-std=c99, -ffp-contract=off) every instruction-set clone gives the same bits.
  */
 #ifndef QG_TILES_H
 #define QG_TILES_H
@@ -28,6 +28,12 @@
 
 /* π as the nearest double (Python's math.pi), for angles wrapped into (-π, π]. */
 #define QG_PI 3.141592653589793
+
+/* An angle into (-π, π], as quadgen.control wraps a feedback error: the short way round. */
+QG_INLINE double qg_wrap_angle(double angle)
+{
+    return angle - 2.0 * QG_PI * ceil((angle - QG_PI) / (2.0 * QG_PI));
+}
 
 /* A lane with an angle beyond this uses libm: the reduction below is exact only while
  * |a| / (π/2) < 2^20. */
