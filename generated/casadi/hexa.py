@@ -13,6 +13,8 @@ numbers, or with SX/MX symbols inside casadi.Opti, nlpsol, integrator or an acad
 
 import casadi
 
+from quadgen import integration
+
 
 def f_expression(x, u, p):
     """state derivative ẋ = f(x, u, p), notes 1.4, as an SX expression of SX column vectors. 53 operations after CSE."""
@@ -319,31 +321,17 @@ def rotation_expression(x):
 
 
 def step_expression(x, u, dt, p):
-    """One classical Runge-Kutta (RK4) step of size dt with u held constant."""
-    k1 = f_expression(x, u, p)
-    k2 = f_expression(x + 0.5 * dt * k1, u, p)
-    k3 = f_expression(x + 0.5 * dt * k2, u, p)
-    k4 = f_expression(x + dt * k3, u, p)
-    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    """One classical Runge-Kutta (RK4) step of size dt with u held constant (quadgen.integration.rk4_step)."""
+    return integration.rk4_step(lambda state: f_expression(state, u, p), x, dt)
 
 
 def step_jacobians_expression(x, u, dt, p):
     """The derivatives of step's next state with respect to x and to u, as SX expressions, by the
-    chain rule through its four stages: each stage's slope f(stage, u), at stage = x + fraction dt
-    (the previous stage's slope), has the derivatives A (I + fraction dt jacobian_x) and
-    A (fraction dt jacobian_u) + B from the previous stage's, A and B at the stage. Returns
-    (dx_next/dx, 12 x 12; dx_next/du, 12 x 4), with A's structural zeros kept."""
-    identity = casadi.SX.eye(12)
-    stage, jacobian_x, jacobian_u = x, A_expression(x, u, p), B_expression(x, u, p)
-    sum_x, sum_u = jacobian_x, jacobian_u
-    for fraction, weight in ((0.5, 2.0), (0.5, 2.0), (1.0, 1.0)):
-        stage_dt = fraction * dt
-        stage = x + stage_dt * f_expression(stage, u, p)
-        A_stage = A_expression(stage, u, p)
-        jacobian_x = casadi.mtimes(A_stage, identity + stage_dt * jacobian_x)
-        jacobian_u = casadi.mtimes(A_stage, stage_dt * jacobian_u) + B_expression(stage, u, p)
-        sum_x, sum_u = sum_x + weight * jacobian_x, sum_u + weight * jacobian_u
-    return identity + dt / 6.0 * sum_x, dt / 6.0 * sum_u
+    chain rule through its four stages (quadgen.integration.step_jacobians, with casadi.mtimes).
+    Returns (dx_next/dx, 12 x 12; dx_next/du, 12 x 4), with A's structural zeros kept."""
+    return integration.step_jacobians(lambda state: f_expression(state, u, p), lambda state: A_expression(state, u, p),
+                                      lambda state: B_expression(state, u, p), x, dt,
+                                      lambda jacobian_x: casadi.SX.eye(jacobian_x.shape[0]), casadi.mtimes)
 
 
 def functions():
@@ -433,7 +421,5 @@ def rollout(steps):
     x0 = casadi.SX.sym("x0", 12)
     U = casadi.SX.sym("U", 4, steps)
     dt, p = casadi.SX.sym("dt"), casadi.SX.sym("p", 8)
-    states = [x0]
-    for t in range(steps):
-        states.append(step(states[-1], U[:, t], dt, p))
-    return casadi.Function("rollout", [x0, U, dt, p], [casadi.horzcat(*states)], ["x0", "U", "dt", "p"], ["X"])
+    _, states = integration.rollout(step, x0, [U[:, t] for t in range(steps)], dt, p)
+    return casadi.Function("rollout", [x0, U, dt, p], [casadi.horzcat(x0, *states)], ["x0", "U", "dt", "p"], ["X"])

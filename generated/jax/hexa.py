@@ -18,128 +18,18 @@ against their rules, states at or near the model's singularity are evaluated (to
 and rotor speeds where a σ² < 0 are NaN. `quadgen.load("jax")` checks all of them outside the
 traced code, before it calls these functions.
 
+The algorithms over these functions (step, step_jacobians, rollout, closed_loop) are
+quadgen.integration's, in the forms quadgen.jax_model gives them for JAX.
+
 This is XLA's code for every function, on every platform. `quadgen.load("jax").functions` are
 these, but for f, A, B, step, step_jacobians, rollout and closed_loop, which on CPU in float64
 call the compiled extension's kernels instead (quadgen.jax_kernels), with the derivatives of these.
 """
 
-import functools
-import math
-
-import jax
-import jax.custom_batching
 import jax.numpy
 
-# The largest angle each reduction of _REDUCTIONS keeps exact (|a| / (π/2) below 2^20 in float64,
-# below 2^12 in float32): a batch with a larger angle (or NaN, or ±inf) takes XLA's sin and cos.
-_SINCOS_LIMIT = {"float64": 1.0e6, "float32": 8192.0}
-
-
-def _assemble(arguments, shape, entries):
-    """A result of shape (..., *shape) from its entries {index: value} (an index is a row, or a
-    (row, column) pair), zero elsewhere; the leading axes are those of the arguments, broadcast.
-    Python loops over the entries only, never over values: tracing unrolls them."""
-    batch = jax.numpy.broadcast_shapes(*(a.shape[:-1] for a in arguments if a.ndim))
-    dtype = jax.numpy.result_type(float, *arguments)
-    flat = [jax.numpy.zeros(batch, dtype)] * math.prod(shape)
-    for index, value in entries.items():
-        at = index if len(shape) == 1 else index[0] * shape[1] + index[1]
-        flat[at] = jax.numpy.broadcast_to(jax.numpy.asarray(value, dtype), batch)
-    return jax.numpy.stack(flat, axis=-1).reshape(batch + shape)
-
-
-def _columns(a):
-    """The entries of the last axis of `a`, one array each."""
-    return tuple(a[..., i] for i in range(a.shape[-1]))
-
-
-def _quadrant(q, sin_r, cos_r):
-    """sin a and cos a from those of r = a − q π/2: swapped and negated by q mod 4."""
-    m = q - 4.0 * jax.numpy.floor(0.25 * q)
-    odd = (m == 1.0) | (m == 3.0)
-    sine, cosine = jax.numpy.where(odd, cos_r, sin_r), jax.numpy.where(odd, sin_r, cos_r)
-    return jax.numpy.where(m >= 2.0, -sine, sine), jax.numpy.where((m == 1.0) | (m == 2.0), -cosine, cosine)
-
-
-def _sincos_float64(a):
-    """sin a and cos a in float64 from one reduction, as the extension's qg_sincos: a = q π/2 + r
-    with q the nearest integer to a / (π/2) and r in [-π/4, π/4] (fdlibm's π/2 in four parts, q
-    times each of the first three exact), then fdlibm's kernel polynomials for sin r and cos r.
-    Within 3 ulp of the correctly rounded values for |a| ≤ 1e6, and only multiplications,
-    additions, a rounding and selects, which XLA vectorizes."""
-    q = jax.lax.round(a * 6.36619772367581382433e-01, jax.lax.RoundingMethod.TO_NEAREST_EVEN)
-    r = (((a - q * 1.57079632673412561417e+00) - q * 6.07710050630396597660e-11)
-         - q * 2.02226624871116645580e-21) - q * 8.47842766036889956997e-32
-    z = r * r
-    sin_r = r + z * r * (-1.66666666666666324348e-01 + z * (8.33333333332248946124e-03
-        + z * (-1.98412698298579493134e-04 + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08
-        + z * 1.58969099521155010221e-10)))))
-    hz = 0.5 * z
-    w = 1.0 - hz
-    cos_r = w + (((1.0 - w) - hz) + z * z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03
-        + z * (2.48015872894767294178e-05 + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09
-        + z * -1.13596475577881948265e-11))))))
-    return _quadrant(q, sin_r, cos_r)
-
-
-def _sincos_float32(a):
-    """The same in float32: π/2 in three parts (Cephes' π/4 ones doubled, q times the first exact
-    for |q| < 2^16) and Cephes' sinf and cosf polynomials."""
-    q = jax.lax.round(a * 0.63661975, jax.lax.RoundingMethod.TO_NEAREST_EVEN)
-    r = ((a - q * 1.5703125) - q * 4.837512969970703125e-4) - q * 7.54978995489188216e-8
-    z = r * r
-    sin_r = r + r * z * ((-1.9515295891e-4 * z + 8.3321608736e-3) * z - 1.6666654611e-1)
-    cos_r = 1.0 - 0.5 * z + z * z * ((2.443315711809948e-5 * z - 1.388731625493765e-3) * z + 4.166664568298827e-2)
-    return _quadrant(q, sin_r, cos_r)
-
-
-_REDUCTIONS = {"float64": _sincos_float64, "float32": _sincos_float32}
-
-
-def _reduced(angles):
-    reduction = _REDUCTIONS[jax.numpy.result_type(*angles).name]
-    return tuple(zip(*(reduction(a) for a in angles)))
-
-
-def _libm(angles):
-    return tuple(jax.numpy.sin(a) for a in angles), tuple(jax.numpy.cos(a) for a in angles)
-
-
-@jax.custom_jvp
-def _sincos(*angles):
-    """(sines, cosines) of the angles, each computed once. XLA on CPU recomputes an elementwise
-    value in the loop of every entry that needs it, unless it is the result of a conditional, and
-    its own sin and cos are not vectorized: the values are the conditional's, of the reduction
-    of _REDUCTIONS for the angles' type where every angle of the batch is within its
-    _SINCOS_LIMIT, else of XLA's sin and cos (of XLA's for other types). The derivative is the
-    exact one (d sin a = cos a da), not that of the polynomials."""
-    if jax.numpy.result_type(*angles).name not in _REDUCTIONS:
-        return _libm(angles)
-    return _sincos_of_batch(angles)
-
-
-@_sincos.defjvp
-def _sincos_derivative(angles, tangents):
-    sines, cosines = _sincos(*angles)
-    return (sines, cosines), (tuple(c * t for c, t in zip(cosines, tangents)),
-                              tuple(-s * t for s, t in zip(sines, tangents)))
-
-
-@jax.custom_batching.custom_vmap
-def _sincos_of_batch(angles):
-    # One reduction over the batch: the largest angle, point by point, then of the batch (0 for none).
-    largest = jax.numpy.max(functools.reduce(jax.numpy.maximum, [jax.numpy.abs(a) for a in angles]), initial=0.0)
-    within = largest <= _SINCOS_LIMIT[largest.dtype.name]  # NaN is not
-    return jax.lax.cond(within, _reduced, _libm, angles)
-
-
-@_sincos_of_batch.def_vmap
-def _sincos_mapped(size, in_batched, angles):
-    """Under jax.vmap, the same conditional over the whole mapped batch (a conditional on each
-    point's angles would become a select that computes both branches everywhere)."""
-    (batched,) = in_batched
-    angles = tuple(a if mapped else jax.numpy.broadcast_to(a, (size, *a.shape)) for a, mapped in zip(angles, batched))
-    return _sincos_of_batch(angles), ((True,) * len(angles), (True,) * len(angles))
+from quadgen import jax_model
+from quadgen.jax_model import assemble as _assemble, closed_loop_defaults, columns as _columns, sincos as _sincos
 
 
 def f(x, u, p):
@@ -437,82 +327,27 @@ def rotation(x):
 
 
 def step(x, u, dt, p):
-    """One classical Runge-Kutta (RK4) step of size dt with u held constant. Returns the next state.
-    The stages pass the state's columns from one to the next, f's entries never assembled into an
-    array between them, so that XLA reads and writes each column once a stage."""
-    xs, us, ps = _columns(x), _columns(u), _columns(p)
-
-    def slope(stage):
-        entries = _f_entries(stage, us, ps)
-        return [entries.get(i, 0.0) for i in range(len(xs))]
-
-    def stage(fraction, slopes):
-        return [a + fraction * dt * k for a, k in zip(xs, slopes)]
-
-    k1 = slope(xs)
-    k2 = slope(stage(0.5, k1))
-    k3 = slope(stage(0.5, k2))
-    k4 = slope(stage(1.0, k3))
-    return _assemble((x, u, p, jax.numpy.asarray(dt)), (12,), {
-        i: a + dt / 6.0 * (b + 2.0 * c + 2.0 * d + e) for i, (a, b, c, d, e) in enumerate(zip(xs, k1, k2, k3, k4))})
+    """One classical Runge-Kutta (RK4) step of size dt with u held constant. Returns the next state,
+    shape (..., 12). The stages pass the state's columns (_f_entries) from one to the next."""
+    return jax_model.step(_f_entries, x, u, dt, p)
 
 
 def step_jacobians(x, u, dt, p):
     """The derivatives of step's next state with respect to x and to u, by the chain rule through its
-    four stages: each stage's slope f(stage, u), at stage = x + fraction dt (the previous stage's
-    slope), has the derivatives A (I + fraction dt jacobian_x) and A (fraction dt jacobian_u) + B
-    from the previous stage's, A and B at the stage. Returns (dx_next/dx, dx_next/du), shapes
-    (..., 12, 12) and (..., 12, 4). Stages 2 to 4 are one jax.lax.scan, traced and compiled once
-    (an unrolled loop takes about twice as long to compile)."""
-    jacobian_x, jacobian_u = A(x, u, p), B(x, u, p)
-    dtype, batch = jacobian_x.dtype, jacobian_x.shape[:-2]
-    identity = jax.numpy.eye(12, dtype=dtype)
-
-    def advance(carry, stage_of):
-        stage, jacobian_x, jacobian_u, sum_x, sum_u = carry
-        fraction, weight = stage_of
-        stage_dt = fraction * dt
-        stage = x + stage_dt * f(stage, u, p)
-        A_stage = A(stage, u, p)
-        jacobian_x = jax.numpy.matmul(A_stage, identity + stage_dt * jacobian_x)
-        jacobian_u = jax.numpy.matmul(A_stage, stage_dt * jacobian_u) + B(stage, u, p)
-        return (stage, jacobian_x, jacobian_u, sum_x + weight * jacobian_x, sum_u + weight * jacobian_u), None
-
-    # The carry keeps one shape and type through the scan: the whole batch's, the result's.
-    start = (jax.numpy.broadcast_to(x, batch + x.shape[-1:]).astype(dtype), jacobian_x, jacobian_u, jacobian_x, jacobian_u)
-    stages = (jax.numpy.array([0.5, 0.5, 1.0], dtype), jax.numpy.array([2.0, 2.0, 1.0], dtype))
-    (_, _, _, sum_x, sum_u), _ = jax.lax.scan(advance, start, stages)
-    return identity + dt / 6.0 * sum_x, dt / 6.0 * sum_u
+    four stages (quadgen.integration.step_jacobians, stages 2 to 4 one jax.lax.scan). Returns
+    (dx_next/dx, dx_next/du), shapes (..., 12, 12) and (..., 12, 4)."""
+    return jax_model.step_jacobians(f, A, B, x, u, dt, p)
 
 
 def rollout(x0, U, dt, p):
     """RK4 steps of size dt from x0 (..., 12) under the inputs U (..., T, 4), one
     jax.lax.scan over the T steps. Returns the states from x0 on, shape (..., T + 1, 12)."""
-    batch = jax.numpy.broadcast_shapes(x0.shape[:-1], U.shape[:-2], p.shape[:-1])
-    # The carry keeps one shape and type through the scan: the whole batch's, the result's.
-    start = jax.numpy.broadcast_to(x0, batch + x0.shape[-1:]).astype(jax.numpy.result_type(float, x0, U, dt, p))
-
-    def advance(x, u):
-        x = step(x, u, dt, p)
-        return x, x
-
-    _, states = jax.lax.scan(advance, start, jax.numpy.moveaxis(U, -2, 0))
-    return jax.numpy.concatenate([start[..., None, :], jax.numpy.moveaxis(states, 0, -2)], axis=-2)
-
-
-def closed_loop_defaults(reference, u_ref, p, limits, bias, feedforward, mixer_p):
-    """closed_loop's (limits, bias, feedforward, mixer_p), each given or its default: [0, ∞), 0 for
-    every input, u_ref at every step of the reference, p."""
-    u_ref = jax.numpy.asarray(u_ref)
-    limits = jax.numpy.array([0.0, math.inf]) if limits is None else jax.numpy.asarray(limits)
-    bias = jax.numpy.zeros(u_ref.shape[-1]) if bias is None else jax.numpy.asarray(bias)
-    if feedforward is None:
-        feedforward = jax.numpy.broadcast_to(u_ref[..., None, :], (*u_ref.shape[:-1], reference.shape[-2], u_ref.shape[-1]))
-    return limits, bias, feedforward, p if mixer_p is None else mixer_p
+    return jax_model.rollout(step, x0, U, dt, p)
 
 
 def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforward=None, mixer_p=None):
-    """The closed loop of quadgen.control in one jax.lax.scan over the steps k = 0 … T − 1:
+    """The closed loop of quadgen.control in one jax.lax.scan over the steps k = 0 … T − 1
+    (quadgen.integration.closed_loop_advance):
         u_k = u_k* − K (x_k − reference_k)           (theta1's error wrapped into (−π, π])
         σ² = Ŵ⁺ u_k, each clipped into [σ_min², σ_max²]    (limits = (σ_min, σ_max))
         ū_k = W σ² + bias,   x_k+1 = step(x_k, ū_k, dt, p)
@@ -524,30 +359,5 @@ def closed_loop(x0, K, reference, u_ref, dt, p, limits=None, bias=None, feedforw
     (..., T, 4) and whether a rotor was at a limit at each step (..., T). Nothing stops at gimbal
     lock (`quadgen.load("jax").closed_loop` does, as every backend's). Differentiable in x0, K,
     the reference, u_ref, p and bias: a rotor at a limit passes no derivative on."""
-    limits, bias, feedforward, mixer_p = closed_loop_defaults(reference, u_ref, p, limits, bias, feedforward, mixer_p)
-    batch = jax.numpy.broadcast_shapes(x0.shape[:-1], K.shape[:-2], reference.shape[:-2], feedforward.shape[:-2],
-                                       p.shape[:-1], mixer_p.shape[:-1], limits.shape[:-1], jax.numpy.shape(bias)[:-1])
-    dtype = jax.numpy.result_type(float, x0, K, reference, feedforward, dt, p, mixer_p, limits, bias)
-    low, high = limits[..., :1].astype(dtype), limits[..., 1:].astype(dtype)
-
-    def advance(x, step_k):
-        target, u_ref_k = step_k
-        error = x - target
-        for j in (6,):  # the short way round, as quadgen.control.wrapped_angle
-            turned = error[..., j] - 2.0 * math.pi * jax.numpy.ceil((error[..., j] - math.pi) / (2.0 * math.pi))
-            error = error.at[..., j].set(turned)
-        command = u_ref_k - jax.numpy.einsum("...ij,...j->...i", K, error)
-        squares = rotor_speed_squares_from_inputs(command, mixer_p)
-        clipped = jax.numpy.minimum(jax.numpy.maximum(squares, low * low), high * high)
-        # √ of a clipped 0 with a zero derivative, not an infinite one times zero
-        positive = clipped > 0
-        speeds = jax.numpy.where(positive, jax.numpy.sqrt(jax.numpy.where(positive, clipped, 1.0)), 0.0)
-        applied = inputs_from_rotor_speeds(speeds, p) + bias
-        x = step(x, applied, dt, p)
-        return x, (x, applied, (clipped != squares).any(axis=-1))
-
-    start = jax.numpy.broadcast_to(x0, batch + x0.shape[-1:]).astype(dtype)
-    steps = (jax.numpy.moveaxis(reference, -2, 0).astype(dtype), jax.numpy.moveaxis(feedforward, -2, 0).astype(dtype))
-    _, (states, applied, saturated) = jax.lax.scan(advance, start, steps)
-    states = jax.numpy.concatenate([start[None], states])
-    return jax.numpy.moveaxis(states, 0, -2), jax.numpy.moveaxis(applied, 0, -2), jax.numpy.moveaxis(saturated, 0, -1)
+    return jax_model.closed_loop((step, rotor_speed_squares_from_inputs, inputs_from_rotor_speeds, (6,)),
+                                 x0, K, reference, u_ref, dt, p, limits, bias, feedforward, mixer_p)

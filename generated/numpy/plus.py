@@ -13,6 +13,8 @@ Matrices come row-major in the last two axes.
 
 import numpy
 
+from quadgen import integration
+
 
 def f(x, u, p):
     """state derivative ẋ = f(x, u, p), notes 1.4. Returns xdot, shape (..., 12). 53 operations after CSE."""
@@ -288,29 +290,18 @@ def rotation(x):
 
 
 def step(x, u, dt, p):
-    """One classical Runge-Kutta (RK4) step of size dt with u held constant. Returns the next state."""
-    k1 = f(x, u, p)
-    k2 = f(x + 0.5 * dt * k1, u, p)
-    k3 = f(x + 0.5 * dt * k2, u, p)
-    k4 = f(x + dt * k3, u, p)
-    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
+    """One classical Runge-Kutta (RK4) step of size dt with u held constant (quadgen.integration.rk4_step).
+    Returns the next state."""
+    return integration.rk4_step(lambda state: f(state, u, p), x, dt)
 
 
 def step_jacobians(x, u, dt, p):
     """The derivatives of step's next state with respect to x and to u, by the chain rule through its
-    four stages: each stage's slope f(stage, u), at stage = x + fraction dt (the previous stage's
-    slope), has the derivatives A (I + fraction dt jacobian_x) and A (fraction dt jacobian_u) + B
-    from the previous stage's, A and B at the stage. Returns (dx_next/dx, dx_next/du), shapes
-    (..., 12, 12) and (..., 12, 4)."""
-    identity = numpy.eye(12)
-    stage, jacobian_x, jacobian_u = x, A(x, u, p), B(x, u, p)
-    sum_x, sum_u = jacobian_x, jacobian_u
-    for fraction, weight in ((0.5, 2.0), (0.5, 2.0), (1.0, 1.0)):
-        stage_dt = fraction * dt
-        stage = x + stage_dt * f(stage, u, p)
-        A_stage = A(stage, u, p)
-        jacobian_x = numpy.matmul(A_stage, identity + stage_dt * jacobian_x)
-        jacobian_u = numpy.matmul(A_stage, stage_dt * jacobian_u) + B(stage, u, p)
-        sum_x, sum_u = sum_x + weight * jacobian_x, sum_u + weight * jacobian_u
-    return identity + dt / 6.0 * sum_x, dt / 6.0 * sum_u
+    four stages (quadgen.integration.step_jacobians), `matmul` over the broadcast leading axes.
+    Returns (dx_next/dx, dx_next/du), shapes (..., 12, 12) and (..., 12, 4)."""
+    return integration.step_jacobians(lambda state: f(state, u, p), lambda state: A(state, u, p),
+                                      lambda state: B(state, u, p), x, dt, _identity, numpy.matmul)
+
+
+def _identity(jacobian_x):
+    return numpy.eye(jacobian_x.shape[-1])

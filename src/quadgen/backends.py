@@ -25,6 +25,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from quadgen import integration
 from quadgen.arrays import as_dt, as_points, as_real, batch_size, type_name
 from quadgen.errors import ParamsError, SingularStateError
 
@@ -333,8 +334,9 @@ def numpy(model: str = DEFAULT_MODEL) -> Backend:
         if X.size == 0:  # no vehicles: nothing to step through T steps
             return X
         X[..., 0, :] = x0
-        for t in range(steps):
-            X[..., t + 1, :] = module.step(X[..., t, :], U[..., t, :], dt, p)
+        # The steps written into X as they are made.
+        in_turn_into_X = functools.partial(integration.in_turn, kept=np.moveaxis(X, -2, 0)[1:])
+        integration.rollout(module.step, X[..., 0, :], np.moveaxis(U, -2, 0), dt, p, in_turn_into_X)
         return X
 
     backend.update(_dynamics(rules, lambda n, x, u, p, dt: module.step(x, u, dt, p),

@@ -58,11 +58,11 @@ TABLE = (
            # the kernels' tiles declare the model's variables beside their lanes and entries
            _words("self args nargs tail in_ argument release take k lanes exact ab later_ab at column e row next"),
            backend="extension"),
-    Target("numpy", "pure-Python vectorized NumPy", "numpy", _words("numpy np math"), backend="numpy"),
+    Target("numpy", "pure-Python vectorized NumPy", "numpy", _words("numpy np math integration state"), backend="numpy"),
     Target("casadi", "casadi.Function objects for Opti, nlpsol and integrator", "casadi",
-           _words("casadi ca symbols made functions"), backend="casadi"),
+           _words("casadi ca symbols made functions integration state"), backend="casadi"),
     Target("jax", "pure jax.numpy functions for jit, vmap, grad and lax.scan", "jax",
-           _words("jax math batch start advance states"), backend="jax"),
+           _words("jax math batch start advance states jax_model closed_loop_defaults"), backend="jax"),
     Target("javascript", "the model as one script for browsers and Node", "javascript",
            _words("zeros rk4 derivative y yi infeasible invalidParameter rounding name unit admits bound value "
                   "states crossed state minRegularity root factory module exports globalThis Math Number Array "

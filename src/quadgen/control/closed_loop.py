@@ -14,8 +14,9 @@ flight records, with a flag for each step where a rotor was saturated. A vehicle
 gimbal lock stops there, as `rollout` does: the state that reached it is kept and everything
 after it is NaN.
 
-The extension flies this in C (`quadgen._ext_<model>.closed_loop`); the other backends run the
-same arithmetic here, one batched step of all vehicles at a time.
+The extension flies this in C (`quadgen._ext_<model>.closed_loop`), the JAX module in one
+lax.scan; the other backends here, one batched step of all vehicles at a time. The step itself is
+quadgen.integration's `closed_loop_advance`, the JAX module's scan body too.
 """
 
 from __future__ import annotations
@@ -26,10 +27,11 @@ import operator
 
 import numpy as np
 
+from quadgen import integration
 from quadgen.arrays import as_points, batch_size
 from quadgen.backends import ModelRules, singular_states
 from quadgen.control.discrete import positive_dt
-from quadgen.control.linear import LinearController, wrapped_error
+from quadgen.control.linear import LinearController
 from quadgen.params import Params
 
 ON_SINGULAR = ("raise", "stop")
@@ -158,35 +160,43 @@ def _parameters(model, p):
     return model._p(p)
 
 
+def _with_entry(array, j, values):
+    array[..., j] = values
+    return array
+
+
+# NumPy's functions for quadgen.integration's closed loop.
+ELEMENTWISE = integration.Elementwise(minimum=np.minimum, maximum=np.maximum, ceil=np.ceil, einsum=np.einsum,
+                                      rotor_speeds=np.sqrt, with_entry=_with_entry)
+
+
 def saturated_inputs(model, u, p, limits, mixer_p=None):
     """(W σ², saturated): the input the rotors make when each σ² = (Ŵ⁺u)_i is clipped into
     [σ_min², σ_max²] (limits (…, 2)), and whether any was; Ŵ the mixer of mixer_p (p's by
-    default), W the rotors' own, of p."""
-    squares = model.rotor_speed_squares_from_inputs(u, p if mixer_p is None else mixer_p)
-    low, high = limits[..., :1], limits[..., 1:]
-    clipped = np.minimum(np.maximum(squares, low * low), high * high)
-    return model.inputs_from_rotor_speeds(np.sqrt(clipped), p), (clipped != squares).any(axis=-1)
+    default), W the rotors' own, of p (quadgen.integration.saturated_inputs)."""
+    return integration.saturated_inputs(model.rotor_speed_squares_from_inputs, model.inputs_from_rotor_speeds,
+                                        ELEMENTWISE, u, p, p if mixer_p is None else mixer_p, limits[..., :1],
+                                        limits[..., 1:])
 
 
 def fly(model, plan: Flight, step) -> ClosedLoop:
-    """The flight of `plan`, all vehicles a step at a time with `step(x, u, dt, p)` (unguarded),
-    not yet stopped at gimbal lock (`stopped` does that)."""
+    """The flight of `plan`, all vehicles a step at a time with `step(x, u, dt, p)` (unguarded)
+    through quadgen.integration's closed-loop step, not yet stopped at gimbal lock (`stopped`
+    does that)."""
     shape = () if plan.vehicles < 0 else (plan.vehicles,)
     X = np.empty((*shape, plan.steps + 1, plan.x0.shape[-1]))
     U = np.empty((*shape, plan.steps, plan.u_ref.shape[-1]))
     S = np.zeros((*shape, plan.steps), dtype=bool)
     X[..., 0, :] = plan.x0
     x = np.broadcast_to(plan.x0, (*shape, plan.x0.shape[-1]))
+    advance = integration.closed_loop_advance(
+        step, model.rotor_speed_squares_from_inputs, model.inputs_from_rotor_speeds, ELEMENTWISE, plan.K,
+        (plan.yaw,), plan.dt, plan.p, plan.mixer_p, plan.limits, plan.bias)
     with np.errstate(all="ignore"):  # a vehicle past gimbal lock computes NaN until it is masked
         for t in range(plan.steps):
             target = plan.x_ref if plan.reference is None else plan.reference[..., t, :]
-            error = wrapped_error(x, target, plan.yaw)
             feedforward = plan.u_ref if plan.feedforward is None else plan.feedforward[..., t, :]
-            command = feedforward - np.einsum("...ij,...j->...i", plan.K, error)
-            made, S[..., t] = saturated_inputs(model, command, plan.p, plan.limits, plan.mixer_p)
-            U[..., t, :] = made + plan.bias
-            x = step(x, U[..., t, :], plan.dt, plan.p)
-            X[..., t + 1, :] = x
+            x, (X[..., t + 1, :], U[..., t, :], S[..., t]) = advance(x, (target, feedforward))
     return ClosedLoop(X, U, S, np.full(shape, -1, dtype=np.int64), plan.dt)
 
 

@@ -4,15 +4,16 @@ error wrapped, so that a vehicle at yaw 3.1 rad told to hold −3.1 rad turns 0.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
+from quadgen import integration
 from quadgen.backends import DEFAULT_MODEL, metadata
 
 def wrapped_angle(angle):
-    """`angle` into (−π, π]: angle − 2π ⌈(angle − π) / 2π⌉ (the C closed loop's formula too)."""
-    return angle - 2.0 * math.pi * np.ceil((angle - math.pi) / (2.0 * math.pi))
+    """`angle` into (−π, π]: angle − 2π ⌈(angle − π) / 2π⌉ (quadgen.integration's, the C closed
+    loop's formula too)."""
+    return integration.wrapped_angle(angle, np.ceil)
 
 
 def wrapped_error(x, x_ref, yaw: int):

@@ -1,0 +1,148 @@
+"""The numerical algorithms over a model's generated functions, written once for Python: the RK4
+step, its Jacobians by the chain rule, the rollout and the closed loop's step (notes 1.6). The
+generated NumPy, CasADi and JAX modules and the runtime's NumPy loops all call these.
+
+Each is generic over the array library: it uses + and * (and the model's functions) on its
+arguments and takes whatever else it needs — a matrix product, an identity, a scan over the steps,
+a few elementwise functions — as arguments. So NumPy arrays, jax.numpy arrays (traced or not),
+CasADi SX symbols and a state held as its columns (`Columns`) go through the same lines, with the
+same floating-point operations in the same order: every target's bits are these lines'.
+
+A scan has `jax.lax.scan`'s contract, `scan(advance, carry, xs) -> (carry, ys)` with
+`advance(carry, x) -> (carry, y)`: `in_turn` is it as a Python loop (NumPy, CasADi), and the JAX
+module passes `jax.lax.scan` itself, whose body is then the same step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, NamedTuple, Sequence
+
+# RK4's stages after the first: (the fraction of dt the stage goes along the previous stage's
+# slope, its weight in the step's sum). The first stage is at x, weight 1.
+LATER_STAGES = ((0.5, 2.0), (0.5, 2.0), (1.0, 1.0))
+
+
+def in_turn(advance: Callable, carry, xs: Sequence, kept=None):
+    """`jax.lax.scan(advance, carry, xs)` as a Python loop over xs's first axis: (the last carry,
+    the outputs y of each step), each y written into `kept[t]` (a preallocated array along its
+    first axis, or a list; a new list by default)."""
+    kept = [None] * len(xs) if kept is None else kept
+    for t, x in enumerate(xs):
+        carry, kept[t] = advance(carry, x)
+    return carry, kept
+
+
+def rk4_step(slope: Callable, x, dt):
+    """One classical Runge-Kutta (RK4) step of size dt from x, `slope(state)` the model's f at a
+    state with the input and the parameters held (notes 1.6)."""
+    k1 = slope(x)
+    k2 = slope(x + 0.5 * dt * k1)
+    k3 = slope(x + 0.5 * dt * k2)
+    k4 = slope(x + dt * k3)
+    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def step_jacobians(f: Callable, A: Callable, B: Callable, x, dt, eye: Callable, matmul: Callable,
+                   scan: Callable = in_turn, start: Callable = lambda x, jacobian_x: x):
+    """The derivatives of rk4_step's next state with respect to x and to u, by the chain rule
+    through its four stages: each stage's slope f(stage), at stage = x + fraction dt (the previous
+    stage's slope), has the derivatives A (I + fraction dt jacobian_x) and A (fraction dt
+    jacobian_u) + B from the previous stage's, A and B at the stage. f, A and B take the state
+    alone (u and p held); eye(jacobian_x) is the identity of its size and type; `scan` runs the
+    stages of LATER_STAGES (a scan of the JAX module gives them its arrays' type), carrying
+    start(x, jacobian_x) as the first stage's state. Returns (dx_next/dx, dx_next/du)."""
+    jacobian_x, jacobian_u = A(x), B(x)
+    identity = eye(jacobian_x)
+
+    def advance(carry, stage_of):
+        stage, jacobian_x, jacobian_u, sum_x, sum_u = carry
+        fraction, weight = stage_of
+        stage_dt = fraction * dt
+        stage = x + stage_dt * f(stage)
+        A_stage = A(stage)
+        jacobian_x = matmul(A_stage, identity + stage_dt * jacobian_x)
+        jacobian_u = matmul(A_stage, stage_dt * jacobian_u) + B(stage)
+        return (stage, jacobian_x, jacobian_u, sum_x + weight * jacobian_x, sum_u + weight * jacobian_u), None
+
+    carry = (start(x, jacobian_x), jacobian_x, jacobian_u, jacobian_x, jacobian_u)
+    (_, _, _, sum_x, sum_u), _ = scan(advance, carry, LATER_STAGES)
+    return identity + dt / 6.0 * sum_x, dt / 6.0 * sum_u
+
+
+def rollout(step: Callable, x0, inputs, dt, p, scan: Callable = in_turn):
+    """RK4 steps of size dt from x0 under `inputs` (one per step along their first axis), u held
+    over each: (the last state, the state after each step), as `scan` gives them."""
+
+    def advance(x, u):
+        x = step(x, u, dt, p)
+        return x, x
+
+    return scan(advance, x0, inputs)
+
+
+class Elementwise(NamedTuple):
+    """The array library's functions the closed loop uses beyond + and *."""
+
+    minimum: Callable
+    maximum: Callable
+    ceil: Callable
+    einsum: Callable
+    rotor_speeds: Callable    # σ of the clipped σ² ≥ 0 (JAX's keeps a zero derivative at 0)
+    with_entry: Callable      # (array, j, values): the array with its last axis' entry j replaced
+
+
+def wrapped_angle(angle, ceil: Callable):
+    """`angle` into (−π, π]: angle − 2π ⌈(angle − π) / 2π⌉ (the C closed loop's formula too)."""
+    return angle - 2.0 * math.pi * ceil((angle - math.pi) / (2.0 * math.pi))
+
+
+def saturated_inputs(squares_of: Callable, inputs_of: Callable, library: Elementwise, u, p, mixer_p, low, high):
+    """(W σ², saturated): the input the rotors make when each σ² = (Ŵ⁺u)_i (squares_of(u, mixer_p))
+    is clipped into [σ_min², σ_max²] (low and high (…, 1): σ_min, σ_max), W that of p
+    (inputs_of(σ, p)), and whether a rotor was at a limit (notes 1.3)."""
+    squares = squares_of(u, mixer_p)
+    clipped = library.minimum(library.maximum(squares, low * low), high * high)
+    return inputs_of(library.rotor_speeds(clipped), p), (clipped != squares).any(axis=-1)
+
+
+def closed_loop_advance(step: Callable, squares_of: Callable, inputs_of: Callable, library: Elementwise,
+                        K, wrapped: Sequence[int], dt, p, mixer_p, limits, bias) -> Callable:
+    """The closed loop's step as a scan body (notes 1.6; quadgen.control.closed_loop):
+    advance(x_k, (r_k, u_k*)) -> (x_k+1, (x_k+1, ū_k, saturated_k)) with
+
+        u_k = u_k* − K (x_k − r_k)                    (the `wrapped` states' errors into (−π, π])
+        σ² = Ŵ⁺ u_k, each clipped into [σ_min², σ_max²]  (saturated_inputs; limits (…, 2))
+        ū_k = W σ² + bias,   x_k+1 = step(x_k, ū_k, dt, p)
+
+    saturated_k: whether a rotor was at a limit."""
+    low, high = limits[..., :1], limits[..., 1:]
+
+    def advance(x, step_k):
+        target, feedforward = step_k
+        error = x - target
+        for j in wrapped:  # the short way round
+            error = library.with_entry(error, j, wrapped_angle(error[..., j], library.ceil))
+        command = feedforward - library.einsum("...ij,...j->...i", K, error)
+        made, saturated = saturated_inputs(squares_of, inputs_of, library, command, p, mixer_p, low, high)
+        applied = made + bias
+        x = step(x, applied, dt, p)
+        return x, (x, applied, saturated)
+
+    return advance
+
+
+class Columns(tuple):
+    """A state as its columns (one array each): + and * entry by entry, so that rk4_step's stages
+    hand columns to each other without an array assembled and sliced between them (the JAX
+    module's step, for XLA on CPU)."""
+
+    __array_ufunc__ = None  # a NumPy scalar times Columns: Columns' own product
+
+    def __add__(self, other):
+        return Columns(a + b for a, b in zip(self, other))
+
+    def __rmul__(self, factor):
+        return Columns(factor * a for a in self)
+
+    __mul__ = __rmul__
