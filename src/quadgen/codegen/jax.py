@@ -7,6 +7,8 @@ loop of its own and recomputes in it every elementwise value the entry needs: th
 cosines of a function's angles come from one `_sincos` call (a vectorizing polynomial that XLA
 computes once, not once per entry), and f's entries are also a function of the state's columns,
 so that the RK4 stages pass columns from one to the next without assembling an array between them.
+What is the same for every model (assembling, `_sincos`, the algorithms as lax.scans) is
+ordinary source in quadgen.jax_model and quadgen.integration, which the module imports.
 """
 
 from __future__ import annotations
