@@ -4,6 +4,7 @@ in every array library they are written for (NumPy, CasADi SX, jax.numpy, a stat
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -114,3 +115,18 @@ def test_every_library_gives_numpy_s_bits():
     with jax.enable_x64(True):
         traced = jax.jit(lambda x: integration.rk4_step(slope, x, H))(x)
     assert np.asarray(traced).tobytes() == numpy_step.tobytes()
+
+
+def test_the_python_templates_hold_what_varies_per_model_and_no_copy_of_the_algorithms():
+    """The NumPy, CasADi and JAX templates call quadgen.integration (and jax_model) for the step,
+    its Jacobians, the rollout and the closed loop: no RK4 stage, product of a chain or scan of
+    their own; each at most 200 lines or a quarter of its lines template syntax."""
+    root = Path(__file__).resolve().parents[1] / "templates"
+    templates = [path for target in ("numpy", "casadi", "jax") for path in sorted((root / target).glob("*.jinja"))]
+    assert len(templates) == 6
+    for path in templates:
+        lines = path.read_text().splitlines()
+        for copy in ("k1", "0.5 * dt", "dt / 6", "matmul(", "mtimes(A", "lax.scan(", "ceil("):
+            assert not any(copy in line for line in lines), (path.name, copy)
+        templated = sum(1 for line in lines if "{{" in line or "{%" in line)
+        assert len(lines) <= 200 or templated >= len(lines) / 4, (path, len(lines), templated)
