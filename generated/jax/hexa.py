@@ -29,7 +29,8 @@ call the compiled extension's kernels instead (quadgen.jax_kernels), with the de
 import jax.numpy
 
 from quadgen import jax_model
-from quadgen.jax_model import assemble as _assemble, closed_loop_defaults, columns as _columns, sincos as _sincos
+from quadgen.jax_model import assemble as _assemble, columns as _columns, sincos as _sincos
+from quadgen.jax_model import closed_loop_defaults  # the module's own: quadgen.jax_kernels fills closed_loop's too
 
 
 def f(x, u, p):
