@@ -52,22 +52,31 @@ def step_jacobians(f: Callable, A: Callable, B: Callable, x, dt, eye: Callable, 
     alone (u and p held); eye(jacobian_x) is the identity of its size and type; `scan` runs the
     stages of LATER_STAGES (a scan of the JAX module gives them its arrays' type), carrying
     start(x, jacobian_x) as the first stage's state. Returns (dx_next/dx, dx_next/du)."""
-    jacobian_x, jacobian_u = A(x), B(x)
-    identity = eye(jacobian_x)
+    carry = _first_stage(A, B, x, start)
+    identity = eye(carry[1])
 
     def advance(carry, stage_of):
+        # The carry emptied as it is read: a Python loop then frees each stage's matrices as soon
+        # as the next ones replace them, as a loop rebinding its names does (NumPy's peak memory,
+        # and with it its time, is that loop's).
         stage, jacobian_x, jacobian_u, sum_x, sum_u = carry
+        carry.clear()
         fraction, weight = stage_of
         stage_dt = fraction * dt
         stage = x + stage_dt * f(stage)
         A_stage = A(stage)
         jacobian_x = matmul(A_stage, identity + stage_dt * jacobian_x)
         jacobian_u = matmul(A_stage, stage_dt * jacobian_u) + B(stage)
-        return (stage, jacobian_x, jacobian_u, sum_x + weight * jacobian_x, sum_u + weight * jacobian_u), None
+        return [stage, jacobian_x, jacobian_u, sum_x + weight * jacobian_x, sum_u + weight * jacobian_u], None
 
-    carry = (start(x, jacobian_x), jacobian_x, jacobian_u, jacobian_x, jacobian_u)
     (_, _, _, sum_x, sum_u), _ = scan(advance, carry, LATER_STAGES)
     return identity + dt / 6.0 * sum_x, dt / 6.0 * sum_u
+
+
+def _first_stage(A, B, x, start):
+    """The chain's carry at the first stage, x: [its state, A, B, and the sums so far, A and B]."""
+    jacobian_x, jacobian_u = A(x), B(x)
+    return [start(x, jacobian_x), jacobian_x, jacobian_u, jacobian_x, jacobian_u]
 
 
 def rollout(step: Callable, x0, inputs, dt, p, scan: Callable = in_turn):
