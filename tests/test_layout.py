@@ -53,3 +53,15 @@ def test_no_module_writes_in_a_models_names_or_sizes(path):
             if sizes:
                 found.append(f"line {node.lineno}: {ast.unparse(node)[:60]} (size {sizes[0]})")
     assert not found, f"{path.relative_to(PACKAGE)} writes in the layout the model's metadata holds:\n" + "\n".join(found)
+
+
+TEMPLATES = sorted((PACKAGE.parents[1] / "templates").rglob("*.jinja"))
+
+
+@pytest.mark.parametrize("path", TEMPLATES, ids=lambda path: path.name)
+def test_a_template_holds_what_varies_per_model(path):
+    """Every template of over 200 lines has a quarter of its lines carrying template syntax: what
+    is the same for every model is ordinary source beside the generated files, not a template."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    templated = sum(1 for line in lines if "{{" in line or "{%" in line)
+    assert len(lines) <= 200 or templated >= len(lines) / 4, f"{path}: {templated} of {len(lines)} lines templated"
