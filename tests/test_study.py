@@ -19,7 +19,6 @@ import numpy as np
 import pytest
 
 import quadgen
-from quadgen import simulate
 from quadgen.control import ClosedLoop
 from quadgen.control.metrics import reduced
 from quadgen.study import chunks, flights, output

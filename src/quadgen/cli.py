@@ -72,7 +72,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 def cmd_params(args: argparse.Namespace) -> int:
     """Read a preset or a parameter file, validate it, and print it."""
-    from quadgen.params import NAMES, UNITS, Params
+    from quadgen.params import layout
     from quadgen.userfiles import printable
 
     params = _vehicle_params(args.source)
@@ -80,8 +80,9 @@ def cmd_params(args: argparse.Namespace) -> int:
     print(f"{title}: {printable(params.source)}" if params.source else title)
     if params.airframe:
         print(f"  airframe {printable(params.airframe)}")
-    for name in NAMES:
-        print(f"  {name:<4} = {getattr(params, name)!r:<14} {UNITS[name]}")
+    rules, _ = layout(params.airframe)  # the parameters of its airframe's model
+    for name, unit, _ in rules:
+        print(f"  {name:<4} = {getattr(params, name)!r:<14} {unit}")
     print(f"  rotor speed in [{params.sigma_min!r}, {params.sigma_max!r}] rad/s")
     return 0
 
