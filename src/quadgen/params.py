@@ -34,6 +34,7 @@ DESCRIPTION = ("sigma_min", "sigma_max", "name", "source", "airframe")
 def layout(airframe: str = "") -> tuple[tuple, dict]:
     """(rules, standard values) of the parameters of `airframe`'s model (the notes' for "")."""
     meta = metadata(airframe or DEFAULT_MODEL)
+    # a model generated before its metadata had standard values has none
     return meta.PARAMETER_RULES, getattr(meta, "PARAMETER_DEFAULTS", {})
 
 
@@ -75,7 +76,8 @@ class Params:
     the airframe they belong to ("" for any: a model of another airframe refuses the others).
 
     Params(m=…, l=…, …, airframe="x"): a keyword for each parameter of the airframe's model
-    (`Params.names(airframe)`; those with a standard value, such as g, may be left out), and
+    (its metadata's PARAMETER_RULES, `parameter_names` once made; those with a standard value,
+    such as g, may be left out), and
     sigma_min, sigma_max (the rotor-speed range, rad/s), name, source. Keyword-only, so that no
     one passes the values positionally in the wrong order; immutable, each value readable by its
     name (`params.m`).
