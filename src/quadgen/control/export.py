@@ -50,6 +50,7 @@ def _array(name: str, values, columns: int) -> str:
 def gains_header(model: str, design: LinearController, params: Params, source: str) -> str:
     """The header of a design: K, x_ref, u_ref, p and the rotor limits as float constants."""
     prefix = f"QUADGEN_{model.upper()}_F32"
+    inputs, states = design.K.shape[-2:]
     guard = f"{prefix}_GAINS_H"
     kind = "continuous LQR (CARE)" if design.dt is None else f"discrete LQR (DARE) at dt = {design.dt!r} s"
     lines = [
@@ -68,12 +69,12 @@ def gains_header(model: str, design: LinearController, params: Params, source: s
         "",
         f'#include "{model}.h"',
         "",
-        f"/* K, row-major 4 x 12: K[i * 12 + j] multiplies the error of x[j] in u[i]. */",
+        f"/* K, row-major {inputs} x {states}: K[i * {states} + j] multiplies the error of x[j] in u[i]. */",
         _array(f"{prefix}_K", design.K, 6),
         "/* The state held and the input that holds it. */",
         _array(f"{prefix}_X_REF", design.x_ref, 6),
         _array(f"{prefix}_U_REF", design.u_ref, 4),
-        "/* The parameters p (m, g, l, k_f, k_m, J1, J2, J3) the design is for. */",
+        f"/* The parameters p ({', '.join(params.parameter_names)}) the design is for. */",
         _array(f"{prefix}_P", params.array, 4),
         "/* The rotor-speed range (rad/s) the rotors are clipped into. */",
         f"#define {prefix}_SIGMA_MIN {c_float(params.sigma_min)}",
