@@ -1,6 +1,8 @@
 """`quadgen export-controller`: the files a firmware build includes, compiled with the firmware
 target's strict flags into a program that flies the design, against quadgen.control in float64."""
 
+import os
+import stat
 import subprocess
 from pathlib import Path
 
@@ -83,3 +85,49 @@ def test_an_out_that_is_a_file_is_one_line(tmp_path, capsys):
     taken.write_text("mine")
     assert main(["export-controller", "hummingbird", "--out", str(taken)]) == 2
     assert "quadgen: " in capsys.readouterr().err and taken.read_text() == "mine"
+
+
+def exported(tmp_path, capsys, vehicle="crazyflie"):
+    status = main(["export-controller", vehicle, "--out", str(tmp_path / "u")])
+    return status, capsys.readouterr()
+
+
+def test_a_file_the_export_did_not_write_is_kept_and_refused_in_one_line(tmp_path, capsys):
+    out = tmp_path / "u"
+    out.mkdir()
+    (out / "x.c").write_text("mine\n")
+    status, said = exported(tmp_path, capsys)
+    assert status == 2 and said.err.count("\n") == 1 and "Traceback" not in said.err
+    assert f"{out / 'x.c'}: a file export-controller did not write" in said.err and "nothing was written" in said.err
+    assert sorted(p.name for p in out.iterdir()) == ["x.c"] and (out / "x.c").read_text() == "mine\n"
+
+
+def test_exporting_again_updates_its_own_files_keeps_the_users_and_refuses_an_edited_one(tmp_path, capsys):
+    out = tmp_path / "u"
+    assert exported(tmp_path, capsys)[0] == 0
+    first = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert {"x.h", "x.c", "quadgen_control.h", "x_gains.h", "quadgen-export.sha256"} == set(first)
+    (out / "main.c").write_text("the user's program\n")
+    assert exported(tmp_path, capsys, "hummingbird")[0] == 0  # another model beside it, same folder
+    assert exported(tmp_path, capsys)[0] == 0  # the first again: its own files replaced, nothing refused
+    assert (out / "main.c").read_text() == "the user's program\n" and (out / "plus_gains.h").is_file()
+    assert all((out / name).read_bytes() == data for name, data in first.items() if name != "quadgen-export.sha256")
+    (out / "x_gains.h").write_text("edited by hand\n")
+    status, said = exported(tmp_path, capsys)
+    assert status == 2 and f"{out / 'x_gains.h'}: changed since export-controller wrote it" in said.err
+    assert (out / "x_gains.h").read_text() == "edited by hand\n"
+
+
+def test_the_files_take_the_umasks_mode_and_a_killed_exports_temporaries_are_removed(tmp_path, capsys):
+    out = tmp_path / "u"
+    out.mkdir()
+    leftover = out / ".x.c.12345.tmp"  # what an export killed between its write and its rename leaves
+    leftover.write_text("half")
+    previous = os.umask(0o022)
+    try:
+        assert exported(tmp_path, capsys)[0] == 0
+    finally:
+        os.umask(previous)
+    assert not leftover.exists()
+    assert {p.name: stat.S_IMODE(p.stat().st_mode) for p in out.iterdir()} == dict.fromkeys(
+        ("x.h", "x.c", "quadgen_control.h", "x_gains.h", "quadgen-export.sha256"), 0o644)

@@ -114,7 +114,7 @@ def cmd_export_controller(args: argparse.Namespace) -> int:
     import numpy as np
 
     from quadgen import control, runtime
-    from quadgen.control.export import export
+    from quadgen.control.export import ExportError, export
     from quadgen.userfiles import printable
 
     params = _vehicle_params(args.vehicle)
@@ -134,6 +134,8 @@ def cmd_export_controller(args: argparse.Namespace) -> int:
     command += f" --dt {args.dt}" if args.dt is not None else ""
     try:
         written = export(Path(args.out), model.model_name, design, params, printable(command))
+    except ExportError as error:
+        raise CommandError(str(error)) from None
     except OSError as error:
         raise pipeline.refused(error) from None
     print(f"LQR ({kind}) for {printable(params.name)} on the {model.model_name} airframe:")

@@ -107,6 +107,19 @@ def _digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def digests(path: Path) -> dict[str, str]:
+    """{relative path: sha256} of the record at `path` (a manifest); {} where there is none. A
+    record that is not one is a TreeError naming its line."""
+    if _lstat(path) is None:
+        return {}
+    return _parse_manifest(path, path.read_bytes())
+
+
+def digest(data: bytes) -> str:
+    """The sha256 a record keeps of a file's bytes."""
+    return _digest(data)
+
+
 def _parse_manifest(path: Path, data: bytes) -> dict[str, str]:
     recorded = {}
     for number, line in enumerate(data.decode("utf-8", "replace").splitlines(), 1):

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from quadgen.control.linear import LinearController
+from quadgen.files import TreeError, digest, digests
 from quadgen.params import Params
 
 
@@ -95,23 +95,65 @@ def _slowest(design: LinearController) -> str:
     return f"|lambda| = {abs(value):.6f} per step"
 
 
+# The record of what an export wrote into its folder, and each file's sha256: the files a later
+# export may replace (a file it did not write, or one edited since, it refuses to touch).
+RECORD = "quadgen-export.sha256"
+
+
+class ExportError(Exception):
+    """A folder the export cannot write as asked, without touching what is not its own."""
+
+
 def export(out: Path, model: str, design: LinearController, params: Params, source: str) -> list[Path]:
     """Write <model>.h, <model>.c, quadgen_control.h and <model>_gains.h into `out`, each replaced whole (written
-    beside it, then renamed): a failure leaves every file as it was. Returns the paths written."""
+    beside it, then renamed) and recorded in RECORD: a failure leaves every file as it was, and a
+    file in the way that the export did not write (or that was edited since) is refused, with
+    nothing written. The files take the umask's mode, as any the user makes; temporaries a killed
+    export left are removed. Returns the paths written."""
     folder = firmware_folder()
     texts = {name: (folder / name).read_text() for name in (f"{model}.h", f"{model}.c", "quadgen_control.h")}
     texts[f"{model}_gains.h"] = gains_header(model, design, params, source)
     out.mkdir(parents=True, exist_ok=True)
+    _refuse_others(out, texts)
+    for name in texts:  # what an export killed between its writes and renames left
+        for leftover in out.glob(f".{name}.*.tmp"):
+            leftover.unlink(missing_ok=True)
+    # the record keeps what earlier exports of other models wrote here too
+    written = {**digests(out / RECORD), **{name: digest(text.encode()) for name, text in texts.items()}}
+    record = "".join(f"{sha256}  {name}\n" for name, sha256 in sorted(written.items()))
     staged = []
     try:
-        for name, text in texts.items():
-            handle, temporary = tempfile.mkstemp(prefix=f".{name}.", dir=out)
-            with os.fdopen(handle, "w", encoding="utf-8") as file:
-                file.write(text)
-            staged.append((Path(temporary), out / name))
+        for name, text in (*texts.items(), (RECORD, record)):
+            data = text.encode()
+            temporary = out / f".{name}.{os.getpid()}.tmp"
+            handle = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
+            staged.append((temporary, out / name))
+            with os.fdopen(handle, "wb") as file:
+                file.write(data)
+                file.flush()
+                os.fsync(file.fileno())
         for temporary, final in staged:
             os.replace(temporary, final)
     finally:
         for temporary, _ in staged:
             temporary.unlink(missing_ok=True)
-    return [final for _, final in staged]
+    return [final for _, final in staged if final.name != RECORD]
+
+
+def _refuse_others(out: Path, texts: dict) -> None:
+    """An ExportError for the first file of `texts` in `out` that the export did not write itself
+    or that changed since (RECORD says which it wrote, with their sha256)."""
+    try:
+        record = digests(out / RECORD)
+    except TreeError as error:
+        raise ExportError(f"{error}; nothing was written") from None
+    for name in texts:
+        path = out / name
+        if not path.exists() and not path.is_symlink():
+            continue
+        if name not in record:
+            raise ExportError(f"{path}: a file export-controller did not write (not in {RECORD}); nothing was "
+                              "written: move it, or choose another --out")
+        if not path.is_file() or path.is_symlink() or digest(path.read_bytes()) != record[name]:
+            raise ExportError(f"{path}: changed since export-controller wrote it; nothing was written: move it, "
+                              "or choose another --out")
