@@ -10,6 +10,7 @@ import csv
 import dataclasses
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -235,11 +236,15 @@ def test_the_partial_relative_range_of_a_positive_parameter_is_truncated(tmp_pat
 def test_the_cli_writes_the_results_and_refuses_another_study_in_the_same_folder(tmp_path):
     path = small(tmp_path, flights=30, chunk=10)
     out = tmp_path / "out"
-    done = subprocess.run([*QUADGEN, "study", str(path), "--out", str(out)], capture_output=True, text=True)
+    done = subprocess.run([*QUADGEN, "study", str(path), "--out", str(out)], capture_output=True, text=True,
+                          preexec_fn=lambda: os.umask(0o022))
     assert done.returncode == 0, done.stderr
     assert "success 30 / 30 = 100.00 %" in done.stdout
     for name in ("flights.parquet", "summary.md", "histograms.png", "failures.png", "paths.npz"):
         assert (out / name).stat().st_size > 0, name
+    # in the umask's mode, as simulate's files and any of the user's (not a temporary file's 0600)
+    modes = {stat.S_IMODE(p.stat().st_mode) for p in out.rglob("*") if p.is_file()}
+    assert modes == {0o644}, sorted(map(oct, modes))
     path.write_text(path.read_text().replace("seed = 20261215", "seed = 1"))
     again = subprocess.run([*QUADGEN, "study", str(path), "--out", str(out), "--resume"], capture_output=True, text=True)
     assert again.returncode == 2 and "holds chunks of another study" in again.stderr

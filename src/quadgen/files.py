@@ -29,6 +29,7 @@ import hashlib
 import json
 import os
 import re
+import secrets
 import shutil
 import stat
 import time
@@ -113,6 +114,14 @@ def digests(path: Path) -> dict[str, str]:
     if _lstat(path) is None:
         return {}
     return _parse_manifest(path, path.read_bytes())
+
+
+def temporary_beside(path: Path) -> tuple[int, Path]:
+    """(descriptor, path) of a new file beside `path`, `.<name>.<random>.tmp`, to be renamed over
+    it: opened for writing, never an existing file, in the umask's mode (0666 less the umask) as
+    any file of the user's, not mkstemp's 0600."""
+    temporary = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+    return os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), temporary
 
 
 def digest(data: bytes) -> str:

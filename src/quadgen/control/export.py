@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from quadgen.control.linear import LinearController
-from quadgen.files import TreeError, digest, digests
+from quadgen.files import TreeError, digest, digests, temporary_beside
 from quadgen.params import Params
 
 
@@ -125,8 +125,7 @@ def export(out: Path, model: str, design: LinearController, params: Params, sour
     try:
         for name, text in (*texts.items(), (RECORD, record)):
             data = text.encode()
-            temporary = out / f".{name}.{os.getpid()}.tmp"
-            handle = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
+            handle, temporary = temporary_beside(out / name)
             staged.append((temporary, out / name))
             with os.fdopen(handle, "wb") as file:
                 file.write(data)

@@ -4,15 +4,16 @@ a run stopped at any moment leaves each file as it was or as it is meant to be."
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import BinaryIO, Callable
 
+from quadgen.files import temporary_beside
+
 
 def replaced(path: Path, write: Callable[[BinaryIO], None], durable: bool = False) -> Path:
-    """`write` into a file beside `path`, then rename it over `path` (`durable`: on disk first, as
-    a chunk that a resumed run counts on must be). Returns `path`."""
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    """`write` into a file beside `path` (in the umask's mode), then rename it over `path`
+    (`durable`: on disk first, as a chunk that a resumed run counts on must be). Returns `path`."""
+    handle, temporary = temporary_beside(path)
     try:
         with os.fdopen(handle, "wb") as file:
             write(file)
