@@ -272,3 +272,18 @@ def test_the_cli_on_its_own_local_cluster_and_on_an_existing_scheduler(tmp_path)
         same({name: np.array(values) for name, values in table.items()}, expected)
     refused = subprocess.run([*QUADGEN, "study", str(path), "--workers", "0"], capture_output=True, text=True)
     assert refused.returncode == 2 and "--workers: must be >= 1, got 0" in refused.stderr
+
+
+def test_a_name_with_terminal_controls_is_shown_escaped_everywhere(tmp_path):
+    """A study's name is the file's text: ESC, BEL and bidirectional controls reach neither the
+    terminal (header, progress, table) nor summary.md raw, but as a Python repr writes them."""
+    path = small(tmp_path, flights=10, chunk=10)
+    text = path.read_text()
+    path.write_text(text.replace(text.split("\n")[[i for i, line in enumerate(text.split("\n"))
+                                                   if line.startswith("name =")][0]], 'name = "\\u001b[2J\\u0007\\u202eevil"'))
+    out = tmp_path / "out"
+    done = subprocess.run([*QUADGEN, "study", str(path), "--out", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    for shown in (done.stdout, done.stderr, (out / "summary.md").read_text()):
+        assert not {"\x1b", "\x07", "\u202e"} & set(shown)
+    assert "\\x1b[2J\\x07\\u202eevil" in done.stdout and "\\x1b[2J\\x07\\u202eevil" in (out / "summary.md").read_text()

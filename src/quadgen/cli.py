@@ -190,7 +190,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     try:
         output.require()
         study = load_study(args.study)
-        print(f"{study.name}: {study.flights:,} flights of {study.steps:,} steps (dt = {study.dt} s) in chunks of "
+        print(f"{printable(study.name)}: {study.flights:,} flights of {study.steps:,} steps (dt = {study.dt} s) in chunks of "
               f"{study.chunk:,}, {len(study.varied)} quantities varied")
         if args.workers is not None or args.scheduler is not None:
             client, cluster = cluster_client(args.workers, args.scheduler)
@@ -215,7 +215,7 @@ def cmd_study(args: argparse.Namespace) -> int:
             client.close()
         if cluster is not None:
             cluster.close()
-    print(table(results.summary, study.name))
+    print(table(results.summary, printable(study.name)))
     for path in written:
         print(f"  wrote {printable(path)}")
     return 0

@@ -13,6 +13,7 @@ from quadgen.backends import metadata
 from quadgen.study.draws import draw, vehicles
 from quadgen.study.replaced import replaced
 from quadgen.study.run import Results
+from quadgen.userfiles import printable
 
 WORST = "worst"
 
@@ -45,7 +46,8 @@ def write(out: Path, results: Results) -> list[Path]:
     note = (f"Flight i is drawn from `SeedSequence({study.seed}, spawn_key=(i,))`. Each worst flight is a scenario "
             f"in `{WORST}/`: `quadgen simulate {WORST}/flight-i.toml` flies it alone (its drawn vehicle in "
             f"`flight-i.params.toml`, the controller's in `nominal.params.toml`).")
-    written += write_report(out, results.columns, results.summary, study.name, note)
+    # the file's text, escaped: a terminal showing summary.md acts on no escape of it
+    written += write_report(out, results.columns, results.summary, printable(study.name), note)
     written += worst_scenarios(out / WORST, results)
     return written
 

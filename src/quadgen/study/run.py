@@ -18,6 +18,7 @@ import numpy as np
 from quadgen.study import chunks, flights
 from quadgen.study.spec import Study, StudyError
 from quadgen.study.spec import load as load_study
+from quadgen.userfiles import printable
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,7 +106,7 @@ def _bar(study: Study, finished: int, progress: bool):
         print(f"flying {study.flights:,} flights (pip install tqdm for a progress bar)", file=sys.stderr)
         return _Silent()
     return tqdm(total=study.flights, initial=finished, unit="flight", unit_scale=True, file=sys.stderr,
-                desc=study.name, dynamic_ncols=True)
+                desc=printable(study.name), dynamic_ncols=True)
 
 
 def cluster_client(workers: int | None = None, scheduler: str | None = None):
