@@ -7,7 +7,8 @@ parameters ("module:function" and a module with `claims(model)` and `errata()`, 
 `latex_pieces()` to parse ahead), so another vehicle's derivation goes through the same
 toolchain. Each step prints one line with its time. Nothing is written unless derivation and
 check succeed, and a write, stopped anywhere, leaves the old tree or the new one (see
-`quadgen.files`).
+`quadgen.files`). The work is `quadgen.pipeline`'s and the runtime's: this module parses the
+arguments and prints.
 """
 
 from __future__ import annotations
