@@ -1,8 +1,11 @@
 """`quadgen explore` serves the explorer folder and the scripts' folder beside it on 127.0.0.1 (the
 browser tests load the page from it too)."""
 
+import os
 import re
+import signal
 import socket
+import struct
 import subprocess
 import sys
 import urllib.error
@@ -49,3 +52,44 @@ def test_explore_on_a_busy_port_is_one_line():
     assert done.returncode == 2
     assert done.stderr == (f"quadgen: cannot serve on 127.0.0.1:{port}: Address already in use "
                            "(another server there? pass --port 0 for a free port)\n")
+
+
+@pytest.mark.parametrize("port", ["70000", "-1"])
+def test_a_port_out_of_range_is_one_line(port, capsys):
+    assert main(["explore", "--port", port, "--no-browser"]) == 2
+    assert capsys.readouterr().err == f"quadgen: --port: expected a port in 0 to 65535 (0: a free one), got {port}\n"
+
+
+def request(port: int, path: str) -> bytes:
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as connection:
+        connection.sendall(f"GET {path} HTTP/1.0\r\n\r\n".encode())
+        return b"".join(iter(lambda: connection.recv(65536), b""))
+
+
+def test_hostile_clients_neither_hold_the_server_nor_print_tracebacks():
+    """A NUL in the path is a 404; a client gone mid-response and 80 idle connections (more than
+    the cap; each closed after the idle timeout, shortened here) leave the page served, and
+    Ctrl-C stops it."""
+    server = subprocess.Popen([sys.executable, "-m", "quadgen.cli", "explore", "--port", "0", "--no-browser"],
+                              cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              env={**os.environ, "QUADGEN_EXPLORE_IDLE_TIMEOUT": "0.5"})
+    try:
+        port = int(re.search(r"127\.0\.0\.1:(\d+)/", server.stdout.readline()).group(1))
+        assert request(port, "/explorer/%00").startswith(b"HTTP/1.0 404")
+        gone = socket.create_connection(("127.0.0.1", port), timeout=10)
+        gone.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))  # a reset, not a close
+        gone.sendall(b"GET /explorer/three.js HTTP/1.0\r\n\r\n")
+        gone.recv(16)
+        gone.close()
+        idle = [socket.create_connection(("127.0.0.1", port), timeout=10) for _ in range(80)]
+        closed = [connection.recv(1) for connection in idle]  # each closed by the server: b""
+        assert closed == [b""] * 80
+        assert request(port, "/explorer/index.html").startswith(b"HTTP/1.0 200")
+        server.send_signal(signal.SIGINT)
+        assert server.wait(timeout=30) == 0
+        assert "Traceback" not in server.stderr.read()
+    finally:
+        for connection in locals().get("idle", []):
+            connection.close()
+        server.kill()
+        server.wait(timeout=10)

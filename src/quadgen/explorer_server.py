@@ -9,12 +9,20 @@ from __future__ import annotations
 
 import functools
 import http.server
+import os
+import sys
 import threading
+import urllib.parse
 import webbrowser
 from pathlib import Path
 
 # The folder beside the page that holds the models' scripts and the shared algorithms.
 SCRIPTS = "javascript"
+# A connection that sends nothing for this long (s) is closed, and at most this many are served
+# at once (a page loads a handful of files): half-open connections can hold neither threads nor
+# the shutdown for ever. QUADGEN_EXPLORE_IDLE_TIMEOUT sets the first (the tests shorten it).
+IDLE_TIMEOUT = float(os.environ.get("QUADGEN_EXPLORE_IDLE_TIMEOUT", "10"))
+MAX_CONNECTIONS = 64
 
 
 class ServeError(Exception):
@@ -32,10 +40,11 @@ class Handler(http.server.SimpleHTTPRequestHandler):
     """Files of the page's folder and of the scripts' folder beside it (`allowed`), from their parent."""
 
     allowed: frozenset[str] = frozenset()
+    timeout = IDLE_TIMEOUT  # the connection's socket timeout (socketserver.StreamRequestHandler)
 
     def send_head(self):
-        top = self.path.split("?", 1)[0].split("#", 1)[0].lstrip("/").split("/", 1)[0]
-        if top not in self.allowed:
+        path = urllib.parse.unquote(self.path.split("?", 1)[0].split("#", 1)[0])
+        if path.lstrip("/").split("/", 1)[0] not in self.allowed or "\0" in path:
             self.send_error(404, "not a file of the page")
             return None
         return super().send_head()
@@ -44,16 +53,47 @@ class Handler(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+class Server(http.server.ThreadingHTTPServer):
+    """A thread per connection, at most MAX_CONNECTIONS at once (one more is closed at once); a
+    client that goes away mid-response is its own business, not a traceback."""
+
+    daemon_threads = True
+    request_queue_size = MAX_CONNECTIONS  # the listen backlog: beyond it a client waits on SYN retries
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
+
+    def process_request(self, request, client_address):
+        if not self.slots.acquire(blocking=False):
+            self.shutdown_request(request)
+            return
+        super().process_request(request, client_address)
+
+    def process_request_thread(self, request, client_address):
+        try:
+            super().process_request_thread(request, client_address)
+        finally:
+            self.slots.release()
+
+    def handle_error(self, request, client_address):
+        # a reset, a broken pipe or a timeout of one client: the others are served on
+        if not isinstance(sys.exc_info()[1], (ConnectionError, TimeoutError)):
+            super().handle_error(request, client_address)
+
+
 def serve(folder: Path | None, port: int, open_browser: bool) -> None:
     """Serve the page in `folder` (default: explorer_folder()) on 127.0.0.1:`port` (0: a free one),
     print its address and open it in the browser (unless not `open_browser`), until Ctrl-C."""
+    if not 0 <= port <= 65535:
+        raise ServeError(f"--port: expected a port in 0 to 65535 (0: a free one), got {port}")
     folder = Path(folder) if folder else explorer_folder()
     if not (folder / "index.html").is_file():
         raise ServeError(f"no explorer page at {folder / 'index.html'} (run `make generate`)")
     root = folder.resolve()
     handler = type("PageHandler", (Handler,), {"allowed": frozenset({root.name, SCRIPTS})})
     try:
-        server = http.server.ThreadingHTTPServer(("127.0.0.1", port), functools.partial(handler, directory=str(root.parent)))
+        server = Server(("127.0.0.1", port), functools.partial(handler, directory=str(root.parent)))
     except OSError as error:
         raise ServeError(f"cannot serve on 127.0.0.1:{port}: {error.strerror} "
                          "(another server there? pass --port 0 for a free port)") from None
