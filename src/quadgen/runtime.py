@@ -221,7 +221,7 @@ class Dynamics:
         exists, else an InfeasibleRotorCommand, or with clip that of the nearest feasible command."""
         scale = self._thrust_scale(u, p, squares.shape)
         points = np.flatnonzero(np.broadcast_to(negative, squares.shape[:-1]).reshape(-1))
-        flat, v = squares.reshape(-1, self.rotor_count).copy(), scale.reshape(-1, len(self.input_names))[points]
+        flat, v = squares.reshape(-1, self.rotor_count).copy(), scale.reshape(-1, scale.shape[-1])[points]
         allocated, feasible = self._allocation.squares(v)
         if not feasible.all():
             where = np.zeros(flat.shape, dtype=bool)
@@ -238,9 +238,10 @@ class Dynamics:
         """The command in the allocation's units, v = D⁻¹u (W = D W0, see quadgen.allocation), D
         per point read off the mixer: each row's largest entry of W(p) over that of the geometry
         W0 (the mixer at unit parameters); broadcast to the batch of `shape`."""
-        n, inputs = self.rotor_count, len(self.input_names)
+        n = self.rotor_count
         points = np.asarray(self.parameter_array(p), dtype=np.float64).reshape(-1, len(self.param_names))
         mixers = self.inputs_from_rotor_speeds(np.tile(np.eye(n), (len(points), 1)), np.repeat(points, n, axis=0))
+        inputs = mixers.shape[-1]  # the mixer's command: the wrench u = W σ²
         rows = np.abs(mixers.reshape(len(points), n, inputs)).max(axis=1)  # (points, inputs)
         D = (rows / np.abs(self._allocation.W0).max(axis=1)).reshape(*np.shape(p)[:-1], inputs)
         return np.broadcast_to(np.asarray(u, dtype=np.float64) / D, (*shape[:-1], inputs))
