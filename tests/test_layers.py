@@ -98,7 +98,7 @@ def test_no_module_imports_round_a_cycle():
     assert not cycles, f"import cycles: {cycles}"
 
 
-def test_the_check_finds_a_cycle_and_an_import_up_the_table():
+def test_the_graph_holds_the_packages_real_imports():
     """The graph the tests read is the real one: the known imports are in it."""
     assert "quadgen.backends" in GRAPH["quadgen.params"]
     assert "quadgen.control.closed_loop" in GRAPH["quadgen.runtime"]  # a function-level import

@@ -8,15 +8,21 @@
 #include <math.h>
 #include <stdarg.h>
 
-static PyObject *message_of;
+static PyObject *message_of, *counts_of;
 
 int qg_import_messages(void)
 {
     PyObject *errors = PyImport_ImportModule("quadgen.errors");
     if (errors == NULL) return 0;
     message_of = PyObject_GetAttrString(errors, "message");
+    counts_of = PyObject_GetAttrString(errors, "argument_counts");
     Py_DECREF(errors);
-    return message_of != NULL;
+    return message_of != NULL && counts_of != NULL;
+}
+
+PyObject *qg_argument_counts(Py_ssize_t low, Py_ssize_t high)
+{
+    return PyObject_CallFunction(counts_of, "nn", low, high);
 }
 
 static PyObject *message_with(const char *rule, const char *fields, va_list values)

@@ -41,6 +41,8 @@ int qg_import_messages(void);
 void qg_raise(PyObject *type, const char *rule, const char *fields, ...);
 /* The same words as a new str, or NULL with the error set. */
 PyObject *qg_message(const char *rule, const char *fields, ...);
+/* How many arguments a function takes, in quadgen.errors.argument_counts' words. */
+PyObject *qg_argument_counts(Py_ssize_t low, Py_ssize_t high);
 
 /* Take `object` as a->array, C-contiguous float64 of shape (w,) or (N, w) (`leading` = 1) or
  * (T, w) or (N, T, w) (`leading` = 2); 0 with an error naming the argument. */
@@ -84,8 +86,7 @@ static inline int qg_batch_size(const qg_argument *in, int count, npy_intp *n)
 static inline int qg_check_count(const char *function, const char *signature, Py_ssize_t nargs, Py_ssize_t low, Py_ssize_t high)
 {
     if (nargs >= low && nargs <= high) return 1;
-    PyObject *counts = low == high ? PyUnicode_FromFormat("%zd argument%s", low, low == 1 ? "" : "s")
-                                   : PyUnicode_FromFormat("%zd %s %zd arguments", low, high == low + 1 ? "or" : "to", high);
+    PyObject *counts = qg_argument_counts(low, high);
     if (counts != NULL) {
         qg_raise(PyExc_TypeError, "argument_count", "{s:s,s:s,s:N,s:n}", "function", function, "signature", signature,
                  "counts", counts, "given", nargs);
