@@ -574,10 +574,32 @@ def thread_table(sizes: list[int], budget: float, rounds: int) -> str:
                                 "gain only where a second core is free)."])
 
 
-def clone_tables(n: int, budget: float, rounds: int, workdir: Path) -> str:
+def one_core_table(modules: dict, casadi_c: dict, X, U, budget: float, rounds: int) -> list[str]:
+    """f and the RK4 step of each clone on one thread, timed in turn with CasADi's map→C (serial:
+    one core) and with the least that reading x and u and writing a fresh result costs from Python
+    (`X + U[:, :1]`): the per-core goals of the AVX2 work, as ratios measured side by side."""
+    n = len(X)
+    lines = ["| work | clone | ns per state, 1 thread | CasADi map→C | × faster than CasADi | "
+             "fresh-result limit | × limit |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for work, call in [("f", lambda m: m.f(X, U, P.array)), ("step", lambda m: m.step(X, U, DT, P.array))]:
+        calls = {level: on_threads(m, 1, functools.partial(call, m)) for level, m in modules.items()}
+        calls["CasADi map→C"] = functools.partial(casadi_c[work], X, U)
+        calls["limit"] = lambda: X + U[:, :1]
+        times, _ = in_turn(calls, budget, rounds)
+        for level in modules:
+            state, theirs, limit = times[level] / n, times["CasADi map→C"] / n, times["limit"] / n
+            lines.append(f"| {work} | {level} | {state:.2f} | {theirs:.2f} | {theirs / state:.1f}× | "
+                         f"{limit:.2f} | {state / limit:.2f} |")
+    for m in modules.values():
+        m.threads(0)
+    return lines
+
+
+def clone_tables(n: int, budget: float, rounds: int, workdir: Path, casadi_c: dict) -> str:
     """A table per instruction-set clone this CPU runs (bench/clones.py), each work's ns per state
     beside the memory limit for the bytes it moves (this machine's copy bandwidth) and the default
-    build's time, every clone and the default build timed in turn."""
+    build's time, every clone and the default build timed in turn; then every clone's f and step on
+    one core against CasADi's map→C and the fresh-result limit (`one_core_table`)."""
     name, flags = clones.cpu()
     chosen = clones.levels(flags)
     modules = {"default build": import_module("quadgen._ext_plus"),
@@ -601,6 +623,9 @@ def clone_tables(n: int, budget: float, rounds: int, workdir: Path) -> str:
     for level in modules:
         if level != "default build":
             text += [f"\n### {level}\n", header, *rows[level]]
+    one_core = one_core_table({k: m for k, m in modules.items() if k != "default build"}, casadi_c, X, U, budget, rounds)
+    text += ["\n### Each clone on one core\n", *one_core,
+             f"\nN = {n:.0e}, timed in turn; load average {os.getloadavg()[0]:.1f} when it ended."]
     return "\n".join(text)
 
 
@@ -736,7 +761,8 @@ def measure(args: argparse.Namespace) -> None:
                                                    budget, 3 if args.tiny else 5)
     airframe_table, airframe_ratios = airframe_rows(sizes[-2] if args.tiny else 100_000, budget,
                                                     3 if args.tiny else 15, args.previous)
-    clone_section = clone_tables(sizes[-2] if args.tiny else 100_000, budget, 3 if args.tiny else 9, workdir)
+    clone_section = clone_tables(sizes[-2] if args.tiny else 100_000, budget, 3 if args.tiny else 9, workdir,
+                                 paths["CasADi map→C"])
     thread_section = thread_table(sizes if args.tiny else [1_000, 10_000, 30_000, 100_000, 1_000_000], budget,
                                   3 if args.tiny else 9)
     study_section = study_rows.section(args.tiny)  # before JAX: its threads stay behind in this process

@@ -53,10 +53,16 @@ def test_tiny_benchmark_runs_every_path_and_writes_its_page(tmp_path):
     assert re.search(r"Two workers against one: \d+\.\d+×\. A chunk costs the scheduler \d+\.\d+ ms", text)
     # A table per instruction-set clone the CPU runs, the baseline always among them, every work in it.
     assert re.search(r"the default build runs its (x86-64-v4|x86-64-v3|baseline) clone", text)
-    clone_tables = text.split("## Instruction-set clones")[1].split("\n## ")[0]
+    clone_tables, one_core = text.split("## Instruction-set clones")[1].split("\n## ")[0].split(
+        "### Each clone on one core")
     assert "### baseline" in clone_tables
     for work in ("f", "step", "A+B", "step_jacobians", "rollout", "closed loop"):
         assert clone_tables.count(f"\n| {work} |") == clone_tables.count("### "), work
+    # Each clone's f and step on one core, beside CasADi's map→C and the fresh-result limit.
+    clones_run = clone_tables.count("### ")
+    for work in ("f", "step"):
+        cells = [line.split("|")[3:8] for line in one_core.splitlines() if line.startswith(f"| {work} |")]
+        assert len(cells) == clones_run and all(float(c) > 0 for row in cells for c in (row[0], row[1], row[3])), cells
     # The attitude integration: every scheme on both motions.
     schemes = [line.split("|")[1:3] for line in text.split("## Attitude integration")[1].splitlines()
                if line.startswith("| ") and "---" not in line][1:]
