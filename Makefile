@@ -14,11 +14,11 @@ REFERENCES := $(VENV)/.quadgen-references-installed
 $(STAMP): pyproject.toml setup.py
 	@test -x $(BIN)/python || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
 	@echo "installing quadgen and its dependencies into $(VENV) (pip; about two minutes the first time)"
-	QUADGEN_SKIP_EXTENSIONS=1 $(BIN)/python -m pip install --disable-pip-version-check --progress-bar on -e '.[dev]'
+	$(BIN)/python -m pip install --disable-pip-version-check --progress-bar on -e '.[dev]'
 	@touch $@
 
 $(REFERENCES): $(STAMP)
-	QUADGEN_SKIP_EXTENSIONS=1 $(BIN)/python -m pip install --disable-pip-version-check --progress-bar on -e '.[dev,references]'
+	$(BIN)/python -m pip install --disable-pip-version-check --progress-bar on -e '.[dev,references]'
 	@touch $@
 
 generate: $(STAMP)

@@ -28,15 +28,14 @@ def extension_sources(model: str) -> list[str]:
 
 
 if __name__ == "__main__":
-    import os
+    import sys
 
     from setuptools import setup
 
-    # The Makefile's editable install sets it: `quadgen build` compiles the extensions right after,
-    # in place, once (an editable build would compile them in a folder of its own, then again).
-    skip = os.environ.get("QUADGEN_SKIP_EXTENSIONS") == "1"
-    # `quadgen build` compiles each model in a process of its own, with a build folder of its own:
-    # the models share source files, whose objects two builds at once would write over each other.
-    only = os.environ.get("QUADGEN_BUILD_MODEL")
-    setup(ext_modules=[] if skip else [ext_build.extension(TREE, model, f"quadgen._ext_{model}", EXT)
-                                       for model in MODELS if only in (None, model)])
+    # An editable install (`pip install -e .`) compiles nothing: pip builds it in an isolated
+    # environment without jaxlib, whose extensions, copied into src/quadgen/, would lack the XLA
+    # handlers. `quadgen build` compiles them there, with the environment's own Python (the
+    # Makefile runs it right after).
+    editable = "editable_wheel" in sys.argv[1:]
+    setup(ext_modules=[] if editable else [ext_build.extension(TREE, model, f"quadgen._ext_{model}", EXT)
+                                           for model in MODELS])

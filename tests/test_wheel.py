@@ -1,6 +1,7 @@
 """`pip wheel .` builds a wheel with the compiled extension, the generated modules and the
 explorer page, which installs into a fresh virtual environment and runs outside the checkout with
-NumPy alone: the Python API and the commands that need only the model."""
+NumPy alone: the Python API and the commands that need only the model. Neither it nor an editable
+install changes the checkout's own extensions, which keep their XLA handlers."""
 
 import os
 import re
@@ -143,3 +144,55 @@ def test_a_users_airframe_generates_builds_and_flies_from_the_wheel_outside_a_ch
     assert sorted(p.name for p in tmp_path.iterdir()) == ["env", "home", "octo.toml"]  # nothing else written here
     flown = subprocess.run([str(python), "-c", FLY_OCTO], cwd=tmp_path, env=environment, capture_output=True, text=True)
     assert flown.returncode == 0 and flown.stdout.split() == ["hexa,octo,plus,x,x_full", "True"], flown.stderr
+
+
+HANDLERS = "import importlib, sys; print(len(importlib.import_module(sys.argv[1]).XLA_HANDLERS))"
+
+
+@pytest.mark.slow
+def test_building_the_wheel_leaves_the_checkouts_extensions_their_xla_handlers(wheel):
+    """The wheel's build (pip's isolated environment: no jaxlib, no XLA handlers) writes build/lib.*
+    in the checkout; `quadgen build` afterwards keeps the checkout's own modules, handlers and all,
+    where `setup.py build_ext --inplace` took the wheel's up-to-date ones as its own and copied
+    them into src/quadgen/."""
+    pytest.importorskip("jaxlib")
+    from quadgen import ext_build, pipeline
+
+    built = {model: ext_build.module_file(ROOT / "src" / "quadgen", model).read_bytes() for model in ext_build.models(ROOT / "generated")}
+    (wheels,) = (ROOT / "build").glob(f"lib.*-{sys.implementation.cache_tag}")
+    for model in built:
+        handlers = subprocess.run([sys.executable, "-c", HANDLERS, f"_ext_{model}"], cwd=wheels / "quadgen",
+                                  capture_output=True, text=True)
+        assert handlers.stdout.split() == ["0"], handlers.stderr  # what would have been copied in
+    assert pipeline.build() == []
+    for model, module in built.items():
+        assert ext_build.module_file(ROOT / "src" / "quadgen", model).read_bytes() == module
+        handlers = subprocess.run([sys.executable, "-c", HANDLERS, f"quadgen._ext_{model}"], capture_output=True, text=True)
+        assert int(handlers.stdout) > 0, handlers.stderr
+
+
+@pytest.mark.slow
+def test_an_editable_install_compiles_nothing_into_the_checkout(tmp_path):
+    """`pip install -e .` builds in pip's isolated environment, without jaxlib: it leaves the
+    checkout's extensions to `quadgen build` (which the Makefile runs after it)."""
+    built = {path: path.read_bytes() for path in (ROOT / "src" / "quadgen").glob("_ext_*.so")}
+    venv.create(tmp_path / "env", with_pip=True)
+    installed = subprocess.run([str(tmp_path / "env" / "bin" / "python"), "-m", "pip", "install", "--no-deps", "-v", "-e",
+                                str(ROOT)], capture_output=True, text=True)
+    assert installed.returncode == 0, installed.stderr[-3000:]
+    assert "gcc" not in installed.stdout and "building '" not in installed.stdout
+    assert {path: path.read_bytes() for path in (ROOT / "src" / "quadgen").glob("_ext_*.so")} == built
+
+
+def test_a_change_of_flags_rebuilds_an_extension(tmp_path):
+    """The file of the flags an extension depends on is written when they change (jaxlib's header
+    found or gone), and only then: setuptools rebuilds by the files' times alone."""
+    from quadgen import ext_build
+
+    path = Path(ext_build.flags_file(tmp_path, ()))
+    written = path.read_text()
+    assert '"QG_XLA_FFI"' in written if ext_build.XLA_INCLUDE else '"QG_XLA_FFI"' not in written
+    os.utime(path, ns=(1, 1))
+    assert ext_build.flags_file(tmp_path, ()) == str(path) and path.stat().st_mtime_ns == 1  # the same: kept
+    ext_build.flags_file(tmp_path, ("QG_BASELINE_ONLY",))
+    assert path.stat().st_mtime_ns > 1 and '"QG_BASELINE_ONLY"' in path.read_text()

@@ -39,8 +39,10 @@ DEFAULT_NOTES = "derivation.notes"
 DEFAULT_IDENTITIES = "derivation.identities"
 # What deriving and generating import beyond the runtime: the `generate` extra.
 GENERATE_EXTRA = ("sympy", "jinja2", "antlr4")
-# The checkout this package runs from (setup.py beside src/), where `build` compiles.
+# The checkout this package runs from (setup.py beside src/), where `build` compiles, and the
+# folder of the checkout's build that its extensions are compiled into, then copied from.
 CHECKOUT = Path(__file__).resolve().parents[2]
+IN_PLACE_LIB = "build/extensions/lib"
 
 Progress = Callable[[str], None] | None
 
@@ -360,45 +362,58 @@ def stale(expected: dict[str, str], out: str | Path, names: Sequence[str], progr
 
 
 def build(root: str | Path = CHECKOUT, models: str | Path | None = None, progress: Progress = None) -> list[tuple[str, str]]:
-    """Compile the extensions, only those whose sources changed: in a checkout (`root`), each
-    quadgen._ext_<model> in place from its generated/, as `pip install` would into a wheel; and
-    each model of the user's models folder `models` (quadgen.user_models) into its lib/. Returns
-    (model, compiler output) for each that failed."""
+    """Compile the extensions, only those whose sources or flags changed: in a checkout (`root`),
+    each quadgen._ext_<model> from its generated/, in the checkout's build/extensions/, then
+    copied into src/quadgen/; and each model of the user's models folder `models`
+    (quadgen.user_models) into its lib/. Returns (model, compiler output) for each that failed."""
     from quadgen import ext_build, user_models
 
     root = Path(root)
+    # (model, the folder it is built in, its generated tree and lib there, the package folder the
+    # module is copied into or None)
     jobs = []
     if (root / "setup.py").is_file():
-        # A build folder per model: their shared sources' objects would otherwise be written by
-        # two compilers at once.
-        jobs += [(model, [sys.executable, "setup.py", "--quiet", "build_ext", "--inplace", f"--build-temp=build/temp-{model}"],
-                  root, {"QUADGEN_BUILD_MODEL": model}) for model in ext_build.models(root / "generated")]
+        # Built in a folder no other build writes, then copied in: pip's builds of a wheel (which
+        # has no jaxlib in its isolated environment) write build/lib.*, whose modules
+        # `setup.py build_ext --inplace` would copy into the package as they are.
+        jobs += [(model, root, "generated", IN_PLACE_LIB, root / "src" / "quadgen")
+                 for model in ext_build.models(root / "generated")]
     if models is not None and (users := ext_build.models(models)):
-        # -P: the folder's own numpy/ (the generated modules) must not shadow NumPy.
-        jobs += [(model, [sys.executable, "-P", "-m", "quadgen.ext_build", ".", user_models.LIB, model], Path(models), {})
-                 for model in users]
+        jobs += [(model, Path(models), ".", user_models.LIB, None) for model in users]
     if not jobs:
         raise PipelineError(f"nothing to build: an installed quadgen has its extensions built, and {models} holds no "
                             "model of yours (quadgen generate --airframe FILE makes one)")
+    # As many at once as there are cores, the largest kernels first: each line below then comes
+    # when its model is done, not all of them at the end.
+    jobs.sort(key=lambda job: -(job[1] / job[2] / "extension" / f"{job[0]}.kernels.h").stat().st_size)
+    at_once = min(len(jobs), os.cpu_count() or 1)
     if progress is not None:
-        progress(f"building {len(jobs)} extensions side by side, each skipped when up to date "
-                 f"(gcc -O3; {ext_build.estimate(len(jobs))})")
+        progress(f"building {len(jobs)} extensions, {at_once} at a time, each skipped when up to date "
+                 f"(gcc -O3; {ext_build.estimate(len(jobs), at_once)})")
     start = time.perf_counter()
 
     def compiled(job):
-        model, command, cwd, env = job
-        done = subprocess.run(command, cwd=cwd, env={**os.environ, **env}, text=True, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT)
-        return model, done.returncode, done.stdout
+        model, cwd, tree, lib, package = job
+        module = ext_build.module_file(cwd / lib, model)
+        before = module.stat().st_mtime_ns if module.is_file() else None
+        # A process and a build folder per model: their shared sources' objects would otherwise be
+        # written by two compilers at once. -P: a models folder's own numpy/ (the generated
+        # modules) must not shadow NumPy.
+        done = subprocess.run([sys.executable, "-P", "-m", "quadgen.ext_build", tree, lib, model], cwd=cwd, text=True,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        if done.returncode == 0 and package is not None:
+            ext_build.install(cwd / lib, package, model)
+        fresh = done.returncode == 0 and module.stat().st_mtime_ns != before
+        return model, done.returncode, done.stdout, fresh
 
     failed = []
-    with ThreadPoolExecutor(len(jobs)) as pool:
+    with ThreadPoolExecutor(at_once) as pool:
         for finished in as_completed([pool.submit(compiled, job) for job in jobs]):
-            model, code, output = finished.result()
+            model, code, output, fresh = finished.result()
             if code != 0:
                 failed.append((model, output))
             elif progress is not None:
-                progress(f"  {model:<32} {time.perf_counter() - start:6.2f} s")
+                progress(f"  {model:<20} {'compiled' if fresh else 'up to date':<12} {time.perf_counter() - start:6.2f} s")
     return failed
 
 
