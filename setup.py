@@ -28,9 +28,26 @@ def extension_sources(model: str) -> list[str]:
 
 
 if __name__ == "__main__":
+    import copy
+    import os
     import sys
 
     from setuptools import setup
+    from setuptools.command.build_ext import build_ext
+
+    class SideBySide(build_ext):
+        """The models' extensions compiled at once, as many as there are cores, each in a build
+        folder of its own: they share the extension's C, whose objects two compilers at once would
+        write over each other."""
+
+        def finalize_options(self):
+            super().finalize_options()
+            self.parallel = self.parallel or os.cpu_count() or 1
+
+        def build_extension(self, ext):
+            own = copy.copy(self)
+            own.build_temp = os.path.join(self.build_temp, ext.name)
+            build_ext.build_extension(own, ext)
 
     # An editable install (`pip install -e .`) compiles nothing: pip builds it in an isolated
     # environment without jaxlib, whose extensions, copied into src/quadgen/, would lack the XLA
@@ -38,4 +55,5 @@ if __name__ == "__main__":
     # Makefile runs it right after).
     editable = "editable_wheel" in sys.argv[1:]
     setup(ext_modules=[] if editable else [ext_build.extension(TREE, model, f"quadgen._ext_{model}", EXT)
-                                           for model in MODELS])
+                                           for model in MODELS],
+          cmdclass={"build_ext": SideBySide})
