@@ -52,7 +52,8 @@ SECONDS_PER_MODEL = 19
 def estimate(count: int, at_once: int) -> str:
     """What building `count` models from scratch, `at_once` at a time, takes, as the progress line
     says it."""
-    return f"about {SECONDS_PER_MODEL * math.ceil(count / at_once)} s from scratch on {at_once} idle cores"
+    cores = f"{at_once} idle cores" if at_once > 1 else "an idle core"
+    return f"about {SECONDS_PER_MODEL * math.ceil(count / at_once)} s from scratch on {cores}"
 
 
 def xla_include_dir() -> str | None:

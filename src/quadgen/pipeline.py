@@ -388,8 +388,8 @@ def build(root: str | Path = CHECKOUT, models: str | Path | None = None, progres
     jobs.sort(key=lambda job: -(job[1] / job[2] / "extension" / f"{job[0]}.kernels.h").stat().st_size)
     at_once = min(len(jobs), os.cpu_count() or 1)
     if progress is not None:
-        progress(f"building {len(jobs)} extensions, {at_once} at a time, each skipped when up to date "
-                 f"(gcc -O3; {ext_build.estimate(len(jobs), at_once)})")
+        how = f"{len(jobs)} extensions, {at_once} at a time, each" if len(jobs) > 1 else "1 extension,"
+        progress(f"building {how} skipped when up to date (gcc -O3; {ext_build.estimate(len(jobs), at_once)})")
     start = time.perf_counter()
 
     def compiled(job):
