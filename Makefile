@@ -13,7 +13,7 @@ REFERENCES := $(VENV)/.quadgen-references-installed
 
 $(STAMP): pyproject.toml setup.py
 	@test -x $(BIN)/python || { echo "creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
-	@echo "installing quadgen and its dependencies into $(VENV) (pip; about two minutes the first time)"
+	@echo "installing quadgen and its dependencies into $(VENV) (pip: half a minute with the packages already downloaded)"
 	$(BIN)/python -m pip install --disable-pip-version-check --progress-bar on -e '.[dev]'
 	@touch $@
 

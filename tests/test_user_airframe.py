@@ -82,6 +82,25 @@ print(bool(np.array_equal(model.f(x, u, p), quadgen.load("numpy").f(x, u, quadge
 """
 
 
+@pytest.mark.skipif(shutil.which("git") is None or not (ROOT / ".git").exists(), reason="needs a git checkout")
+def test_a_users_airframe_from_the_checkout_goes_to_the_default_folder_and_leaves_git_status_as_it_was(tmp_path):
+    """`quadgen generate --airframe` run in the checkout with no folder chosen: the model goes to
+    ~/.local/share/quadgen/models, and git sees no file changed or added."""
+    def status():
+        return subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=ROOT, capture_output=True,
+                              text=True, check=True).stdout
+
+    before = status()
+    (tmp_path / "octo.toml").write_text(OCTO)
+    environment = {**os.environ, "HOME": str(tmp_path / "home"), "XDG_DATA_HOME": "", "QUADGEN_MODELS": ""}
+    done = subprocess.run([sys.executable, "-m", "quadgen.cli", "generate", "--airframe", str(tmp_path / "octo.toml")],
+                          cwd=ROOT, env=environment, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    folder = tmp_path / "home" / ".local" / "share" / "quadgen" / "models"
+    assert files.verify(folder) == [] and files.recorded_models(folder) == {"octo"}
+    assert status() == before
+
+
 def test_airframe_with_out_is_refused_in_one_line(tmp_path, capsys):
     (tmp_path / "octo.toml").write_text(OCTO)
     assert main(["generate", "--airframe", str(tmp_path / "octo.toml"), "--out", str(tmp_path / "generated")]) == 2
