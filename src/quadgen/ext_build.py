@@ -44,6 +44,9 @@ EXT = Path(__file__).resolve().with_name("ext")
 COMPILE_ARGS = ["-O3", "-std=c99", "-ffp-contract=off", "-fschedule-insns", "-fsched-pressure", "-pthread",
                 "-fvisibility=hidden", "-g0"]
 LINK_ARGS = ["-pthread"]
+# How this Python names an extension module's file (.cpython-311-x86_64-linux-gnu.so); read once,
+# here: sysconfig's first reading is not safe from threads at once (`quadgen build`'s).
+SUFFIX = sysconfig.get_config_var("EXT_SUFFIX")
 # One model's extension from scratch, in seconds of one idle core (gcc 12: 16 to 21 for the built-in
 # models, almost all of it the kernels' three instruction-set clones: docs/performance.md).
 SECONDS_PER_MODEL = 19
@@ -124,11 +127,6 @@ def main(tree: str, lib: str, model: str, *macros: str) -> None:
     setup(name=f"quadgen-{model}", ext_modules=[extension(tree, model, f"_ext_{model}", macros=macros,
                                                           depends=(flags_file(temp, macros),))],
           script_args=["--quiet", "build_ext", f"--build-lib={lib}", f"--build-temp={temp}"])
-
-
-# How this Python names an extension module's file (.cpython-311-x86_64-linux-gnu.so); read once,
-# here: sysconfig's first reading is not safe from threads at once (`quadgen build`'s).
-SUFFIX = sysconfig.get_config_var("EXT_SUFFIX")
 
 
 def module_file(lib: str | Path, model: str) -> Path:
