@@ -184,8 +184,15 @@ def test_explore_serves_the_users_page_with_their_scripts_and_the_built_in_ones(
 @pytest.mark.slow
 def test_build_compiles_the_users_extension_into_their_folder_and_it_flies_as_numpy_does(tree, capsys):
     assert main(["build", "--models", str(tree)]) == 0
-    assert "octo" in capsys.readouterr().out
+    built = capsys.readouterr().out
+    assert "s from scratch on" in built.splitlines()[0] and re.search(r"^  octo +compiled +\d+\.\d\d s$", built, re.M), built
     assert list((tree / "lib").glob("_ext_octo*.so"))
+    assert main(["build", "--models", str(tree)]) == 0
+    assert re.search(r"^  octo +up to date ", capsys.readouterr().out, re.M)
+    # built with other flags (say, before jaxlib was installed): compiled again
+    (tree / "build" / "octo" / "compile-flags.json").write_text("{}")
+    assert main(["build", "--models", str(tree)]) == 0
+    assert re.search(r"^  octo +compiled ", capsys.readouterr().out, re.M)
     done = subprocess.run([sys.executable, "-c", FLY], env={**os.environ, "QUADGEN_MODELS": str(tree)},
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
