@@ -72,7 +72,7 @@ def test_hostile_clients_neither_hold_the_server_nor_print_tracebacks():
     Ctrl-C stops it."""
     server = subprocess.Popen([sys.executable, "-m", "quadgen.cli", "explore", "--port", "0", "--no-browser"],
                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                              env={**os.environ, "QUADGEN_EXPLORE_IDLE_TIMEOUT": "0.5"})
+                              env={**os.environ, "QUADGEN_EXPLORE_IDLE_TIMEOUT": "0.5", "PYTHONFAULTHANDLER": "1"})
     try:
         port = int(re.search(r"127\.0\.0\.1:(\d+)/", server.stdout.readline()).group(1))
         assert request(port, "/explorer/%00").startswith(b"HTTP/1.0 404")
@@ -86,7 +86,13 @@ def test_hostile_clients_neither_hold_the_server_nor_print_tracebacks():
         assert closed == [b""] * 80
         assert request(port, "/explorer/index.html").startswith(b"HTTP/1.0 200")
         server.send_signal(signal.SIGINT)
-        assert server.wait(timeout=30) == 0
+        try:
+            code = server.wait(timeout=30)
+        except subprocess.TimeoutExpired:  # where each thread is, for the report (PYTHONFAULTHANDLER)
+            server.send_signal(signal.SIGABRT)
+            server.wait(timeout=10)
+            pytest.fail(f"explore still ran 30 s after Ctrl-C; its threads:\n{server.stderr.read()}")
+        assert code == 0
         assert "Traceback" not in server.stderr.read()
     finally:
         for connection in locals().get("idle", []):
