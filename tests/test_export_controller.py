@@ -75,6 +75,8 @@ def test_the_exported_controller_flies_the_design_in_single_precision(tmp_path, 
     (["--tolerance", "rotor_thrust=0.01"], "--tolerance: rotor_thrust must be a number from 0.02 to 10 (a fraction of "
                                            "the hover thrust), got 0.01"),
     (["--setpoint", "v1=1"], "--setpoint: expected NAME=VALUE with NAME one of q1, q2, q3, yaw"),
+    (["--setpoint", "theta1=1e20"], "--setpoint: expected NAME=VALUE with NAME one of q1, q2, q3, yaw, got "
+                                    "'theta1=1e20'"),
     (["--setpoint", "q3=1e308"], "--setpoint: q3 must be within ±10000 m (where a float resolves a millimetre), "
                                  "got 1e+308"),
     (["--setpoint", "q1=-10000.5"], "--setpoint: q1 must be within ±10000 m"),
@@ -97,6 +99,24 @@ def test_the_exported_controller_flies_the_design_in_single_precision(tmp_path, 
 def test_a_design_that_cannot_be_made_is_one_line_and_writes_nothing(arguments, message, tmp_path, capsys):
     out = tmp_path / "firmware"
     assert main(["export-controller", "hummingbird", "--out", str(out), *arguments]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("quadgen: ") and message in error and "\n" not in error, error
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--tolerance", "position=1e-300"], "--tolerance: position must be a number from 0.001 to 1000 (m), got 1e-300"),
+    (["--setpoint", "q3=1e308"], "--setpoint: q3 must be within ±10000 m"),
+    (["--setpoint", "yaw=1e20"], "--setpoint: yaw must be within ±pi rad"),
+    (["--setpoint", "theta1=1e20"], "--setpoint: expected NAME=VALUE with NAME one of q1, q2, q3, yaw"),
+    (["--dt", "1e-20"], "--dt: expected a control period from 0.0001 s (10 kHz) to 0.1 s (10 Hz), got 1e-20"),
+    (["--dt", "1e9"], "--dt: expected a control period from 0.0001 s (10 kHz) to 0.1 s (10 Hz), got 1000000000.0"),
+])
+def test_a_variants_design_is_refused_by_the_same_rules(arguments, message, tmp_path, capsys):
+    """crazyflie_full (x_full: a quaternion, commanded rotor speeds) takes the setpoint and the
+    ranges the notes' models do."""
+    out = tmp_path / "firmware"
+    assert main(["export-controller", "crazyflie_full", "--out", str(out), *arguments]) == 2
     error = capsys.readouterr().err.strip()
     assert error.startswith("quadgen: ") and message in error and "\n" not in error, error
     assert not out.exists()

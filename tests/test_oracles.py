@@ -7,9 +7,12 @@ one-line change that every other test let through:
 - the LQR gain, continuous and discrete, against SciPy's Riccati solvers on the A and B the notes
   print (1.5), discretized here;
 - vehicles with different rotor limits in one closed-loop call, against the NumPy backend's
-  closed loop and against each vehicle flown alone;
-- the rotation R01 from the Euler angles, in every backend, the C library and JavaScript, against
-  the product of elementary rotations Rz(θ1) Ry(θ2) Rx(θ3) (the notes' Z-Y-X convention, 1.4).
+  closed loop and against each vehicle flown alone, on the notes' model and on x_full (whose
+  limits clip commanded rotor speeds);
+- the rotation R01 from the Euler angles, in every backend of every airframe, the C library and
+  JavaScript, against the product of elementary rotations Rz(θ1) Ry(θ2) Rx(θ3) (the notes' Z-Y-X
+  convention, 1.4); x_full's R(q) against the quaternion's own action v ↦ q ⊗ (0, v) ⊗ q*, and at
+  the quaternion of Euler angles against the same product.
 """
 
 import ctypes
@@ -202,24 +205,49 @@ def test_the_lqr_gain_is_scipys_riccati_gain(preset, dt):
     assert np.allclose(design.P, P, rtol=1e-8, atol=1e-8 * np.abs(P).max())
 
 
+@pytest.mark.parametrize("dt", [None, 0.002, 0.02])
+@pytest.mark.parametrize("preset", sorted(name for airframe, name in PRESETS.items() if not flown_by_control(airframe)))
+def test_a_variants_lqr_gain_is_scipys_riccati_gain(preset, dt):
+    """A variant's design is in its error coordinates: its A_e, B_e are the design's own (held to
+    finite differences of f in test_variant_control), discretized here; the gain is under test."""
+    model, p = quadgen.vehicle(preset, "numpy")
+    Q, R = control.bryson(model, p)
+    design = control.lqr(model, p, Q, R, dt)
+    A, B = control.discrete.error_linearization(model, design.x_ref, design.u_ref, p)
+    if dt is None:
+        P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+        K = np.linalg.solve(R, B.T @ P)
+    else:
+        A, B = zero_order_hold(A, B, dt)
+        P = scipy.linalg.solve_discrete_are(A, B, Q, R)
+        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    scale = np.abs(K).max(axis=1, keepdims=True)
+    assert np.all(np.abs(design.K - K) <= 1e-8 * scale), np.max(np.abs(design.K - K) / scale)
+    assert np.allclose(design.P, P, rtol=1e-8, atol=1e-8 * np.abs(P).max())
+
+
 # --- rotor limits per vehicle in the closed loop ------------------------------------------------
 
 
 @pytest.mark.parametrize("backend", RUNTIME_BACKENDS)
-def test_vehicles_with_their_own_rotor_limits_fly_as_the_numpy_loop_and_as_each_alone(backend):
+@pytest.mark.parametrize("preset", ["crazyflie", "crazyflie_full"])
+def test_vehicles_with_their_own_rotor_limits_fly_as_the_numpy_loop_and_as_each_alone(preset, backend):
     """Three Crazyflies 1 m off their setpoint in one call, each with other rotor limits: wide
     (never saturated after the start), tight above hover (saturated for long) and tight below;
     every backend's flight is the NumPy backend's (a batched Python loop), and each vehicle's is
-    its own flight alone with its limits."""
-    model, p = quadgen.vehicle("crazyflie", backend)
+    its own flight alone with its limits. On x_full the limits clip the commanded speeds."""
+    model, p = quadgen.vehicle(preset, backend)
     design = control.lqr(model, p)
-    hover = float(model.rotor_speeds_from_inputs(design.u_ref, p)[0])
+    commands_speeds = model.metadata.INPUTS == "rotor speeds"
+    hover = float(design.u_ref[0] if commands_speeds else model.rotor_speeds_from_inputs(design.u_ref, p)[0])
     limits = np.array([[0.0, 3000.0], [0.8 * hover, 1.03 * hover], [0.97 * hover, 1.5 * hover]])
-    x0 = np.zeros((3, 12))
-    x0[:, 0], x0[:, 2] = 1.0, [0.0, -0.5, 0.5]
+    x0 = np.tile(design.x_ref, (3, 1))
+    x0[:, 0] += 1.0
+    x0[:, 2] += [0.0, -0.5, 0.5]
     steps, dt = 400, 0.004
     flight = model.closed_loop(x0, design, dt, p, steps, rotor_limits=limits)
-    reference = quadgen.load("numpy", airframe="x").closed_loop(x0, design, dt, p, steps, rotor_limits=limits)
+    reference = quadgen.load("numpy", airframe=model.model_name).closed_loop(x0, design, dt, p, steps,
+                                                                             rotor_limits=limits)
     counts = flight.saturated.sum(axis=-1)
     assert np.array_equal(counts, reference.saturated.sum(axis=-1)), (counts, reference.saturated.sum(axis=-1))
     assert np.allclose(flight.x[..., :3], reference.x[..., :3], rtol=0, atol=1e-9)
@@ -247,11 +275,48 @@ def euler_rotation(theta1: float, theta2: float, theta3: float) -> np.ndarray:
     return about(2, theta1) @ about(1, theta2) @ about(0, theta3)
 
 
-def attitudes(count: int = 40) -> np.ndarray:
+def euler_angles(count: int = 40) -> np.ndarray:
+    """(count, 3) angles θ1, θ2, θ3: yaw and roll anywhere, pitch short of gimbal lock."""
     rng = np.random.default_rng(31)
+    angles = rng.uniform(-math.pi, math.pi, (count, 3))
+    angles[:, 1] = rng.uniform(-1.5, 1.5, count)
+    return angles
+
+
+def attitudes(count: int = 40) -> np.ndarray:
+    rng = np.random.default_rng(32)
     x = rng.uniform(-3, 3, (count, 12))
-    x[:, 6:9] = rng.uniform(-math.pi, math.pi, (count, 3))
-    x[:, 7] = rng.uniform(-1.5, 1.5, count)
+    x[:, 6:9] = euler_angles(count)
+    return x
+
+
+def product(a, b):
+    """The Hamilton product a ⊗ b of quaternions (w, x, y, z), scalar first."""
+    (aw, ax, ay, az), (bw, bx, by, bz) = a, b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
+
+
+def quaternion_rotation(q: np.ndarray) -> np.ndarray:
+    """R(q) column by column: the body axis e_j turned by q, vec(q ⊗ (0, e_j) ⊗ q*), for a unit q."""
+    conjugate = q * np.array([1.0, -1.0, -1.0, -1.0])
+    return np.column_stack([product(product(q, np.r_[0.0, axis]), conjugate)[1:] for axis in np.eye(3)])
+
+
+def euler_quaternion(theta1: float, theta2: float, theta3: float) -> np.ndarray:
+    """The unit quaternion of Rz(θ1) Ry(θ2) Rx(θ3): the three half-angle rotations composed in that order."""
+    def about(axis: int, angle: float) -> np.ndarray:
+        return np.r_[math.cos(angle / 2), math.sin(angle / 2) * np.eye(3)[axis]]
+
+    return product(product(about(2, theta1), about(1, theta2)), about(0, theta3))
+
+
+def quaternion_states(model, quaternions: np.ndarray) -> np.ndarray:
+    """Hover states of `model` (a quaternion attitude) at random positions, with these attitudes."""
+    rng = np.random.default_rng(33)
+    p = quadgen.Params.preset(PRESETS[model.model_name])
+    x = np.array([model.hover_state(np.r_[rng.uniform(-3, 3, 3), 0.0], p) for _ in quaternions])
+    x[:, [model.state_names.index(name) for name in model.metadata.UNIT_NORM[0]]] = quaternions
     return x
 
 
@@ -265,13 +330,43 @@ def test_the_elementary_rotations_are_the_notes_R01():
     assert np.allclose(euler_rotation(t1, t2, t3), printed, rtol=0, atol=1e-15)
 
 
+def test_the_quaternion_rotation_of_this_file_turns_as_the_elementary_rotations():
+    """The two formulas of this file agree: the quaternion of Euler angles turns as their R01."""
+    for angles in euler_angles():
+        assert np.allclose(quaternion_rotation(euler_quaternion(*angles)), euler_rotation(*angles), rtol=0, atol=1e-15)
+
+
+EULER_AIRFRAMES = [name for name in AIRFRAMES if airframe_table(name).get("physics", {}).get("attitude", "euler-zyx")
+                   == "euler-zyx"]
+
+
 @pytest.mark.parametrize("backend", RUNTIME_BACKENDS)
-def test_each_backends_rotation_is_the_product_of_elementary_rotations(backend):
-    model = quadgen.load(backend)
+@pytest.mark.parametrize("name", EULER_AIRFRAMES)
+def test_each_backends_rotation_is_the_product_of_elementary_rotations(backend, name):
+    model = quadgen.load(backend, airframe=name)
     x = attitudes()
     expected = np.array([euler_rotation(*row[6:9]) for row in x])
     assert np.allclose(model.rotation(x), expected, rtol=0, atol=1e-14)
     assert np.allclose(model.rotation(x[0]), expected[0], rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("backend", RUNTIME_BACKENDS)
+@pytest.mark.parametrize("name", sorted(set(AIRFRAMES) - set(EULER_AIRFRAMES)))
+def test_each_backends_quaternion_rotation_is_the_quaternions_action(backend, name):
+    """R(q) of random unit quaternions against q ⊗ (0, v) ⊗ q*, and of the quaternions of Euler
+    angles against Rz(θ1) Ry(θ2) Rx(θ3): a transposed R, or one of the quaternion's other order
+    (x, y, z, w), fails both."""
+    model = quadgen.load(backend, airframe=name)
+    rng = np.random.default_rng(34)
+    random = rng.normal(size=(40, 4))
+    random /= np.linalg.norm(random, axis=1, keepdims=True)
+    x = quaternion_states(model, random)
+    expected = np.array([quaternion_rotation(q) for q in random])
+    assert np.allclose(model.rotation(x), expected, rtol=0, atol=1e-14)
+    assert np.allclose(model.rotation(x[0]), expected[0], rtol=0, atol=1e-14)
+    angles = euler_angles()
+    x = quaternion_states(model, np.array([euler_quaternion(*row) for row in angles]))
+    assert np.allclose(model.rotation(x), np.array([euler_rotation(*row) for row in angles]), rtol=0, atol=1e-14)
 
 
 def test_the_c_librarys_rotation_is_the_product_of_elementary_rotations(tmp_path):

@@ -399,8 +399,9 @@ def test_a_real_scheduler_is_reached_within_a_short_timeout(monkeypatch):
 
 def _interrupted(path: Path, out: Path, when, *options: str) -> subprocess.CompletedProcess:
     """A CLI study sent SIGINT: `when(child)` waits for the moment (the child has imported the CLI
-    when it starts)."""
-    code = "import sys, quadgen.cli; print('ready', flush=True); sys.exit(quadgen.cli.main(sys.argv[1:]))"
+    when it starts, then runs the console script's entry point)."""
+    code = ("import sys, quadgen.cli, quadgen.cli_entry; print('ready', flush=True); sys.argv[0] = 'quadgen'; "
+            "sys.exit(quadgen.cli_entry.main())")
     child = subprocess.Popen([sys.executable, "-c", code, "study", str(path), "--out", str(out), *options],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler))
@@ -437,16 +438,59 @@ def _at_the_end(child) -> str:
     return seen.decode()
 
 
-@pytest.mark.parametrize("seconds", [0.0, 0.02, 0.05, 0.1, 0.2, 0.4, 0.8])
+def _stopped_in_one_line(done: subprocess.CompletedProcess, chunks: int) -> None:
+    line = one_line(done, 130)
+    assert line in ("quadgen: interrupted", "quadgen: interrupted; nothing was done",
+                    "quadgen: interrupted; nothing was flown") or (
+        line.startswith("quadgen: interrupted; ") and f" of {chunks} chunks are kept in " in line and "--resume" in line)
+    assert "Exception ignored" not in done.stderr, done.stderr  # a Ctrl-C Python reported and dropped
+
+
+@pytest.mark.parametrize("seconds", [0.2, 0.4, 0.8])
 def test_ctrl_c_at_any_moment_of_a_study_is_one_line(tmp_path, seconds):
-    """From reading the file to writing the results: exit 130, one line, no traceback."""
+    """From reading the file to writing the results (the first instants of a command: the test
+    below): exit 130, one line, no traceback."""
     path = small(tmp_path, flights=3000, chunk=100)
     done = _interrupted(path, tmp_path / "out", _after(seconds))
     if _finished_before(done):
         return
-    line = one_line(done, 130)
-    assert line in ("quadgen: interrupted; nothing was done", "quadgen: interrupted; nothing was flown") or (
-        line.startswith("quadgen: interrupted; ") and " of 30 chunks are kept in " in line and "--resume" in line)
+    _stopped_in_one_line(done, 30)
+
+
+CONSOLE_SCRIPT = Path(sys.executable).with_name("quadgen")  # what pip made of [project.scripts]
+PACKAGE = str(Path(quadgen.__file__).parent)
+# A setting: how many instants of the start the test below sends Ctrl-C at (more: a finer sweep).
+INSTANTS = int(os.environ.get("QUADGEN_CTRL_C_INSTANTS", "12"))
+START = 1.2  # s swept: Python's start, the imports, the file read, the design, the first chunks
+
+
+def _in_pythons_own_start(done: subprocess.CompletedProcess) -> bool:
+    """Whether the signal came before quadgen's first line ran (docs/study.md): the process ended
+    by it with nothing said (Python had not yet put in its handler), or Python's own report of a
+    KeyboardInterrupt while it imported `site`, no frame of quadgen's in it."""
+    return PACKAGE not in done.stderr and (
+        (done.returncode == -signal.SIGINT and not done.stderr) or
+        (done.returncode == 1 and "init_import_site" in done.stderr and done.stderr.rstrip().endswith("KeyboardInterrupt")))
+
+
+@pytest.mark.skipif(not CONSOLE_SCRIPT.exists(), reason="needs the console script (pip install quadgen)")
+@pytest.mark.parametrize("instant", range(INSTANTS))
+def test_ctrl_c_at_any_instant_of_the_commands_start_is_one_line(tmp_path, instant):
+    """The console script sent SIGINT at one of INSTANTS instants evenly spread over its first
+    START seconds, from the process's start: as NumPy, the extension and the CLI load, as the
+    parser imports, in importlib's weak-reference callbacks (where Python would print it and drop
+    it), as the file is read, the LQR designed, the first chunks flown. The study lasts longer
+    than that, so a Ctrl-C dropped anywhere would let it finish: exit 0 fails."""
+    path = small(tmp_path, flights=6000, chunk=200)
+    child = subprocess.Popen([str(CONSOLE_SCRIPT), "study", str(path), "--out", str(tmp_path / "out")],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler))
+    time.sleep(START * instant / INSTANTS)
+    child.send_signal(signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=120)
+    done = subprocess.CompletedProcess(child.args, child.returncode, stdout, stderr)
+    if not _in_pythons_own_start(done):
+        _stopped_in_one_line(done, 30)
 
 
 @pytest.mark.parametrize("moment", [0.2, 0.5, 0.8, 1.2, "at the end"])

@@ -7,7 +7,6 @@
 """
 
 from quadgen.errors import InfeasibleRotorCommand, ParamsError, SingularStateError
-from quadgen.params import Params
 
 __all__ = ["Dynamics", "InfeasibleRotorCommand", "Params", "ParamsError", "SingularStateError", "airframes", "load",
            "vehicle"]
@@ -15,7 +14,13 @@ __all__ = ["Dynamics", "InfeasibleRotorCommand", "Params", "ParamsError", "Singu
 
 def __getattr__(name: str):
     # The runtime API reads the generated model when it is imported: not before it is needed, so
-    # that `quadgen generate` runs where nothing is generated yet.
+    # that `quadgen generate` runs where nothing is generated yet. Params (NumPy) is imported when
+    # first asked for too, so that the command's entry point takes Ctrl-C in hand before NumPy
+    # loads (quadgen.cli_entry).
+    if name == "Params":
+        from quadgen.params import Params
+
+        return Params
     if name in ("Dynamics", "airframes", "load", "vehicle"):
         from quadgen import runtime
 

@@ -20,7 +20,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from quadgen import pipeline
+from quadgen import ctrl_c, pipeline
 from quadgen.codegen import TABLE
 from quadgen.errors import ParamsError
 
@@ -223,17 +223,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_study(args: argparse.Namespace) -> int:
     """Fly a study file's flights (in chunks, here or on Dask) and write its results under --out.
     Whatever stops it (a bad file or argument, a full disk, Ctrl-C at any moment) is one line."""
-    try:
-        from quadgen.study import ctrl_c
-    except KeyboardInterrupt:
-        print("quadgen: interrupted; nothing was flown", file=sys.stderr)
-        return 130
-    out, read = Path(args.out), []
+    read: list = []
     try:
         with ctrl_c.delivered():
-            code = _reported(args, out, read)
+            code = _reported(args, Path(args.out), read)
     except KeyboardInterrupt:
-        print(f"quadgen: interrupted; {_kept(read, out)}", file=sys.stderr)
+        print(f"quadgen: interrupted; {_kept(read, Path(args.out))}", file=sys.stderr)
         code = 130
     ctrl_c.ending()
     return code
@@ -423,5 +418,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":  # python -m quadgen.cli: the console script's entry (this module's imports come first)
+    from quadgen.cli_entry import main as entry
+
+    sys.exit(entry())

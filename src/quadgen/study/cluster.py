@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 import os
 
-from quadgen.study import ctrl_c
+from quadgen import ctrl_c
 from quadgen.study.spec import StudyError
 from quadgen.userfiles import printable
 

@@ -7,8 +7,8 @@ import os
 from pathlib import Path
 from typing import BinaryIO, Callable
 
+from quadgen import ctrl_c
 from quadgen.files import temporary_beside
-from quadgen.study import ctrl_c
 
 
 def replaced(path: Path, write: Callable[[BinaryIO], None], durable: bool = False) -> Path:

@@ -1,0 +1,28 @@
+"""The `quadgen` command's entry point (pyproject's [project.scripts], and `python -m quadgen.cli`).
+
+Its first line takes Ctrl-C in hand (`quadgen.ctrl_c.installed`), before NumPy, the extension or
+the CLI is imported (`import quadgen` imports neither), so that a Ctrl-C at any moment of the
+command's start stops it as one later does: one line, exit 130. Before that line only Python's
+own start runs (the interpreter, `site`, the script's imports: some 10 ms), where Python's
+handling holds: the process ends (-SIGINT) before Python has installed its handler, else Python
+prints its KeyboardInterrupt.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from quadgen import ctrl_c
+
+
+def main() -> int:
+    ctrl_c.installed()
+    try:
+        from quadgen.cli import main as command
+
+        return command()
+    except KeyboardInterrupt:  # one no command reported (in the start; `study` reports its own)
+        print("quadgen: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        ctrl_c.ended()
