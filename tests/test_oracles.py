@@ -9,9 +9,9 @@ one-line change that every other test let through:
 - vehicles with different rotor limits in one closed-loop call, against the NumPy backend's
   closed loop and against each vehicle flown alone, on the notes' model and on x_full (whose
   limits clip commanded rotor speeds);
-- the rotation R01 from the Euler angles, in every backend of every airframe, the C library and
-  JavaScript, against the product of elementary rotations Rz(θ1) Ry(θ2) Rx(θ3) (the notes' Z-Y-X
-  convention, 1.4); x_full's R(q) against the quaternion's own action v ↦ q ⊗ (0, v) ⊗ q*, and at
+- the rotation R01 of every airframe, in every backend, the C library and JavaScript: from the
+  Euler angles against the product of elementary rotations Rz(θ1) Ry(θ2) Rx(θ3) (the notes' Z-Y-X
+  convention, 1.4); from a quaternion (x_full) against its own action v ↦ q ⊗ (0, v) ⊗ q*, and at
   the quaternion of Euler angles against the same product.
 """
 
@@ -283,13 +283,6 @@ def euler_angles(count: int = 40) -> np.ndarray:
     return angles
 
 
-def attitudes(count: int = 40) -> np.ndarray:
-    rng = np.random.default_rng(32)
-    x = rng.uniform(-3, 3, (count, 12))
-    x[:, 6:9] = euler_angles(count)
-    return x
-
-
 def product(a, b):
     """The Hamilton product a ⊗ b of quaternions (w, x, y, z), scalar first."""
     (aw, ax, ay, az), (bw, bx, by, bz) = a, b
@@ -311,15 +304,6 @@ def euler_quaternion(theta1: float, theta2: float, theta3: float) -> np.ndarray:
     return product(product(about(2, theta1), about(1, theta2)), about(0, theta3))
 
 
-def quaternion_states(model, quaternions: np.ndarray) -> np.ndarray:
-    """Hover states of `model` (a quaternion attitude) at random positions, with these attitudes."""
-    rng = np.random.default_rng(33)
-    p = quadgen.Params.preset(PRESETS[model.model_name])
-    x = np.array([model.hover_state(np.r_[rng.uniform(-3, 3, 3), 0.0], p) for _ in quaternions])
-    x[:, [model.state_names.index(name) for name in model.metadata.UNIT_NORM[0]]] = quaternions
-    return x
-
-
 def test_the_elementary_rotations_are_the_notes_R01():
     """The formula of this file against the matrix the notes print (1.4), entry by entry."""
     t1, t2, t3 = 0.3, -0.7, 1.1
@@ -336,59 +320,50 @@ def test_the_quaternion_rotation_of_this_file_turns_as_the_elementary_rotations(
         assert np.allclose(quaternion_rotation(euler_quaternion(*angles)), euler_rotation(*angles), rtol=0, atol=1e-15)
 
 
-EULER_AIRFRAMES = [name for name in AIRFRAMES if airframe_table(name).get("physics", {}).get("attitude", "euler-zyx")
-                   == "euler-zyx"]
-
-
-@pytest.mark.parametrize("backend", RUNTIME_BACKENDS)
-@pytest.mark.parametrize("name", EULER_AIRFRAMES)
-def test_each_backends_rotation_is_the_product_of_elementary_rotations(backend, name):
-    model = quadgen.load(backend, airframe=name)
-    x = attitudes()
-    expected = np.array([euler_rotation(*row[6:9]) for row in x])
-    assert np.allclose(model.rotation(x), expected, rtol=0, atol=1e-14)
-    assert np.allclose(model.rotation(x[0]), expected[0], rtol=0, atol=1e-14)
-
-
-@pytest.mark.parametrize("backend", RUNTIME_BACKENDS)
-@pytest.mark.parametrize("name", sorted(set(AIRFRAMES) - set(EULER_AIRFRAMES)))
-def test_each_backends_quaternion_rotation_is_the_quaternions_action(backend, name):
-    """R(q) of random unit quaternions against q ⊗ (0, v) ⊗ q*, and of the quaternions of Euler
-    angles against Rz(θ1) Ry(θ2) Rx(θ3): a transposed R, or one of the quaternion's other order
+def rotation_cases(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """States of the airframe's model (random positions, rates, rotor speeds) and the R01 of each,
+    computed here. Euler angles: Rz(θ1) Ry(θ2) Rx(θ3). A quaternion: R(q) of random unit
+    quaternions by the quaternion's action, and of the quaternions of Euler angles by the same
+    product of elementary rotations, so that a transposed R, or a quaternion read in another order
     (x, y, z, w), fails both."""
-    model = quadgen.load(backend, airframe=name)
-    rng = np.random.default_rng(34)
+    model = quadgen.load("numpy", airframe=name)
+    rng = np.random.default_rng(32 + AIRFRAMES.index(name))
+    x = rng.uniform(-3, 3, (80, len(model.state_names)))
+    angles = euler_angles(80)
+    if model.attitude == "euler-zyx":
+        x[:, [model.state_names.index(f"theta{i}") for i in (1, 2, 3)]] = angles
+        return x, np.array([euler_rotation(*row) for row in angles])
     random = rng.normal(size=(40, 4))
     random /= np.linalg.norm(random, axis=1, keepdims=True)
-    x = quaternion_states(model, random)
-    expected = np.array([quaternion_rotation(q) for q in random])
+    quaternions = np.r_[random, [euler_quaternion(*row) for row in angles[40:]]]
+    x[:, [model.state_names.index(name_) for name_ in model.metadata.UNIT_NORM[0]]] = quaternions
+    return x, np.r_[[quaternion_rotation(q) for q in random], [euler_rotation(*row) for row in angles[40:]]]
+
+
+@pytest.mark.parametrize("backend", RUNTIME_BACKENDS)
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_each_backends_rotation_is_the_one_computed_here(backend, name):
+    model = quadgen.load(backend, airframe=name)
+    x, expected = rotation_cases(name)
     assert np.allclose(model.rotation(x), expected, rtol=0, atol=1e-14)
     assert np.allclose(model.rotation(x[0]), expected[0], rtol=0, atol=1e-14)
-    angles = euler_angles()
-    x = quaternion_states(model, np.array([euler_quaternion(*row) for row in angles]))
-    assert np.allclose(model.rotation(x), np.array([euler_rotation(*row) for row in angles]), rtol=0, atol=1e-14)
 
 
-def test_the_c_librarys_rotation_is_the_product_of_elementary_rotations(tmp_path):
-    """Through the C library's own test program (tests/c/exercise.c), which prints R01 per point."""
-    if shutil.which("gcc") is None:
-        pytest.skip("needs gcc")
-    from test_c import run
-
-    binary = tmp_path / "exercise"
-    subprocess.run(["gcc", "-std=c99", "-O2", f"-I{ROOT / 'generated/c'}", str(ROOT / "generated/c/plus.c"),
-                    str(ROOT / "tests/c/exercise.c"), "-lm", "-o", str(binary)], check=True, capture_output=True)
-    p = quadgen.Params.preset("hummingbird").array
-    rows = [(x, np.array([0, 0, 0, 5.0]), p, np.zeros(4)) for x in attitudes()]
-    for (x, *_), out in zip(rows, run(binary, rows, 0.01)):
-        assert np.allclose(out["rotation"].reshape(3, 3), euler_rotation(*x[6:9]), rtol=0, atol=1e-14)
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_the_c_librarys_rotation_is_the_one_computed_here(name, c_libraries):
+    x, expected = rotation_cases(name)
+    x = np.ascontiguousarray(x)
+    out = np.empty((len(x), 3, 3))
+    c_libraries[name][f"quadgen_{name}_rotation_batch"](ctypes.c_size_t(len(x)), x.ctypes.data_as(F64),
+                                                        ctypes.c_size_t(x.shape[1]), out.ctypes.data_as(F64))
+    assert np.allclose(out, expected, rtol=0, atol=1e-14)
 
 
 @pytest.mark.skipif(shutil.which("node") is None, reason="needs Node.js")
-def test_the_javascript_rotation_is_the_product_of_elementary_rotations():
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_the_javascript_rotation_is_the_one_computed_here(name):
     from test_javascript import node
 
-    x = attitudes()
-    got = node([["rotation", list(row)] for row in x])
-    for row, R in zip(x, got):
-        assert np.allclose(np.array(R, dtype=float), euler_rotation(*row[6:9]), rtol=0, atol=1e-14)
+    x, expected = rotation_cases(name)
+    got = node([["rotation", list(row)] for row in x], ROOT / "generated" / "javascript" / f"{name}.js")
+    assert np.allclose(np.array(got, dtype=float).reshape(expected.shape), expected, rtol=0, atol=1e-14)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import re
 import signal
 import socket
 import subprocess
@@ -458,19 +459,21 @@ def test_ctrl_c_at_any_moment_of_a_study_is_one_line(tmp_path, seconds):
 
 
 CONSOLE_SCRIPT = Path(sys.executable).with_name("quadgen")  # what pip made of [project.scripts]
-PACKAGE = str(Path(quadgen.__file__).parent)
 # A setting: how many instants of the start the test below sends Ctrl-C at (more: a finer sweep).
 INSTANTS = int(os.environ.get("QUADGEN_CTRL_C_INSTANTS", "12"))
 START = 1.2  # s swept: Python's start, the imports, the file read, the design, the first chunks
 
 
 def _in_pythons_own_start(done: subprocess.CompletedProcess) -> bool:
-    """Whether the signal came before quadgen's first line ran (docs/study.md): the process ended
-    by it with nothing said (Python had not yet put in its handler), or Python's own report of a
-    KeyboardInterrupt while it imported `site`, no frame of quadgen's in it."""
-    return PACKAGE not in done.stderr and (
-        (done.returncode == -signal.SIGINT and not done.stderr) or
-        (done.returncode == 1 and "init_import_site" in done.stderr and done.stderr.rstrip().endswith("KeyboardInterrupt")))
+    """Whether the signal came before the entry point's first line ran (docs/study.md): the
+    process ended by it with nothing said (Python had not yet put in its handler), or Python's own
+    report of a KeyboardInterrupt while it imported `site`, or while the console script imported
+    the entry point (every frame a module's body: none is a function's, as main is)."""
+    if done.returncode == 1 and "Fatal Python error: init_import_site" in done.stderr:
+        return True
+    frames = re.findall(r'^  File "[^"]*", line \d+, in (.*)$', done.stderr, flags=re.MULTILINE)
+    reported = done.stderr.startswith("Traceback") and done.stderr.rstrip().endswith("\nKeyboardInterrupt")
+    return done.returncode == -signal.SIGINT and (not done.stderr or reported and set(frames) == {"<module>"})
 
 
 @pytest.mark.skipif(not CONSOLE_SCRIPT.exists(), reason="needs the console script (pip install quadgen)")

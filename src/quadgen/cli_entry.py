@@ -3,9 +3,9 @@
 Its first line takes Ctrl-C in hand (`quadgen.ctrl_c.installed`), before NumPy, the extension or
 the CLI is imported (`import quadgen` imports neither), so that a Ctrl-C at any moment of the
 command's start stops it as one later does: one line, exit 130. Before that line only Python's
-own start runs (the interpreter, `site`, the script's imports: some 10 ms), where Python's
-handling holds: the process ends (-SIGINT) before Python has installed its handler, else Python
-prints its KeyboardInterrupt.
+own start runs (the interpreter, `site`, the console script importing this module and
+quadgen.ctrl_c: some 15 ms), where Python's handling holds: the process ends (-SIGINT) before
+Python has installed its handler, else Python prints its KeyboardInterrupt.
 """
 
 from __future__ import annotations
