@@ -571,3 +571,31 @@ def test_a_flight_that_fails_on_its_attitude_alone_is_a_failure(tmp_path):
     assert 5 <= np.count_nonzero(~expected) <= 35  # some fail on attitude, some do not
     assert np.array_equal(results.columns["success"], expected)
     assert results.summary.successes == np.count_nonzero(expected)
+
+
+def test_a_quaternion_flight_that_fails_on_its_attitude_alone_is_a_failure(tmp_path):
+    """The same on x_full (crazyflie_full): vehicles started level at the setpoint, tumbling at
+    rates of about 6 rad/s, stay within the position bound; whether a flight succeeds is whether
+    its largest rotation from the setpoint's attitude, 2 atan2(|vec q|, |w|) of its quaternion path
+    (the setpoint's quaternion is 1), stays within the attitude bound of 0.3 rad."""
+    body = (Path(__file__).resolve().parents[1] / "examples" / "crazyflie_full_study.toml").read_text()
+    start = body[body.index("[start]"):body.index("[controller]")]
+    success = body[body.index("[success]"):]
+    for old, new in ((start, "[start]\n\n"), (success, "[success]\nposition_bound = 0.5\nattitude_bound = 0.3\n"),
+                     ("flights = 1000", "flights = 40"), ("chunk = 500", "chunk = 40"), ("save_paths = 2", "save_paths = 40"),
+                     ("duration = 4.0", "duration = 1.0"), ("w1 = { normal = 1.0 }", "w1 = { normal = 6.0 }"),
+                     ("w2 = { normal = 1.0 }", "w2 = { normal = 6.0 }")):
+        assert old in body
+        body = body.replace(old, new)
+    path = tmp_path / "tumbling.toml"
+    path.write_text(body)
+    results = run(path)
+    x = results.paths["x"]
+    names = quadgen.load(airframe="x_full").state_names
+    position = np.linalg.norm(x[..., [names.index(q) for q in ("q1", "q2", "q3")]], axis=-1).max(axis=1)
+    w, vector = x[..., names.index("quat_w")], x[..., [names.index(f"quat_{axis}") for axis in "xyz"]]
+    rotation = (2 * np.arctan2(np.linalg.norm(vector, axis=-1), np.abs(w))).max(axis=1)
+    assert position.max() < 0.5
+    expected = rotation <= 0.3
+    assert 5 <= np.count_nonzero(~expected) <= 35
+    assert np.array_equal(results.columns["success"], expected)

@@ -117,6 +117,7 @@ def test_a_streamed_study_holds_no_more_for_ten_times_the_flights(tmp_path, monk
     ({"flights = 2000": "flights = 10000000", "save_paths = 4": "save_paths = 10000000",
       "duration = 3.0": "duration = 30.0"}, "save_paths"),
     ({"flights = 2000": "flights = 9007199254740992", "chunk = 500": "chunk = 1000"}, "flights"),
+    ({"flights = 2000": "flights = 1000000000000", "chunk = 500": "chunk = 1000"}, "flights"),  # 10⁹ chunks to track
 ])
 def test_a_study_that_cannot_fit_in_memory_is_refused_before_it_flies(tmp_path, replace, key):
     path = study_file(tmp_path, replace)
