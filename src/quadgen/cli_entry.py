@@ -10,6 +10,8 @@ Python has installed its handler, else Python prints its KeyboardInterrupt.
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
 
 from quadgen import ctrl_c
@@ -20,9 +22,14 @@ def main() -> int:
     try:
         from quadgen.cli import main as command
 
-        return command()
+        code = command()
+        sys.stdout.flush()  # here, where a reader gone is handled, not as Python exits (a report and exit 120)
+        return code
     except KeyboardInterrupt:  # one no command reported (in the start; `study` reports its own)
         print("quadgen: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # stdout's reader is gone (`quadgen params crazyflie | head -1`): ended as SIGPIPE ends a program
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # what is left unwritten goes nowhere at exit
+        return 128 + signal.SIGPIPE
     finally:
         ctrl_c.ended()
