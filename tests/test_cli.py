@@ -169,14 +169,13 @@ def test_params_prints_a_preset_with_its_airframe(capsys):
     assert "  m    = 1.5" in lines[2] and lines[-1] == "  rotor speed in [0.0, 838.0] rad/s"
 
 
-@pytest.mark.parametrize("command", [[str(Path(sys.executable).with_name("quadgen"))],
-                                     [sys.executable, "-m", "quadgen.cli"]])
-def test_a_reader_gone_from_stdout_ends_the_command_as_sigpipe_would_and_says_nothing(command):
+def test_a_reader_gone_from_stdout_ends_the_command_as_sigpipe_would_and_says_nothing():
     """`quadgen params crazyflie | head -0`: the pipe's reader closed before a byte was written;
-    the command ends as a program SIGPIPE ends (a shell's 141), no traceback or report."""
-    if not Path(command[0]).exists():
+    the console script ends as a program SIGPIPE ends (a shell's 141), no traceback or report."""
+    script = Path(sys.executable).with_name("quadgen")
+    if not script.exists():
         pytest.skip("needs the console script (pip install quadgen)")
-    child = subprocess.Popen([*command, "params", "crazyflie"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child = subprocess.Popen([str(script), "params", "crazyflie"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     child.stdout.close()
     assert child.wait(timeout=60) == 141
     assert child.stderr.read() == b""

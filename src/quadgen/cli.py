@@ -418,7 +418,5 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
-if __name__ == "__main__":  # python -m quadgen.cli: the console script's entry (this module's imports come first)
-    from quadgen.cli_entry import main as entry
-
-    sys.exit(entry())
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,4 +1,4 @@
-"""The `quadgen` command's entry point (pyproject's [project.scripts], and `python -m quadgen.cli`).
+"""The `quadgen` command's entry point (pyproject's [project.scripts]).
 
 Its first line takes Ctrl-C in hand (`quadgen.ctrl_c.installed`), before NumPy, the extension or
 the CLI is imported (`import quadgen` imports neither), so that a Ctrl-C at any moment of the
