@@ -11,8 +11,9 @@ it can leave Python to crash as it exits; in a weak reference's callback (import
 locks) or a `__del__`, Python prints it and goes on as if it had not come: `installed` sends
 those again.
 
-This module imports only what Python's own start has imported (and `threading`), so that the
-entry point takes Ctrl-C in hand within a millisecond of its first line.
+This module imports nothing of quadgen and of the standard library only `signal`, `threading`
+and what Python's own start has imported, so that the entry point takes Ctrl-C in hand a
+millisecond or two after the process's Python starts running its script.
 """
 
 from __future__ import annotations
