@@ -468,12 +468,14 @@ def _in_pythons_own_start(done: subprocess.CompletedProcess) -> bool:
     """Whether the signal came before the entry point's first line ran (docs/study.md): the
     process ended by it with nothing said (Python had not yet put in its handler), or Python's own
     report of a KeyboardInterrupt while it imported `site`, or while the console script imported
-    the entry point (every frame a module's body: none is a function's, as main is)."""
+    the entry point (every frame a module's body or importlib's: none is a function of quadgen's,
+    as the entry point's main is)."""
     if done.returncode == 1 and "Fatal Python error: init_import_site" in done.stderr:
         return True
-    frames = re.findall(r'^  File "[^"]*", line \d+, in (.*)$', done.stderr, flags=re.MULTILINE)
+    frames = re.findall(r'^  File "([^"]*)", line \d+, in (.*)$', done.stderr, flags=re.MULTILINE)
     reported = done.stderr.startswith("Traceback") and done.stderr.rstrip().endswith("\nKeyboardInterrupt")
-    return done.returncode == -signal.SIGINT and (not done.stderr or reported and set(frames) == {"<module>"})
+    importing = all(function == "<module>" or file.startswith("<frozen importlib") for file, function in frames)
+    return done.returncode == -signal.SIGINT and (not done.stderr or reported and bool(frames) and importing)
 
 
 @pytest.mark.skipif(not CONSOLE_SCRIPT.exists(), reason="needs the console script (pip install quadgen)")
