@@ -179,3 +179,11 @@ def test_a_reader_gone_from_stdout_ends_the_command_as_sigpipe_would_and_says_no
     child.stdout.close()
     assert child.wait(timeout=60) == 141
     assert child.stderr.read() == b""
+
+
+def test_the_entry_point_is_imported_before_numpy_or_the_cli():
+    """What the console script imports before the entry point's first line takes Ctrl-C in hand
+    (quadgen.cli_entry): neither NumPy nor the CLI, whose imports take most of a command's start."""
+    code = "import sys, quadgen.cli_entry; print(sorted({'numpy', 'quadgen.cli', 'quadgen.params'} & set(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout == "[]\n"
