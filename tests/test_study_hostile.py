@@ -468,14 +468,14 @@ def _in_pythons_own_start(done: subprocess.CompletedProcess) -> bool:
     """Whether the signal came before the entry point's first line ran (docs/study.md): the
     process ended by it with nothing said (Python had not yet put in its handler), or Python's own
     report of a KeyboardInterrupt while it imported `site`, or while the console script imported
-    the entry point (every frame a module's body or importlib's: none is a function of quadgen's,
-    as the entry point's main is)."""
+    the entry point (its first frame the script's import, none the entry point's main)."""
     if done.returncode == 1 and "Fatal Python error: init_import_site" in done.stderr:
         return True
     frames = re.findall(r'^  File "([^"]*)", line \d+, in (.*)$', done.stderr, flags=re.MULTILINE)
     reported = done.stderr.startswith("Traceback") and done.stderr.rstrip().endswith("\nKeyboardInterrupt")
-    importing = all(function == "<module>" or file.startswith("<frozen importlib") for file, function in frames)
-    return done.returncode == -signal.SIGINT and (not done.stderr or reported and bool(frames) and importing)
+    importing = bool(frames) and frames[0] == (str(CONSOLE_SCRIPT), "<module>") and "from quadgen.cli_entry import " \
+        "main" in done.stderr and not any(Path(file).name == "cli_entry.py" and function == "main" for file, function in frames)
+    return done.returncode == -signal.SIGINT and (not done.stderr or reported and importing)
 
 
 @pytest.mark.skipif(not CONSOLE_SCRIPT.exists(), reason="needs the console script (pip install quadgen)")
