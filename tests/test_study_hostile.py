@@ -498,6 +498,41 @@ def test_ctrl_c_at_any_instant_of_the_commands_start_is_one_line(tmp_path, insta
         _stopped_in_one_line(done, 30)
 
 
+DROPPED = """
+import os, signal, sys, time
+from quadgen import ctrl_c
+
+ctrl_c.installed()
+
+
+class Dropping:
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.01)  # the handler runs here, in __del__, where Python reports what it raises and drops it
+
+
+stopped = 0
+for _ in range(20):
+    try:
+        Dropping()
+        deadline = time.monotonic() + 2  # a bound for a Ctrl-C lost; one sent again comes in AGAIN = 50 ms
+        while time.monotonic() < deadline:
+            pass
+    except KeyboardInterrupt:
+        stopped += 1
+print(stopped)
+"""
+
+
+def test_a_ctrl_c_python_would_drop_comes_again_and_stops_the_main_code():
+    """A Ctrl-C that lands in a `__del__` (as in importlib's weak-reference callbacks) is sent
+    again and raised in the code running after it, twenty times of twenty; never in the
+    unraisable hook itself, where it would be lost (`Exception ignored in sys.unraisablehook`)."""
+    done = subprocess.run([sys.executable, "-c", DROPPED], capture_output=True, text=True, timeout=120,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler))
+    assert (done.stdout, done.stderr) == ("20\n", "")
+
+
 @pytest.mark.parametrize("moment", [0.2, 0.5, 0.8, 1.2, "at the end"])
 def test_ctrl_c_while_dask_starts_or_closes_is_one_line(tmp_path, moment):
     """A LocalCluster stopped while it starts or closes would leave Dask's exit handler a

@@ -49,25 +49,27 @@ AGAIN = 0.05  # s
 
 def installed() -> tuple | None:
     """From now on every Ctrl-C raises KeyboardInterrupt as Python's own handler does, once it
-    can: one that lands in an import comes again AGAIN seconds later, one that Python would report
-    as unraisable and drop comes again at once. Returns what it replaced, for `restore`; None
-    (nothing done) outside the main thread or where SIGINT is ignored (a background job's: the
-    user asked for it)."""
+    can: one that lands in an import, or that Python would report as unraisable and drop (in a
+    weak reference's callback, a `__del__`, or the report's own hook), comes again AGAIN seconds
+    later. Returns what it replaced, for `restore`; None (nothing done) outside the main thread or
+    where SIGINT is ignored (a background job's: the user asked for it)."""
     if not _in_main_thread() or signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         return None
 
-    def again(delay: float) -> None:
-        threading.Timer(delay, os.kill, (os.getpid(), signal.SIGINT)).start()
+    def again() -> None:
+        # Never at once: a signal the timer's thread sent before its start() returned would land
+        # in this module's own frames, inside the unraisable hook, where what it raises is lost.
+        threading.Timer(AGAIN, os.kill, (os.getpid(), signal.SIGINT)).start()
 
     def interrupt(number, frame):
-        if _importing(frame):
-            again(AGAIN)
+        if _importing(frame) or _within(frame, unraisable.__code__):
+            again()
             return
         raise KeyboardInterrupt
 
     def unraisable(report, default=sys.unraisablehook):
         if isinstance(report.exc_value, KeyboardInterrupt):
-            again(0.0)
+            again()
         else:
             default(report)
 
@@ -112,6 +114,15 @@ def ending() -> None:
 def _importing(frame) -> bool:
     while frame is not None:
         if frame.f_code.co_filename.startswith("<frozen importlib._bootstrap"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _within(frame, code) -> bool:
+    """Whether a frame of `code` is on the stack."""
+    while frame is not None:
+        if frame.f_code is code:
             return True
         frame = frame.f_back
     return False
