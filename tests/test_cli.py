@@ -167,3 +167,23 @@ def test_params_prints_a_preset_with_its_airframe(capsys):
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("firefly: RotorS") and lines[1] == "  airframe hexa"
     assert "  m    = 1.5" in lines[2] and lines[-1] == "  rotor speed in [0.0, 838.0] rad/s"
+
+
+def test_a_reader_gone_from_stdout_ends_the_command_as_sigpipe_would_and_says_nothing():
+    """`quadgen params crazyflie | head -0`: the pipe's reader closed before a byte was written;
+    the console script ends as a program SIGPIPE ends (a shell's 141), no traceback or report."""
+    script = Path(sys.executable).with_name("quadgen")
+    if not script.exists():
+        pytest.skip("needs the console script (pip install quadgen)")
+    child = subprocess.Popen([str(script), "params", "crazyflie"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child.stdout.close()
+    assert child.wait(timeout=60) == 141
+    assert child.stderr.read() == b""
+
+
+def test_the_entry_point_is_imported_before_numpy_or_the_cli():
+    """What the console script imports before the entry point's first line takes Ctrl-C in hand
+    (quadgen.cli_entry): neither NumPy nor the CLI, whose imports take most of a command's start."""
+    code = "import sys, quadgen.cli_entry; print(sorted({'numpy', 'quadgen.cli', 'quadgen.params'} & set(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout == "[]\n"

@@ -7,9 +7,12 @@ one-line change that every other test let through:
 - the LQR gain, continuous and discrete, against SciPy's Riccati solvers on the A and B the notes
   print (1.5), discretized here;
 - vehicles with different rotor limits in one closed-loop call, against the NumPy backend's
-  closed loop and against each vehicle flown alone;
-- the rotation R01 from the Euler angles, in every backend, the C library and JavaScript, against
-  the product of elementary rotations Rz(θ1) Ry(θ2) Rx(θ3) (the notes' Z-Y-X convention, 1.4).
+  closed loop and against each vehicle flown alone, on the notes' model and on x_full (whose
+  limits clip commanded rotor speeds);
+- the rotation R01 of every airframe, in every backend, the C library and JavaScript: from the
+  Euler angles against the product of elementary rotations Rz(θ1) Ry(θ2) Rx(θ3) (the notes' Z-Y-X
+  convention, 1.4); from a quaternion (x_full) against its own action v ↦ q ⊗ (0, v) ⊗ q*, and at
+  the quaternion of Euler angles against the same product.
 """
 
 import ctypes
@@ -202,24 +205,49 @@ def test_the_lqr_gain_is_scipys_riccati_gain(preset, dt):
     assert np.allclose(design.P, P, rtol=1e-8, atol=1e-8 * np.abs(P).max())
 
 
+@pytest.mark.parametrize("dt", [None, 0.002, 0.02])
+@pytest.mark.parametrize("preset", sorted(name for airframe, name in PRESETS.items() if not flown_by_control(airframe)))
+def test_a_variants_lqr_gain_is_scipys_riccati_gain(preset, dt):
+    """A variant's design is in its error coordinates: its A_e, B_e are the design's own (held to
+    finite differences of f in test_variant_control), discretized here; the gain is under test."""
+    model, p = quadgen.vehicle(preset, "numpy")
+    Q, R = control.bryson(model, p)
+    design = control.lqr(model, p, Q, R, dt)
+    A, B = control.discrete.error_linearization(model, design.x_ref, design.u_ref, p)
+    if dt is None:
+        P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+        K = np.linalg.solve(R, B.T @ P)
+    else:
+        A, B = zero_order_hold(A, B, dt)
+        P = scipy.linalg.solve_discrete_are(A, B, Q, R)
+        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    scale = np.abs(K).max(axis=1, keepdims=True)
+    assert np.all(np.abs(design.K - K) <= 1e-8 * scale), np.max(np.abs(design.K - K) / scale)
+    assert np.allclose(design.P, P, rtol=1e-8, atol=1e-8 * np.abs(P).max())
+
+
 # --- rotor limits per vehicle in the closed loop ------------------------------------------------
 
 
 @pytest.mark.parametrize("backend", RUNTIME_BACKENDS)
-def test_vehicles_with_their_own_rotor_limits_fly_as_the_numpy_loop_and_as_each_alone(backend):
+@pytest.mark.parametrize("preset", ["crazyflie", "crazyflie_full"])
+def test_vehicles_with_their_own_rotor_limits_fly_as_the_numpy_loop_and_as_each_alone(preset, backend):
     """Three Crazyflies 1 m off their setpoint in one call, each with other rotor limits: wide
     (never saturated after the start), tight above hover (saturated for long) and tight below;
     every backend's flight is the NumPy backend's (a batched Python loop), and each vehicle's is
-    its own flight alone with its limits."""
-    model, p = quadgen.vehicle("crazyflie", backend)
+    its own flight alone with its limits. On x_full the limits clip the commanded speeds."""
+    model, p = quadgen.vehicle(preset, backend)
     design = control.lqr(model, p)
-    hover = float(model.rotor_speeds_from_inputs(design.u_ref, p)[0])
+    commands_speeds = model.metadata.INPUTS == "rotor speeds"
+    hover = float(design.u_ref[0] if commands_speeds else model.rotor_speeds_from_inputs(design.u_ref, p)[0])
     limits = np.array([[0.0, 3000.0], [0.8 * hover, 1.03 * hover], [0.97 * hover, 1.5 * hover]])
-    x0 = np.zeros((3, 12))
-    x0[:, 0], x0[:, 2] = 1.0, [0.0, -0.5, 0.5]
+    x0 = np.tile(design.x_ref, (3, 1))
+    x0[:, 0] += 1.0
+    x0[:, 2] += [0.0, -0.5, 0.5]
     steps, dt = 400, 0.004
     flight = model.closed_loop(x0, design, dt, p, steps, rotor_limits=limits)
-    reference = quadgen.load("numpy", airframe="x").closed_loop(x0, design, dt, p, steps, rotor_limits=limits)
+    reference = quadgen.load("numpy", airframe=model.model_name).closed_loop(x0, design, dt, p, steps,
+                                                                             rotor_limits=limits)
     counts = flight.saturated.sum(axis=-1)
     assert np.array_equal(counts, reference.saturated.sum(axis=-1)), (counts, reference.saturated.sum(axis=-1))
     assert np.allclose(flight.x[..., :3], reference.x[..., :3], rtol=0, atol=1e-9)
@@ -247,12 +275,33 @@ def euler_rotation(theta1: float, theta2: float, theta3: float) -> np.ndarray:
     return about(2, theta1) @ about(1, theta2) @ about(0, theta3)
 
 
-def attitudes(count: int = 40) -> np.ndarray:
+def euler_angles(count: int = 40) -> np.ndarray:
+    """(count, 3) angles θ1, θ2, θ3: yaw and roll anywhere, pitch short of gimbal lock."""
     rng = np.random.default_rng(31)
-    x = rng.uniform(-3, 3, (count, 12))
-    x[:, 6:9] = rng.uniform(-math.pi, math.pi, (count, 3))
-    x[:, 7] = rng.uniform(-1.5, 1.5, count)
-    return x
+    angles = rng.uniform(-math.pi, math.pi, (count, 3))
+    angles[:, 1] = rng.uniform(-1.5, 1.5, count)
+    return angles
+
+
+def product(a, b):
+    """The Hamilton product a ⊗ b of quaternions (w, x, y, z), scalar first."""
+    (aw, ax, ay, az), (bw, bx, by, bz) = a, b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
+
+
+def quaternion_rotation(q: np.ndarray) -> np.ndarray:
+    """R(q) column by column: the body axis e_j turned by q, vec(q ⊗ (0, e_j) ⊗ q*), for a unit q."""
+    conjugate = q * np.array([1.0, -1.0, -1.0, -1.0])
+    return np.column_stack([product(product(q, np.r_[0.0, axis]), conjugate)[1:] for axis in np.eye(3)])
+
+
+def euler_quaternion(theta1: float, theta2: float, theta3: float) -> np.ndarray:
+    """The unit quaternion of Rz(θ1) Ry(θ2) Rx(θ3): the three half-angle rotations composed in that order."""
+    def about(axis: int, angle: float) -> np.ndarray:
+        return np.r_[math.cos(angle / 2), math.sin(angle / 2) * np.eye(3)[axis]]
+
+    return product(product(about(2, theta1), about(1, theta2)), about(0, theta3))
 
 
 def test_the_elementary_rotations_are_the_notes_R01():
@@ -265,35 +314,56 @@ def test_the_elementary_rotations_are_the_notes_R01():
     assert np.allclose(euler_rotation(t1, t2, t3), printed, rtol=0, atol=1e-15)
 
 
+def test_the_quaternion_rotation_of_this_file_turns_as_the_elementary_rotations():
+    """The two formulas of this file agree: the quaternion of Euler angles turns as their R01."""
+    for angles in euler_angles():
+        assert np.allclose(quaternion_rotation(euler_quaternion(*angles)), euler_rotation(*angles), rtol=0, atol=1e-15)
+
+
+def rotation_cases(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """States of the airframe's model (random positions, rates, rotor speeds) and the R01 of each,
+    computed here. Euler angles: Rz(θ1) Ry(θ2) Rx(θ3). A quaternion: R(q) of random unit
+    quaternions by the quaternion's action, and of the quaternions of Euler angles by the same
+    product of elementary rotations, so that a transposed R, or a quaternion read in another order
+    (x, y, z, w), fails both."""
+    model = quadgen.load("numpy", airframe=name)
+    rng = np.random.default_rng(32 + AIRFRAMES.index(name))
+    x = rng.uniform(-3, 3, (80, len(model.state_names)))
+    angles = euler_angles(80)
+    if model.attitude == "euler-zyx":
+        x[:, [model.state_names.index(f"theta{i}") for i in (1, 2, 3)]] = angles
+        return x, np.array([euler_rotation(*row) for row in angles])
+    random = rng.normal(size=(40, 4))
+    random /= np.linalg.norm(random, axis=1, keepdims=True)
+    quaternions = np.r_[random, [euler_quaternion(*row) for row in angles[40:]]]
+    x[:, [model.state_names.index(name_) for name_ in model.metadata.UNIT_NORM[0]]] = quaternions
+    return x, np.r_[[quaternion_rotation(q) for q in random], [euler_rotation(*row) for row in angles[40:]]]
+
+
 @pytest.mark.parametrize("backend", RUNTIME_BACKENDS)
-def test_each_backends_rotation_is_the_product_of_elementary_rotations(backend):
-    model = quadgen.load(backend)
-    x = attitudes()
-    expected = np.array([euler_rotation(*row[6:9]) for row in x])
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_each_backends_rotation_is_the_one_computed_here(backend, name):
+    model = quadgen.load(backend, airframe=name)
+    x, expected = rotation_cases(name)
     assert np.allclose(model.rotation(x), expected, rtol=0, atol=1e-14)
     assert np.allclose(model.rotation(x[0]), expected[0], rtol=0, atol=1e-14)
 
 
-def test_the_c_librarys_rotation_is_the_product_of_elementary_rotations(tmp_path):
-    """Through the C library's own test program (tests/c/exercise.c), which prints R01 per point."""
-    if shutil.which("gcc") is None:
-        pytest.skip("needs gcc")
-    from test_c import run
-
-    binary = tmp_path / "exercise"
-    subprocess.run(["gcc", "-std=c99", "-O2", f"-I{ROOT / 'generated/c'}", str(ROOT / "generated/c/plus.c"),
-                    str(ROOT / "tests/c/exercise.c"), "-lm", "-o", str(binary)], check=True, capture_output=True)
-    p = quadgen.Params.preset("hummingbird").array
-    rows = [(x, np.array([0, 0, 0, 5.0]), p, np.zeros(4)) for x in attitudes()]
-    for (x, *_), out in zip(rows, run(binary, rows, 0.01)):
-        assert np.allclose(out["rotation"].reshape(3, 3), euler_rotation(*x[6:9]), rtol=0, atol=1e-14)
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_the_c_librarys_rotation_is_the_one_computed_here(name, c_libraries):
+    x, expected = rotation_cases(name)
+    x = np.ascontiguousarray(x)
+    out = np.empty((len(x), 3, 3))
+    c_libraries[name][f"quadgen_{name}_rotation_batch"](ctypes.c_size_t(len(x)), x.ctypes.data_as(F64),
+                                                        ctypes.c_size_t(x.shape[1]), out.ctypes.data_as(F64))
+    assert np.allclose(out, expected, rtol=0, atol=1e-14)
 
 
 @pytest.mark.skipif(shutil.which("node") is None, reason="needs Node.js")
-def test_the_javascript_rotation_is_the_product_of_elementary_rotations():
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_the_javascript_rotation_is_the_one_computed_here(name):
     from test_javascript import node
 
-    x = attitudes()
-    got = node([["rotation", list(row)] for row in x])
-    for row, R in zip(x, got):
-        assert np.allclose(np.array(R, dtype=float), euler_rotation(*row[6:9]), rtol=0, atol=1e-14)
+    x, expected = rotation_cases(name)
+    got = node([["rotation", list(row)] for row in x], ROOT / "generated" / "javascript" / f"{name}.js")
+    assert np.allclose(np.array(got, dtype=float).reshape(expected.shape), expected, rtol=0, atol=1e-14)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import re
 import signal
 import socket
 import subprocess
@@ -399,8 +400,9 @@ def test_a_real_scheduler_is_reached_within_a_short_timeout(monkeypatch):
 
 def _interrupted(path: Path, out: Path, when, *options: str) -> subprocess.CompletedProcess:
     """A CLI study sent SIGINT: `when(child)` waits for the moment (the child has imported the CLI
-    when it starts)."""
-    code = "import sys, quadgen.cli; print('ready', flush=True); sys.exit(quadgen.cli.main(sys.argv[1:]))"
+    when it starts, then runs the console script's entry point)."""
+    code = ("import sys, quadgen.cli, quadgen.cli_entry; print('ready', flush=True); sys.argv[0] = 'quadgen'; "
+            "sys.exit(quadgen.cli_entry.main())")
     child = subprocess.Popen([sys.executable, "-c", code, "study", str(path), "--out", str(out), *options],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler))
@@ -437,16 +439,98 @@ def _at_the_end(child) -> str:
     return seen.decode()
 
 
-@pytest.mark.parametrize("seconds", [0.0, 0.02, 0.05, 0.1, 0.2, 0.4, 0.8])
+def _stopped_in_one_line(done: subprocess.CompletedProcess, chunks: int) -> None:
+    line = one_line(done, 130)
+    assert line in ("quadgen: interrupted", "quadgen: interrupted; nothing was done",
+                    "quadgen: interrupted; nothing was flown") or (
+        line.startswith("quadgen: interrupted; ") and f" of {chunks} chunks are kept in " in line and "--resume" in line)
+    assert "Exception ignored" not in done.stderr, done.stderr  # a Ctrl-C Python reported and dropped
+
+
+@pytest.mark.parametrize("seconds", [0.2, 0.4, 0.8])
 def test_ctrl_c_at_any_moment_of_a_study_is_one_line(tmp_path, seconds):
-    """From reading the file to writing the results: exit 130, one line, no traceback."""
+    """From reading the file to writing the results (the first instants of a command: the test
+    below): exit 130, one line, no traceback."""
     path = small(tmp_path, flights=3000, chunk=100)
     done = _interrupted(path, tmp_path / "out", _after(seconds))
     if _finished_before(done):
         return
-    line = one_line(done, 130)
-    assert line in ("quadgen: interrupted; nothing was done", "quadgen: interrupted; nothing was flown") or (
-        line.startswith("quadgen: interrupted; ") and " of 30 chunks are kept in " in line and "--resume" in line)
+    _stopped_in_one_line(done, 30)
+
+
+CONSOLE_SCRIPT = Path(sys.executable).with_name("quadgen")  # what pip made of [project.scripts]
+# A setting: how many instants of the start the test below sends Ctrl-C at (more: a finer sweep).
+INSTANTS = int(os.environ.get("QUADGEN_CTRL_C_INSTANTS", "12"))
+START = 1.2  # s swept: Python's start, the imports, the file read, the design, the first chunks
+
+
+def _in_pythons_own_start(done: subprocess.CompletedProcess) -> bool:
+    """Whether the signal came before the entry point's first line ran (docs/study.md): the
+    process ended by it with nothing said (Python had not yet put in its handler), or Python's own
+    report of a KeyboardInterrupt while it imported `site`, or while the console script imported
+    the entry point (its first frame the script's import, none the entry point's main)."""
+    if done.returncode == 1 and "Fatal Python error: init_import_site" in done.stderr:
+        return True
+    frames = re.findall(r'^  File "([^"]*)", line \d+, in (.*)$', done.stderr, flags=re.MULTILINE)
+    reported = done.stderr.startswith("Traceback") and done.stderr.rstrip().endswith("\nKeyboardInterrupt")
+    importing = bool(frames) and frames[0] == (str(CONSOLE_SCRIPT), "<module>") and "from quadgen.cli_entry import " \
+        "main" in done.stderr and not any(Path(file).name == "cli_entry.py" and function == "main" for file, function in frames)
+    return done.returncode == -signal.SIGINT and (not done.stderr or reported and importing)
+
+
+@pytest.mark.skipif(not CONSOLE_SCRIPT.exists(), reason="needs the console script (pip install quadgen)")
+@pytest.mark.parametrize("instant", range(INSTANTS))
+def test_ctrl_c_at_any_instant_of_the_commands_start_is_one_line(tmp_path, instant):
+    """The console script sent SIGINT at one of INSTANTS instants evenly spread over its first
+    START seconds, from the process's start: as NumPy, the extension and the CLI load, as the
+    parser imports, in importlib's weak-reference callbacks (where Python would print it and drop
+    it), as the file is read, the LQR designed, the first chunks flown. The study lasts longer
+    than that, so a Ctrl-C dropped anywhere would let it finish: exit 0 fails."""
+    path = small(tmp_path, flights=6000, chunk=200)
+    child = subprocess.Popen([str(CONSOLE_SCRIPT), "study", str(path), "--out", str(tmp_path / "out")],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler))
+    time.sleep(START * instant / INSTANTS)
+    child.send_signal(signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=120)
+    done = subprocess.CompletedProcess(child.args, child.returncode, stdout, stderr)
+    if not _in_pythons_own_start(done):
+        _stopped_in_one_line(done, 30)
+
+
+DROPPED = """
+import os, signal, sys, time
+from quadgen import ctrl_c
+
+ctrl_c.installed()
+
+
+class Dropping:
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.01)  # the handler runs here, in __del__, where Python reports what it raises and drops it
+
+
+stopped = 0
+for _ in range(20):
+    try:
+        Dropping()
+        deadline = time.monotonic() + 2  # a bound for a Ctrl-C lost; one sent again comes in AGAIN = 50 ms
+        while time.monotonic() < deadline:
+            pass
+    except KeyboardInterrupt:
+        stopped += 1
+print(stopped)
+"""
+
+
+def test_a_ctrl_c_python_would_drop_comes_again_and_stops_the_main_code():
+    """A Ctrl-C that lands in a `__del__` (as in importlib's weak-reference callbacks) is sent
+    again and raised in the code running after it, twenty times of twenty; never in the
+    unraisable hook itself, where it would be lost (`Exception ignored in sys.unraisablehook`)."""
+    done = subprocess.run([sys.executable, "-c", DROPPED], capture_output=True, text=True, timeout=120,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler))
+    assert (done.stdout, done.stderr) == ("20\n", "")
 
 
 @pytest.mark.parametrize("moment", [0.2, 0.5, 0.8, 1.2, "at the end"])
@@ -524,3 +608,31 @@ def test_a_flight_that_fails_on_its_attitude_alone_is_a_failure(tmp_path):
     assert 5 <= np.count_nonzero(~expected) <= 35  # some fail on attitude, some do not
     assert np.array_equal(results.columns["success"], expected)
     assert results.summary.successes == np.count_nonzero(expected)
+
+
+def test_a_quaternion_flight_that_fails_on_its_attitude_alone_is_a_failure(tmp_path):
+    """The same on x_full (crazyflie_full): vehicles started level at the setpoint, tumbling at
+    rates of about 6 rad/s, stay within the position bound; whether a flight succeeds is whether
+    its largest rotation from the setpoint's attitude, 2 atan2(|vec q|, |w|) of its quaternion path
+    (the setpoint's quaternion is 1), stays within the attitude bound of 0.3 rad."""
+    body = (Path(__file__).resolve().parents[1] / "examples" / "crazyflie_full_study.toml").read_text()
+    start = body[body.index("[start]"):body.index("[controller]")]
+    success = body[body.index("[success]"):]
+    for old, new in ((start, "[start]\n\n"), (success, "[success]\nposition_bound = 0.5\nattitude_bound = 0.3\n"),
+                     ("flights = 1000", "flights = 40"), ("chunk = 500", "chunk = 40"), ("save_paths = 2", "save_paths = 40"),
+                     ("duration = 4.0", "duration = 1.0"), ("w1 = { normal = 1.0 }", "w1 = { normal = 6.0 }"),
+                     ("w2 = { normal = 1.0 }", "w2 = { normal = 6.0 }")):
+        assert old in body
+        body = body.replace(old, new)
+    path = tmp_path / "tumbling.toml"
+    path.write_text(body)
+    results = run(path)
+    x = results.paths["x"]
+    names = quadgen.load(airframe="x_full").state_names
+    position = np.linalg.norm(x[..., [names.index(q) for q in ("q1", "q2", "q3")]], axis=-1).max(axis=1)
+    w, vector = x[..., names.index("quat_w")], x[..., [names.index(f"quat_{axis}") for axis in "xyz"]]
+    rotation = (2 * np.arctan2(np.linalg.norm(vector, axis=-1), np.abs(w))).max(axis=1)
+    assert position.max() < 0.5
+    expected = rotation <= 0.3
+    assert 5 <= np.count_nonzero(~expected) <= 35
+    assert np.array_equal(results.columns["success"], expected)
