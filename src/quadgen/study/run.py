@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from quadgen import ctrl_c
 from quadgen.study import chunks, flights, folder, memory
 from quadgen.study.rows import Rows
 from quadgen.study.spec import Study, StudyError
@@ -107,7 +108,10 @@ def _on_cluster(client, plan, pending, backend):
     taken, so that neither the scheduler nor the workers hold more as the study grows. A worker lost
     mid-chunk is the scheduler's to retry: its chunk is kept once, here, when it is done. The plan
     (kilobytes) travels in each task rather than scattered once, so that a lost worker loses no
-    data that other tasks need."""
+    data that other tasks need. A Ctrl-C is taken while the loop waits for a chunk, but held back
+    through each call that runs on Dask's event loop (a result fetched, the tasks left cancelled):
+    one landing inside such a call leaves Dask's own half-made state (distributed.utils.sync)
+    behind a traceback."""
     from dask.distributed import as_completed
 
     run_id = uuid.uuid4().hex[:8]
@@ -127,13 +131,19 @@ def _on_cluster(client, plan, pending, backend):
     try:
         for future in running:
             bounds = futures.pop(future)
-            columns = future.result()
-            future.release()
-            for following in submit(1):
-                running.add(following)
-            yield bounds, columns
+            with ctrl_c.held() as pressed:
+                columns = future.result()
+                future.release()
+                for following in submit(1):
+                    running.add(following)
+            yield bounds, columns  # kept, then stopped
+            if pressed:
+                raise KeyboardInterrupt
     finally:
-        client.cancel(list(futures))
+        with ctrl_c.held() as pressed:
+            client.cancel(list(futures))
+        if pressed:
+            raise KeyboardInterrupt
 
 
 class _Silent:
